@@ -156,6 +156,7 @@ def _fetch_source_tarball(dest: Path) -> Path:
         return tarball
     mirror = _debian_mirror()
     with tempfile.TemporaryDirectory(prefix="tsrrlca-apt-") as tmp:
+        os.chmod(tmp, 0o755)  # apt's unprivileged download user must reach the lists
         lists = Path(tmp, "lists")
         (lists / "partial").mkdir(parents=True)
         source_list = Path(tmp, "sources.list")
