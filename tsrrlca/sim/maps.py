@@ -21,6 +21,9 @@ from matplotlib.path import Path as _PolygonPath
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.vocabulary import Place
 
+#: The robot is a disc of this radius (m); goals and starts keep at least this clearance.
+ROBOT_RADIUS = 0.25
+
 
 def _polygon_contains(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     return _PolygonPath(polygon).contains_points(np.asarray(points, dtype=float).reshape(-1, 2))
