@@ -102,3 +102,55 @@ def cast_rays(
         t = np.where(inside, 0.0, np.where((disc >= 0.0) & (t >= 0.0), t, np.inf))
         best = np.minimum(best, t.min(axis=1))
     return best
+
+
+def point_segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """Distance from each point to each segment.
+
+    Args:
+        points: ``(P, 2)`` points (m).
+        segments: ``(N, 4)`` segments ``x1, y1, x2, y2`` (m); a zero-length segment is a point.
+
+    Returns:
+        ``(P, N)`` float64 distances (m).
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 2)[:, None, :]
+    s = np.asarray(segments, dtype=float).reshape(-1, 4)
+    a, b = s[None, :, :2], s[None, :, 2:]
+    ab = b - a
+    length2 = (ab * ab).sum(-1)
+    t = np.clip(((p - a) * ab).sum(-1) / np.maximum(length2, 1e-18), 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+
+
+def segment_clearance(
+    start: tuple[float, float] | np.ndarray,
+    end: tuple[float, float] | np.ndarray,
+    segments: np.ndarray,
+) -> float:
+    """The smallest distance (m) between the segment ``start``-``end`` and any of ``segments``.
+
+    Zero when the segment crosses or touches one of them; ``inf`` when ``segments`` is empty.
+    Used to check that a straight leg of a path stays clear of walls and obstacles.
+    """
+    s = np.asarray(segments, dtype=float).reshape(-1, 4)
+    if not len(s):
+        return math.inf
+    leg = np.array([[start[0], start[1], end[0], end[1]]], dtype=float)
+    ends_to_walls = point_segment_distances(leg.reshape(2, 2), s).min()
+    walls_to_leg = point_segment_distances(s.reshape(-1, 2), leg).min()
+    if _segments_cross(leg[0], s).any():
+        return 0.0
+    return float(min(ends_to_walls, walls_to_leg))
+
+
+def _segments_cross(leg: np.ndarray, segments: np.ndarray) -> np.ndarray:
+    """``(N,)`` True where the segment ``leg`` (4,) properly crosses each of ``segments`` (N, 4)."""
+    p, r = leg[:2], leg[2:] - leg[:2]
+    q, s = segments[:, :2], segments[:, 2:] - segments[:, :2]
+    denom = r[0] * s[:, 1] - r[1] * s[:, 0]
+    qp = q - p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / denom
+        u = (qp[:, 0] * r[1] - qp[:, 1] * r[0]) / denom
+    return (np.abs(denom) > 1e-12) & (t >= 0.0) & (t <= 1.0) & (u >= 0.0) & (u <= 1.0)

@@ -68,7 +68,9 @@ class SonarConfig:
     def cone_offsets(self) -> np.ndarray:
         """``(rays_per_cone,)`` ray offsets (rad) within one cone, about its axis."""
         half = math.radians(self.cone_deg) / 2.0
-        return np.linspace(-half, half, self.rays_per_cone) if self.rays_per_cone > 1 else np.zeros(1)
+        return (
+            np.linspace(-half, half, self.rays_per_cone) if self.rays_per_cone > 1 else np.zeros(1)
+        )
 
 
 @dataclass(frozen=True)
@@ -85,8 +87,11 @@ class Scan:
     def laser_points(self) -> np.ndarray:
         """``(B, 2)`` laser end points in the robot frame (m), max-range beams included."""
         return np.stack(
-            [self.laser_ranges * np.cos(self.laser_angles),
-             self.laser_ranges * np.sin(self.laser_angles)], axis=1
+            [
+                self.laser_ranges * np.cos(self.laser_angles),
+                self.laser_ranges * np.sin(self.laser_angles),
+            ],
+            axis=1,
         )
 
 
