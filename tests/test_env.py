@@ -205,3 +205,19 @@ def test_a_pose_object_start(box_map):
     env = FollowingEnv(box_map)
     _, info = env.reset(seed=0, options={"start": Pose(1.0, 1.0, 0.5)})
     assert info["pose"] == approx((1.0, 1.0, 0.5))
+
+
+# ------------------------------------------------------------------------------------- Map 1
+def test_the_default_map_is_the_papers_map_1():
+    env = gym.make(NAVIGATION_ID)
+    world_map = env.unwrapped.map
+    assert (world_map.width, world_map.height) == (15.0, 9.0)
+    for start in world_map.starts:
+        obs, info = env.reset(seed=0, options={"start": start})
+        assert env.observation_space.contains(obs)
+        for _ in range(3):
+            obs, *_ = env.step(env.action_space.sample())
+            assert env.observation_space.contains(obs)
+    env = gym.make(FOLLOWING_ID)
+    obs, info = env.reset(seed=4)
+    assert world_map.is_free(*info["target_pose"][:2], 0.35)

@@ -26,6 +26,7 @@ import numpy as np
 from gymnasium import spaces
 
 from tsrrlca.sim.geometry import Pose, segment_clearance, wrap_angle
+from tsrrlca.sim.mapfile import load_map, resolve_map_path
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.target import random_path
 from tsrrlca.sim.world import SimConfig, StepResult, World
@@ -71,8 +72,6 @@ def load_env_map(map: Map | str | Path) -> Map:
     """A :class:`Map` as given, or read from a map file, or a bundled map by name (``"map1"``)."""
     if isinstance(map, Map):
         return map
-    from tsrrlca.sim.mapfile import load_map, resolve_map_path
-
     return load_map(resolve_map_path(map))
 
 
@@ -81,23 +80,21 @@ def draw_free_point(
     rng: np.random.Generator,
     clearance: float,
     accept: Callable[[float, float], bool] | None = None,
-    attempts: int = 10_000,
+    attempts: int = 1000,
 ) -> tuple[float, float]:
-    """A point drawn uniformly from the map's free space with ``clearance`` (m) to walls.
-
-    Args:
-        accept: optional ``(x, y) -> bool`` an extra condition the point must meet.
+    """A point drawn uniformly from the map's free space with ``clearance`` (m) to walls and
+    obstacles (:meth:`Map.sample_free_point`) that also meets ``accept(x, y)``, if given.
 
     Raises:
-        ValueError: if no point is found in ``attempts`` draws.
+        ValueError: if no such point is found in ``attempts`` draws.
     """
     for _ in range(attempts):
-        x, y = rng.uniform(0.0, map.width), rng.uniform(0.0, map.height)
-        if map.is_free(x, y, clearance) and (accept is None or accept(x, y)):
-            return float(x), float(y)
+        x, y = map.sample_free_point(rng, clearance)
+        if accept is None or accept(x, y):
+            return x, y
     raise ValueError(
-        f"map {map.name!r}: no free point with {clearance:.2f} m clearance (and the task's "
-        f"conditions) in {attempts} draws; are its regions labelled? Pass the points in options"
+        f"map {map.name!r}: no free point with {clearance:.2f} m clearance meets the task's "
+        f"conditions in {attempts} draws; pass the start and goal in the reset options"
     )
 
 

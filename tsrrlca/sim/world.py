@@ -19,7 +19,7 @@ from enum import StrEnum
 import numpy as np
 import pymunk
 
-from tsrrlca.sim.geometry import Pose, point_segment_distances
+from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.robot import Robot
 from tsrrlca.sim.sensors import LaserConfig, Scan, SonarConfig, read_scan
@@ -315,7 +315,7 @@ class World:
     def _check_pose(self, pose: Pose) -> None:
         cfg = self.config
         inside = 0.0 <= pose.x <= self.map.width and 0.0 <= pose.y <= self.map.height
-        gap = _clearance(self._segments, (pose.x, pose.y))
+        gap = float(self.map.clearance(np.array([[pose.x, pose.y]]))[0])
         in_obstacle = any(o.contains(np.array([[pose.x, pose.y]]))[0] for o in self.map.obstacles)
         if not inside or in_obstacle or gap < cfg.robot_radius + cfg.wall_radius:
             raise ValueError(
@@ -370,10 +370,3 @@ def _static_segment(
     shape.friction = 0.0
     space.add(shape)
     return shape
-
-
-def _clearance(segments: np.ndarray, point: tuple[float, float]) -> float:
-    """Distance (m) from ``point`` to the nearest of ``segments``; inf if there are none."""
-    if not len(segments):
-        return math.inf
-    return float(point_segment_distances(np.array([point]), segments).min())
