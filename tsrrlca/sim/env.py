@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ from gymnasium import spaces
 from tsrrlca.sim.geometry import Pose, segment_clearance, wrap_angle
 from tsrrlca.sim.mapfile import load_map, resolve_map_path
 from tsrrlca.sim.maps import Map
+from tsrrlca.sim.sensors import Scan
 from tsrrlca.sim.target import random_path
 from tsrrlca.sim.world import SimConfig, StepResult, World
 
@@ -153,6 +155,18 @@ def _check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> 
     return options
 
 
+@dataclass(frozen=True, slots=True)
+class _Sensed:
+    """What the robot perceives after a reset or a step: the observation's and info's source."""
+
+    scan: Scan
+    pose: Pose
+    goal: tuple[float, float]
+    goal_distance: float  # from the robot's centre to the goal's (m)
+    goal_bearing: float  # in the robot frame, left positive (rad)
+    reached: bool
+
+
 class _RobotTaskEnv(gym.Env[np.ndarray, np.ndarray], ABC):
     """What both tasks share: the world, the spaces, the observation, the rewards."""
 
@@ -182,7 +196,7 @@ class _RobotTaskEnv(gym.Env[np.ndarray, np.ndarray], ABC):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.world: World | None = None
         self._last: StepResult | None = None
-        self._scan = None
+        self._sensed: _Sensed | None = None
         # Clearance kept by drawn starts, goals and paths (m).
         self._clearance = self.config.robot_radius + self.config.wall_radius + 0.1
 
@@ -199,55 +213,52 @@ class _RobotTaskEnv(gym.Env[np.ndarray, np.ndarray], ABC):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         world = self._require_world()
         self._last = world.step(*action_to_command(action, self.config))
-        self._scan = world.scan()
-        reached = self.goal_reached(self._goal_distance())
-        if reached:
+        self._sensed = self._sense()
+        if self._sensed.reached:
             reward = self.goal_reward
         elif self._last.hit:
             reward = self.hit_reward
         else:
             reward = 0.0
-        terminated = reached or (self._last.hit and self.terminate_on_hit)
+        terminated = self._sensed.reached or (self._last.hit and self.terminate_on_hit)
         return self._get_obs(), float(reward), bool(terminated), False, self._get_info()
 
     def _start_world(self, pose: Pose, **target: Any) -> None:
-        """A fresh world on the env's generator, the robot at ``pose``, and its first scan."""
+        """A fresh world on the env's generator, the robot at ``pose``, and its first reading."""
         self.world = World(self.map, rng=self.np_random, config=self.config)
         self.world.reset(pose, **target)
         self._last = None
-        self._scan = self.world.scan()
+        self._sensed = self._sense()
+
+    def _sense(self) -> _Sensed:
+        """Scan, and place the goal relative to the robot."""
+        world = self._require_world()
+        pose, (gx, gy) = world.pose, self.goal_xy()
+        distance = math.hypot(gx - pose.x, gy - pose.y)
+        bearing = float(wrap_angle(math.atan2(gy - pose.y, gx - pose.x) - pose.theta))
+        return _Sensed(world.scan(), pose, (gx, gy), distance, bearing, self.goal_reached(distance))
 
     def _get_obs(self) -> np.ndarray:
-        scan = self._scan
-        goal = np.array([self._goal_distance(), self._goal_bearing()])
-        obs = np.concatenate([scan.laser_ranges, scan.sonar_ranges, goal])
+        sensed = self._sensed
+        goal = np.array([sensed.goal_distance, sensed.goal_bearing])
+        obs = np.concatenate([sensed.scan.laser_ranges, sensed.scan.sonar_ranges, goal])
         return np.clip(obs, self.observation_space.low, self.observation_space.high).astype(
             np.float32
         )
 
     def _get_info(self) -> dict[str, Any]:
-        world = self._require_world()
-        pose, last = world.pose, self._last
+        sensed, last = self._sensed, self._last
         return {
-            "pose": (pose.x, pose.y, pose.theta),
-            "goal": self.goal_xy(),
-            "goal_distance": self._goal_distance(),
-            "is_success": self.goal_reached(self._goal_distance()),
+            "pose": (sensed.pose.x, sensed.pose.y, sensed.pose.theta),
+            "goal": sensed.goal,
+            "goal_distance": sensed.goal_distance,
+            "is_success": sensed.reached,
             "hit": bool(last is not None and last.hit),
             "contacts": () if last is None else tuple(c.kind.value for c in last.contacts),
             "odometry": (0.0, 0.0) if last is None else (last.odometry.speed, last.odometry.turn),
             "command": (0.0, 0.0) if last is None else last.command,
-            "time": world.time,
+            "time": self._require_world().time,
         }
-
-    def _goal_distance(self) -> float:
-        pose, (gx, gy) = self._require_world().pose, self.goal_xy()
-        return math.hypot(gx - pose.x, gy - pose.y)
-
-    def _goal_bearing(self) -> float:
-        """Bearing of the goal in the robot frame (rad, left positive), in [-pi, pi)."""
-        pose, (gx, gy) = self._require_world().pose, self.goal_xy()
-        return float(wrap_angle(math.atan2(gy - pose.y, gx - pose.x) - pose.theta))
 
     def _require_world(self) -> World:
         if self.world is None:

@@ -13,6 +13,7 @@ Everything random (sensor noise) comes from the generator passed to :class:`Worl
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -127,10 +128,15 @@ class StepResult:
 class _ContactLog:
     """Collects the robot's contacts from pymunk's post-solve callback during a control step."""
 
-    def __init__(self, labels: dict[pymunk.Shape, tuple[ContactKind, str]], threshold: float):
+    def __init__(
+        self,
+        labels: dict[pymunk.Shape, tuple[ContactKind, str]],
+        threshold: float,
+        clock: Callable[[], float],
+    ) -> None:
         self.labels = labels
         self.threshold = threshold
-        self.time = 0.0
+        self.clock = clock  # the simulated time at the end of the running substep (s)
         self._found: dict[tuple[ContactKind, str], Contact] = {}
 
     def post_solve(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
@@ -143,7 +149,7 @@ class _ContactLog:
             return
         points = arbiter.contact_point_set.points
         x, y = points[0].point_a if points else (math.nan, math.nan)
-        self._found[label] = Contact(label[0], label[1], (x, y), self.time)
+        self._found[label] = Contact(label[0], label[1], (x, y), self.clock())
 
     def take(self) -> tuple[Contact, ...]:
         """The contacts collected since the last call, in time order; the log is emptied."""
@@ -276,11 +282,11 @@ class World:
         robot.drive(h)
         if physics.target is not None:
             physics.target.drive(h, robot.position, self.config.robot_radius)
-        (x0, y0), a0 = robot.position, robot.angle
+        body = robot.body
+        (x0, y0), a0 = body.position, body.angle
         self._substeps_done += 1
-        physics.log.time = self.time
         physics.space.step(h)
-        (x1, y1), a1 = robot.position, robot.angle
+        (x1, y1), a1 = body.position, body.angle
         mid = 0.5 * (a0 + a1)
         return (x1 - x0) * math.cos(mid) + (y1 - y0) * math.sin(mid)
 
@@ -302,7 +308,7 @@ class World:
         if path is not None:
             target = TargetRobot(space, path, radius=cfg.target_radius, min_gap=cfg.target_min_gap)
             labels[target.shape] = (ContactKind.TARGET, "target")
-        log = _ContactLog(labels, cfg.hit_impulse)
+        log = _ContactLog(labels, cfg.hit_impulse, clock=lambda: self.time)
         robot.shape.collision_type = _ROBOT_COLLISION_TYPE
         space.on_collision(_ROBOT_COLLISION_TYPE, None, post_solve=log.post_solve)
         return _Physics(space, robot, target, log)
