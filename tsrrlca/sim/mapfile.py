@@ -448,8 +448,8 @@ def _footprint(
     x0, y0, x1, y1 = area.bounds
     raise _ElementError(
         "size",
-        f"[{width:g}, {height:g}] does not match the walls, which enclose x {x0:g}..{x1:g}, "
-        f"y {y0:g}..{y1:g} m (a {x1 - x0:g} x {y1 - y0:g} m box starting at (0, 0) expected)",
+        f"[{width:g}, {height:g}] m does not match the walls, which enclose x {x0:g}..{x1:g}, "
+        f"y {y0:g}..{y1:g} m; the outer walls must span the whole size, starting at (0, 0)",
     )
 
 
@@ -615,7 +615,11 @@ def _check_not_crossed(
         inside = line.intersection(shape).length - line.intersection(boundary).length
         if inside > LENGTH_TOLERANCE:
             where = line.intersection(shape).difference(boundary).representative_point()
-            raise _ElementError(element, f"{label} runs through it at {_fmt(where)}")
+            raise _ElementError(
+                element,
+                f"{label} runs through it at {_fmt(where)}; a region lies between walls (split "
+                "it along the wall)",
+            )
 
 
 def _check_regions(
