@@ -91,6 +91,31 @@ def _area(polygon: np.ndarray) -> float:
     return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
 
 
+def test_a_region_labelled_door_replaces_the_doors_rectangle(tmp_path: Path) -> None:
+    document = copy.deepcopy(VALID)
+    document["regions"] = [
+        {
+            "name": "west_room",
+            "label": "room",
+            "polygon": [[0, 0], [3, 0], [3, 1.5], [2.7, 1.5], [2.7, 2.4], [3, 2.4], [3, 4], [0, 4]],
+        },
+        {
+            "name": "east_room",
+            "label": "room",
+            "polygon": [[3, 0], [6, 0], [6, 4], [3, 4], [3, 2.4], [3.3, 2.4], [3.3, 1.5], [3, 1.5]],
+        },
+        {"name": "doorway", "label": "door", "rect": [2.7, 1.5, 3.3, 2.4]},
+    ]
+    world = load_map(_write(tmp_path, document))
+    assert [r.name for r in world.regions_of(Place.DOOR)] == ["doorway"]
+    assert world.region_at(3.25, 2.0).name == "doorway"
+    assert world.region_at(3.35, 2.0).name == "east_room"  # the default reach would say door
+
+    document["regions"][2]["rect"] = [1.0, 2.5, 2.0, 3.5]  # a door region away from any door
+    with pytest.raises(MapError, match=r"regions\['doorway'\]: a region labelled door must hold"):
+        load_map(_write(tmp_path, document))
+
+
 def test_parse_map_names_the_source() -> None:
     with pytest.raises(MapError, match=r"^my-source: format:"):
         parse_map(VALID_TEXT.replace("tsrrlca-map/1", "tsrrlca-map/9"), source="my-source")

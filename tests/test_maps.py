@@ -117,7 +117,11 @@ def test_places_at_agrees_with_place_at() -> None:
     rng = np.random.default_rng(3)
     points = rng.uniform((-1.0, -1.0), (21.0, 16.0), size=(400, 2))
     points[:5] = [[9.0, 10.0], [11.0, 11.6], [0.0, 0.0], [20.0, 15.0], [9.0, 5.0]]
-    assert world.places_at(points) == [world.place_at(x, y) for x, y in points]
+    places = world.places_at(points)
+    assert places == [world.place_at(x, y) for x, y in points]
+    inside = (points >= 0.0).all(axis=1) & (points <= (20.0, 15.0)).all(axis=1)
+    assert all(p is not None for p, i in zip(places, inside, strict=True) if i)
+    assert all(p is None for p, i in zip(places, inside, strict=True) if not i)
 
 
 def _door_sides(world: Map, door_name: str) -> tuple[str, str]:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,7 @@ from shapely.ops import polygonize, unary_union
 from tsrrlca import MAPS_DIR
 from tsrrlca.errors import MapError
 from tsrrlca.sim.geometry import Pose
-from tsrrlca.sim.maps import ROBOT_RADIUS, Door, Map, Obstacle, Region
+from tsrrlca.sim.maps import ROBOT_RADIUS, Door, Map, Obstacle, Region, segment_distances
 from tsrrlca.vocabulary import Place
 
 #: The ``format`` line this reader accepts.
@@ -422,9 +423,7 @@ def _check_inside_box(points: np.ndarray, element: str, width: float, height: fl
         )
 
 
-def _footprint(
-    walls: np.ndarray, wall_labels: list[str], doors: list[Door], width: float, height: float
-) -> Polygon:
+def _footprint(walls: np.ndarray, doors: list[Door], width: float, height: float) -> Polygon:
     """The area the walls enclose: one polygon spanning exactly ``size``."""
     lines = unary_union([LineString(s.reshape(2, 2)) for s in walls])
     faces = list(polygonize(lines))
@@ -520,6 +519,8 @@ def _door_rectangle(door: Door, reach: float) -> Polygon:
 
 
 def _check_no_overlaps(shapes: list[tuple[str, Polygon]]) -> None:
+    if len(shapes) < 2:
+        return
     tree = shapely.STRtree([s for _, s in shapes])
     for i, j in zip(*tree.query([s for _, s in shapes], predicate="intersects"), strict=True):
         if i >= j:
@@ -690,7 +691,7 @@ def _check_position(
     for obstacle in world.obstacles:
         if Polygon(obstacle.polygon).covers(point):
             raise _ElementError(name, f"{where} lies inside obstacles[{obstacle.name!r}]")
-    distances = _distances_to_segments(np.asarray(xy, dtype=float), world.segments)
+    distances = segment_distances(np.asarray(xy, dtype=float)[None], world.segments)[0]
     nearest = int(np.argmin(distances))
     if distances[nearest] < ROBOT_RADIUS - LENGTH_TOLERANCE:
         raise _ElementError(
@@ -704,13 +705,6 @@ def _check_position(
         )
 
 
-def _distances_to_segments(point: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    a, b = segments[:, :2], segments[:, 2:]
-    ab = b - a
-    t = np.clip(((point - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-12), 0, 1)
-    return np.linalg.norm(a + t[:, None] * ab - point, axis=1)
-
-
 def _fmt(point: Any) -> str:
     if isinstance(point, Point):
         point = (point.x, point.y)
@@ -721,73 +715,105 @@ def _fmt(point: Any) -> str:
 # Putting it together
 
 
+@dataclass
+class _Parts:
+    """The elements of a map file after the first pass (types and values checked)."""
+
+    name: str
+    description: str
+    width: float
+    height: float
+    walls: np.ndarray
+    wall_labels: list[str]  # the file element each wall segment came from
+    doors: list[tuple[str, Door, float]]  # (element, door, reach)
+    obstacles: list[Obstacle]
+    regions: list[tuple[str, Region]]  # (element, region) as the file gives them
+    goals: dict[str, tuple[float, float]]
+    starts: dict[str, Pose]
+
+    def points(self) -> list[tuple[str, np.ndarray]]:
+        """Every element's points, for the bounding-box check."""
+        items = list(zip(self.wall_labels, self.walls, strict=True))
+        items += [(element, door.jambs) for element, door, _ in self.doors]
+        items += [(f"obstacles[{o.name!r}]", o.polygon) for o in self.obstacles]
+        items += [(element, region.polygon) for element, region in self.regions]
+        items += [(f"goals[{n!r}]", np.array(xy)) for n, xy in self.goals.items()]
+        items += [(f"starts[{n!r}]", pose.xy) for n, pose in self.starts.items()]
+        return items
+
+
 def _build(document: Any, source: str | Path) -> Map:
+    parts = _read_parts(document)
+    for element, points in parts.points():
+        _check_inside_box(points, element, parts.width, parts.height)
+    footprint = _footprint(parts.walls, [d for _, d, _ in parts.doors], parts.width, parts.height)
+    for element, door, _ in parts.doors:
+        _check_door(door, element, parts.walls, parts.wall_labels, parts.obstacles)
+    _check_obstacles(parts.obstacles, footprint, parts.walls, parts.wall_labels)
+    regions = _regions_with_doors(parts.regions, parts.doors)
+    free_space = footprint.difference(unary_union([Polygon(o.polygon) for o in parts.obstacles]))
+    _check_regions(regions, footprint, free_space, parts.walls, parts.wall_labels)
+    space = _robot_space(footprint, parts.walls, parts.obstacles, ROBOT_RADIUS)
+    _check_reachable(regions, space, ROBOT_RADIUS)
+    world = Map(
+        name=parts.name,
+        width=parts.width,
+        height=parts.height,
+        walls=parts.walls,
+        doors=tuple(d for _, d, _ in parts.doors),
+        obstacles=tuple(parts.obstacles),
+        regions=tuple(r for _, r in regions),
+        goals=parts.goals,
+        starts=parts.starts,
+        source=Path(source) if isinstance(source, Path) else None,
+        description=parts.description,
+    )
+    labels = parts.wall_labels + [
+        f"obstacles[{o.name!r}]" for o in parts.obstacles for _ in o.polygon
+    ]
+    for goal, xy in parts.goals.items():
+        _check_position(f"goals[{goal!r}]", xy, world, labels, space, footprint)
+    for start, pose in parts.starts.items():
+        _check_position(f"starts[{start!r}]", (pose.x, pose.y), world, labels, space, footprint)
+    return world
+
+
+def _read_parts(document: Any) -> _Parts:
+    """First pass: the document's keys, types and values, element by element."""
     document = _check_top_level(document)
     _check_format(document["format"])
-    name = _name(document["name"], "name")
     description = document.get("description", "") or ""
     if not isinstance(description, str):
         raise _ElementError("description", f"expected text, got {description!r}")
     width, height = _read_size(document["size"])
-
     walls, wall_labels = _read_walls(_list(document, "walls"))
-    doors = [_read_door(*item) for item in _named_items(_list(document, "doors"), "doors")]
-    door_items = [(f"doors[{d.name!r}]", d, reach) for d, reach in doors]
+    doors = [
+        (element, *_read_door(name, element, item))
+        for name, element, item in _named_items(_list(document, "doors"), "doors")
+    ]
     obstacles = [
         _read_obstacle(*item) for item in _named_items(_list(document, "obstacles"), "obstacles")
     ]
     regions = [
-        (element, _read_region(name_, element, item))
-        for name_, element, item in _named_items(_list(document, "regions"), "regions")
+        (element, _read_region(name, element, item))
+        for name, element, item in _named_items(_list(document, "regions"), "regions")
     ]
     if not regions:
         raise _ElementError("regions", "expected at least one region")
-    goals = _read_goals(document.get("goals"))
-    starts = _read_starts(document.get("starts"))
-    _check_unique_region_names(regions, door_items)
-
-    for i, segment in enumerate(walls):
-        _check_inside_box(segment, wall_labels[i], width, height)
-    for element, door, _ in door_items:
-        _check_inside_box(door.jambs, element, width, height)
-    for obstacle in obstacles:
-        _check_inside_box(obstacle.polygon, f"obstacles[{obstacle.name!r}]", width, height)
-    for element, region in regions:
-        _check_inside_box(region.polygon, element, width, height)
-    for goal, xy in goals.items():
-        _check_inside_box(np.array(xy), f"goals[{goal!r}]", width, height)
-    for start, pose in starts.items():
-        _check_inside_box(pose.xy, f"starts[{start!r}]", width, height)
-
-    footprint = _footprint(walls, wall_labels, [d for _, d, _ in door_items], width, height)
-    for element, door, _ in door_items:
-        _check_door(door, element, walls, wall_labels, obstacles)
-    _check_obstacles(obstacles, footprint, walls, wall_labels)
-    all_regions = _regions_with_doors(regions, door_items)
-    free_space = footprint.difference(unary_union([Polygon(o.polygon) for o in obstacles]))
-    _check_regions(all_regions, footprint, free_space, walls, wall_labels)
-    space = _robot_space(footprint, walls, obstacles, ROBOT_RADIUS)
-    _check_reachable(all_regions, space, ROBOT_RADIUS)
-
-    world = Map(
-        name=name,
+    _check_unique_region_names(regions, doors)
+    return _Parts(
+        name=_name(document["name"], "name"),
+        description=description.strip(),
         width=width,
         height=height,
         walls=walls,
-        doors=tuple(d for _, d, _ in door_items),
-        obstacles=tuple(obstacles),
-        regions=tuple(r for _, r in all_regions),
-        goals=goals,
-        starts=starts,
-        source=Path(source) if isinstance(source, Path) else None,
-        description=description.strip(),
+        wall_labels=wall_labels,
+        doors=doors,
+        obstacles=obstacles,
+        regions=regions,
+        goals=_read_goals(document.get("goals")),
+        starts=_read_starts(document.get("starts")),
     )
-    labels = wall_labels + [f"obstacles[{o.name!r}]" for o in obstacles for _ in o.polygon]
-    for goal, xy in goals.items():
-        _check_position(f"goals[{goal!r}]", xy, world, labels, space, footprint)
-    for start, pose in starts.items():
-        _check_position(f"starts[{start!r}]", (pose.x, pose.y), world, labels, space, footprint)
-    return world
 
 
 def _check_unique_region_names(

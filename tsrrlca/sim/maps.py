@@ -33,7 +33,7 @@ def _polygon_contains(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     return _PolygonPath(polygon).contains_points(np.asarray(points, dtype=float).reshape(-1, 2))
 
 
-def _segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
+def segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
     """``(P, N)`` distance (m) from each point ``(P, 2)`` to each segment ``(N, 4)``."""
     a, b = segments[:, :2][None], segments[:, 2:][None]
     ab = b - a
@@ -93,7 +93,7 @@ class Region:
     def boundary_distance(self, points: np.ndarray) -> np.ndarray:
         """``(P,)`` distance (m) from each point ``(P, 2)`` to the polygon's edges."""
         edges = np.hstack([self.polygon, np.roll(self.polygon, -1, axis=0)])
-        return _segment_distances(np.asarray(points, dtype=float).reshape(-1, 2), edges).min(axis=1)
+        return segment_distances(np.asarray(points, dtype=float).reshape(-1, 2), edges).min(axis=1)
 
 
 @dataclass(frozen=True)
@@ -172,7 +172,7 @@ class Map:
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(P,)`` distance (m) from each point ``(P, 2)`` to the nearest wall or obstacle edge."""
         p = np.asarray(points, dtype=float).reshape(-1, 2)
-        return _segment_distances(p, self.segments).min(axis=1)
+        return segment_distances(p, self.segments).min(axis=1)
 
     def is_free(self, x: float, y: float, clearance: float = 0.0) -> bool:
         """True if the point lies inside a labelled region, outside every obstacle, with at
