@@ -155,6 +155,16 @@ def test_backing_away_after_a_hit_is_not_a_hit(box_map, rng):
     assert result.pose.x < 6.0 - STOP - 0.2
 
 
+def test_standing_or_turning_against_a_wall_is_not_a_hit(box_map, rng):
+    world = world_at(box_map, Pose(5.5, 2.0, 0.0), rng)
+    assert world.step(0.7, 0.0).hit
+    assert not world.step(0.0, 0.0).hit  # the drive stops pushing with the new command
+    assert not world.step(0.0, math.pi / 2).hit
+    assert world.pose.x == approx(6.0 - STOP, abs=OVERLAP)
+    world.step(0.0, -math.pi / 2)
+    assert world.step(0.7, 0.0).hit  # pushing again
+
+
 def test_sliding_along_a_wall_keeps_out_of_it(box_map, rng):
     # Heading 30 deg into the top wall: blocked across it, the robot slides along it.
     world = world_at(box_map, Pose(2.0, 3.5, math.radians(30.0)), rng)

@@ -55,15 +55,23 @@ class Robot:
         self.control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         self.control.position = (pose.x, pose.y)
         self.control.angle = pose.theta
-        pivot = pymunk.PivotJoint(self.control, self.body, (0.0, 0.0), (0.0, 0.0))
-        pivot.max_bias = 0.0
-        pivot.max_force = max_force
-        gear = pymunk.GearJoint(self.control, self.body, 0.0, 1.0)
-        gear.max_bias = 0.0
-        gear.max_force = max_torque
-        space.add(self.body, self.shape, self.control, pivot, gear)
+        space.add(self.body, self.shape, self.control)
+        self._space = space
+        self._max_force, self._max_torque = max_force, max_torque
+        self._joints = self._attach_drive()
         self._speed = 0.0
         self._omega = 0.0
+
+    def _attach_drive(self) -> tuple[pymunk.PivotJoint, pymunk.GearJoint]:
+        """New velocity-only pivot and gear joints between the control body and the robot."""
+        pivot = pymunk.PivotJoint(self.control, self.body, (0.0, 0.0), (0.0, 0.0))
+        pivot.max_bias = 0.0
+        pivot.max_force = self._max_force
+        gear = pymunk.GearJoint(self.control, self.body, 0.0, 1.0)
+        gear.max_bias = 0.0
+        gear.max_force = self._max_torque
+        self._space.add(pivot, gear)
+        return pivot, gear
 
     @property
     def pose(self) -> Pose:
@@ -95,19 +103,26 @@ class Robot:
         The caller has already applied the robot's limits. ``substep`` is the physics step (s).
         """
         self._speed, self._omega = speed, omega
+        # Fresh joints: the solver warm-starts a joint with its last impulse, and against a wall
+        # a drive that pushed at full force would otherwise keep pushing under a new command.
+        self._space.remove(*self._joints)
+        self._joints = self._attach_drive()
         self.body.angular_velocity = omega
+        self.control.angular_velocity = omega
+        # With velocity-only joints anchored at the centres the control body's position does
+        # not matter; keeping it on the robot keeps the numbers small.
+        self.control.position = self.body.position
         if not self.touching():
             heading = self.body.angle + 0.5 * omega * substep
             self.body.velocity = (speed * math.cos(heading), speed * math.sin(heading))
 
-    def drive(self, substep: float) -> None:
-        """Set the control body before one physics substep of ``substep`` seconds.
+    def drive(self, substep: float, angle: float) -> None:
+        """Set the control body before a physics substep of ``substep`` seconds, the robot's
+        heading being ``angle`` (rad, unwrapped: :attr:`angle`).
 
         The velocity solved in this substep moves the robot during the next one, so the control
         body points along the heading at the middle of that next substep (a midpoint rule: the
         path of a constant command is the unicycle arc to within ``O(substep**2)``).
         """
-        heading = self.body.angle + 1.5 * self._omega * substep
-        self.control.position = self.body.position
+        heading = angle + 1.5 * self._omega * substep
         self.control.velocity = (self._speed * math.cos(heading), self._speed * math.sin(heading))
-        self.control.angular_velocity = self._omega

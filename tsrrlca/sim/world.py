@@ -220,7 +220,7 @@ class World:
         h = self.config.substep
         start_angle = physics.robot.angle
         physics.robot.command(speed, turn / self.config.dt, h)
-        forward = sum(self._substep(physics, h) for _ in range(self.config.substeps))
+        forward = self._run_substeps(physics, h)
         contacts = physics.log.take()
         odometry = Odometry(forward / self.config.dt, physics.robot.angle - start_angle)
         return StepResult(
@@ -276,19 +276,26 @@ class World:
         return target is not None and target.travelled >= target.path.length
 
     # ----------------------------------------------------------------------------- internals
-    def _substep(self, physics: _Physics, h: float) -> float:
-        """One physics substep; returns the forward distance travelled in it (m)."""
-        robot = physics.robot
-        robot.drive(h)
-        if physics.target is not None:
-            physics.target.drive(h, robot.position, self.config.robot_radius)
+    def _run_substeps(self, physics: _Physics, h: float) -> float:
+        """The physics substeps of one control period; the forward distance travelled (m).
+
+        Forward travel is summed substep by substep along the heading at the substep's middle.
+        """
+        robot, target, space = physics.robot, physics.target, physics.space
         body = robot.body
         (x0, y0), a0 = body.position, body.angle
-        self._substeps_done += 1
-        physics.space.step(h)
-        (x1, y1), a1 = body.position, body.angle
-        mid = 0.5 * (a0 + a1)
-        return (x1 - x0) * math.cos(mid) + (y1 - y0) * math.sin(mid)
+        forward = 0.0
+        for _ in range(self.config.substeps):
+            robot.drive(h, a0)
+            if target is not None:
+                target.drive(h, (x0, y0), self.config.robot_radius)
+            self._substeps_done += 1
+            space.step(h)
+            (x1, y1), a1 = body.position, body.angle
+            mid = 0.5 * (a0 + a1)
+            forward += (x1 - x0) * math.cos(mid) + (y1 - y0) * math.sin(mid)
+            x0, y0, a0 = x1, y1, a1
+        return forward
 
     def _build(self, pose: Pose, path: ScriptedPath | None) -> _Physics:
         cfg = self.config
