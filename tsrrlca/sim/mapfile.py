@@ -615,7 +615,9 @@ def _check_not_crossed(
             continue
         inside = line.intersection(shape).length - line.intersection(boundary).length
         if inside > LENGTH_TOLERANCE:
-            where = line.intersection(shape).difference(boundary).representative_point()
+            pieces = line.intersection(shape).difference(boundary)
+            longest = max(getattr(pieces, "geoms", [pieces]), key=lambda g: g.length)
+            where = longest.interpolate(0.5, normalized=True)
             raise _ElementError(
                 element,
                 f"{label} runs through it at {_fmt(where)}; a region lies between walls (split "
