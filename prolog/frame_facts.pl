@@ -1,0 +1,213 @@
+:- module(frame_facts,
+          [ set_frame/1,                % +Frame
+            clear_frame/0,
+            frame_loaded/0,
+            frame_landmark/5,           % ?Kind, ?Index, ?Distance, ?AngleDeg, ?Attribute
+            frame_place/1,              % ?Place
+            frame_robot_pose/3,         % ?X, ?Y, ?Theta
+            frame_goal/2,               % ?X, ?Y
+            frame_odometry/2,           % ?Speed, ?TurnDeg
+            place_name/1,               % ?Place
+            landmark_kind/1             % ?Kind
+          ]).
+:- use_module(library(error), [must_be/2, domain_error/2]).
+:- use_module(library(lists), [nth1/3]).
+:- use_module(library(apply), [maplist/2]).
+
+/** <module> The facts of the current frame
+
+One frame of a trace, after perception (Section 3 of the paper), is a set of natural
+landmarks, the robot's place, the robot's pose, the goal and the odometer reading.
+set_frame/1 replaces the facts of the current frame by those of a new one; the r-state
+predicates (module `rstate`) are relations over these facts.
+
+A frame is the term
+
+```
+frame(Landmarks, Place, robot(X, Y, Theta), goal(GX, GY), odometry(Speed, TurnDeg))
+```
+
+  - Landmarks: a list of `landmark(Distance, AngleDeg, Attribute, Kind)`, the paper's
+    tuple (DL, thetaL, A, T): Distance in metres (>= 0), AngleDeg the bearing in degrees
+    (counter-clockwise positive), Attribute the depth of a discontinuity or the length of
+    a wall (m, 0.0 otherwise) and Kind one of `r`, `l`, `w`, `c`, `o`.
+  - Place: `'in-room'`, `'in-door'`, `'in-corridor'` or `'in-intersection'`.
+  - X, Y (m) and Theta (rad, counter-clockwise from the map's x axis): the robot's pose.
+  - GX, GY (m): the goal point in the same map frame.
+  - Speed (m/s) and TurnDeg (degrees, counter-clockwise positive): the odometer's mean
+    forward speed and heading change over the last control step.
+
+The facts are thread-local: each Prolog thread (and each janus engine) has its own current
+frame.
+
+```
+?- set_frame(frame([landmark(0.92, -17.6, 4.8, r)], 'in-room',
+                   robot(0.0, 0.0, 0.0), goal(5.0, -3.0), odometry(0.0, -92.0))),
+   frame_landmark(Kind, I, D, A, Att).
+Kind = r, I = 1, D = 0.92, A = -17.6, Att = 4.8.
+```
+*/
+
+:- thread_local
+    landmark/5,                         % Kind, Index, Distance, AngleDeg, Attribute
+    place/1,
+    robot_pose/3,
+    goal/2,
+    odometry/2.
+
+%!  set_frame(+Frame) is det.
+%
+%   Make Frame (see the module header) the current frame, replacing the previous one.
+%   Frame is checked completely before anything is changed.
+%
+%   @error type_error(Type, Value) or domain_error(Domain, Value) for a malformed frame.
+
+set_frame(Frame) :-
+    must_be(compound, Frame),
+    (   Frame = frame(Landmarks, Place, Robot, Goal, Odometry)
+    ->  true
+    ;   domain_error(frame, Frame)
+    ),
+    must_be(list, Landmarks),
+    maplist(check_landmark, Landmarks),
+    check_place(Place),
+    check_robot(Robot),
+    check_goal(Goal),
+    check_odometry(Odometry),
+    clear_frame,
+    assert_landmarks(Landmarks),
+    assertz(place(Place)),
+    Robot = robot(X, Y, Theta),
+    assertz(robot_pose(X, Y, Theta)),
+    Goal = goal(GX, GY),
+    assertz(goal(GX, GY)),
+    Odometry = odometry(Speed, TurnDeg),
+    assertz(odometry(Speed, TurnDeg)).
+
+check_landmark(Landmark) :-
+    (   Landmark = landmark(Distance, AngleDeg, Attribute, Kind)
+    ->  check_distance(Distance),
+        must_be(number, AngleDeg),
+        must_be(number, Attribute),
+        check_kind(Kind)
+    ;   domain_error(landmark, Landmark)
+    ).
+
+check_distance(Distance) :-
+    must_be(number, Distance),
+    (   Distance >= 0
+    ->  true
+    ;   domain_error(non_negative_distance, Distance)
+    ).
+
+check_kind(Kind) :-
+    must_be(atom, Kind),
+    (   landmark_kind(Kind)
+    ->  true
+    ;   domain_error(landmark_kind, Kind)
+    ).
+
+check_place(Place) :-
+    must_be(atom, Place),
+    (   place_name(Place)
+    ->  true
+    ;   domain_error(place, Place)
+    ).
+
+check_robot(Robot) :-
+    (   Robot = robot(X, Y, Theta)
+    ->  maplist(must_be(number), [X, Y, Theta])
+    ;   domain_error(robot_pose, Robot)
+    ).
+
+check_goal(Goal) :-
+    (   Goal = goal(X, Y)
+    ->  maplist(must_be(number), [X, Y])
+    ;   domain_error(goal, Goal)
+    ).
+
+check_odometry(Odometry) :-
+    (   Odometry = odometry(Speed, TurnDeg)
+    ->  maplist(must_be(number), [Speed, TurnDeg])
+    ;   domain_error(odometry, Odometry)
+    ).
+
+assert_landmarks(Landmarks) :-
+    forall(nth1(Index, Landmarks, landmark(Distance, AngleDeg, Attribute, Kind)),
+           assertz(landmark(Kind, Index, Distance, AngleDeg, Attribute))).
+
+%!  clear_frame is det.
+%
+%   Remove the facts of the current frame.
+
+clear_frame :-
+    retractall(landmark(_, _, _, _, _)),
+    retractall(place(_)),
+    retractall(robot_pose(_, _, _)),
+    retractall(goal(_, _)),
+    retractall(odometry(_, _)).
+
+%!  frame_loaded is semidet.
+%
+%   True if a current frame has been set (and not cleared).
+
+frame_loaded :-
+    place(_).
+
+%!  frame_landmark(?Kind, ?Index, ?Distance, ?AngleDeg, ?Attribute) is nondet.
+%
+%   The Index-th landmark of the current frame (1-based, in the order given to
+%   set_frame/1) is of kind Kind at Distance metres and AngleDeg degrees, with the
+%   distinctive attribute Attribute.  Enumerates the landmarks in that order.
+
+frame_landmark(Kind, Index, Distance, AngleDeg, Attribute) :-
+    landmark(Kind, Index, Distance, AngleDeg, Attribute).
+
+%!  frame_place(?Place) is semidet.
+%
+%   Place is the robot's place in the current frame.
+
+frame_place(Place) :-
+    place(Place).
+
+%!  frame_robot_pose(?X, ?Y, ?Theta) is semidet.
+%
+%   The robot's pose in the current frame: metres and radians, map frame.
+
+frame_robot_pose(X, Y, Theta) :-
+    robot_pose(X, Y, Theta).
+
+%!  frame_goal(?X, ?Y) is semidet.
+%
+%   The goal point (m, map frame) of the current frame.
+
+frame_goal(X, Y) :-
+    goal(X, Y).
+
+%!  frame_odometry(?Speed, ?TurnDeg) is semidet.
+%
+%   The odometer of the current frame: mean speed (m/s) and heading change (degrees,
+%   counter-clockwise positive) over the last control step.
+
+frame_odometry(Speed, TurnDeg) :-
+    odometry(Speed, TurnDeg).
+
+%!  place_name(?Place) is nondet.
+%
+%   Place is one of the paper's places.
+
+place_name('in-room').
+place_name('in-door').
+place_name('in-corridor').
+place_name('in-intersection').
+
+%!  landmark_kind(?Kind) is nondet.
+%
+%   Kind is the type T of a natural landmark: `r` and `l` right and left discontinuity,
+%   `w` wall, `c` corner, `o` obstacle.
+
+landmark_kind(r).
+landmark_kind(l).
+landmark_kind(w).
+landmark_kind(c).
+landmark_kind(o).

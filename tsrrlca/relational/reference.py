@@ -1,0 +1,196 @@
+"""A plain-Python reference implementation of the r-state and r-action predicates.
+
+The predicates proper live in Prolog (``prolog/rstate.pl``, ``prolog/discretization.pl``);
+this module computes the same :class:`~tsrrlca.relational.rstate.RState` and
+:class:`~tsrrlca.relational.rstate.RAction` with the same arithmetic, in the same order of
+floating-point operations, so that tests can require the two to agree exactly on random
+frames and the benchmark can say what crossing into Prolog costs. It is not used to run the
+method.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+from tsrrlca.relational.rstate import (
+    Distance,
+    Element,
+    FrameFacts,
+    Go,
+    Orientation,
+    RAction,
+    RelationalSettings,
+    RState,
+    Turn,
+    WallElement,
+    WallLength,
+)
+from tsrrlca.vocabulary import Landmark, LandmarkKind
+
+DEFAULT_SETTINGS = RelationalSettings()
+
+
+def wrap_degrees(angle_deg: float) -> float:
+    """``angle_deg`` wrapped into (-180, 180] degrees (as ``wrap_degrees/2``)."""
+    a = angle_deg - 360 * math.floor((angle_deg + 180) / 360)
+    return 180.0 if a == -180 else float(a)
+
+
+def round_value(value: float) -> float:
+    """``value`` rounded to 2 decimals, halfway cases away from zero (as ``round/1``)."""
+    scaled = value * 100
+    whole = math.trunc(scaled)
+    if abs(scaled - whole) >= 0.5:
+        whole += 1 if scaled > 0 else -1
+    return whole / 100.0
+
+
+def orientation(angle_deg: float) -> Orientation:
+    """The sector of a bearing (degrees); boundaries belong to the sector nearer the front."""
+    a = wrap_degrees(angle_deg)
+    if a < -157.5:
+        return Orientation.BACK
+    if a < -112.5:
+        return Orientation.RIGHT_BACK
+    if a < -67.5:
+        return Orientation.RIGHT
+    if a < -22.5:
+        return Orientation.RIGHT_FRONT
+    if a <= 22.5:
+        return Orientation.FRONT
+    if a <= 67.5:
+        return Orientation.LEFT_FRONT
+    if a <= 112.5:
+        return Orientation.LEFT
+    if a <= 157.5:
+        return Orientation.LEFT_BACK
+    return Orientation.BACK
+
+
+def distance_description(metres: float) -> Distance:
+    """hit (<= 0.3 m), close (<= 1.5 m), near (<= 4.0 m) or far."""
+    if metres <= 0.3:
+        return Distance.HIT
+    if metres <= 1.5:
+        return Distance.CLOSE
+    if metres <= 4.0:
+        return Distance.NEAR
+    return Distance.FAR
+
+
+def wall_length(metres: float) -> WallLength | None:
+    """small (0.15 m to 1.5 m), medium (<= 4.0 m), large; None below 0.15 m (not a wall)."""
+    if metres < 0.15:
+        return None
+    if metres <= 1.5:
+        return WallLength.SMALL
+    if metres <= 4.0:
+        return WallLength.MEDIUM
+    return WallLength.LARGE
+
+
+def go_description(speed: float, settings: RelationalSettings = DEFAULT_SETTINGS) -> Go:
+    """front above the dead band (m/s), back below its negation, nil in between."""
+    if speed > settings.go_nil_band:
+        return Go.FRONT
+    if speed < -settings.go_nil_band:
+        return Go.BACK
+    return Go.NIL
+
+
+def turn_description(angle_deg: float, settings: RelationalSettings = DEFAULT_SETTINGS) -> Turn:
+    """The paper's turn classes (degrees per control step) with a dead band for nil."""
+    if abs(angle_deg) <= settings.turn_nil_band:
+        return Turn.NIL
+    if angle_deg < 0:
+        if angle_deg > -45:
+            return Turn.SLIGHT_RIGHT
+        return Turn.RIGHT if angle_deg > -135 else Turn.FAR_RIGHT
+    if angle_deg < 45:
+        return Turn.SLIGHT_LEFT
+    return Turn.LEFT if angle_deg < 135 else Turn.FAR_LEFT
+
+
+def _point(angle_deg: float, metres: float) -> Element:
+    return Element(
+        orientation(angle_deg),
+        distance_description(metres),
+        round_value(angle_deg),
+        round_value(metres),
+    )
+
+
+def doors(
+    landmarks: tuple[Landmark, ...], settings: RelationalSettings = DEFAULT_SETTINGS
+) -> tuple[Element, ...]:
+    """Each right discontinuity followed (next by bearing) by a left one, within the widths."""
+    edges = sorted(
+        (
+            (m.angle_deg, index, m)
+            for index, m in enumerate(landmarks, start=1)
+            if m.kind in (LandmarkKind.RIGHT_DISCONTINUITY, LandmarkKind.LEFT_DISCONTINUITY)
+        ),
+        key=lambda item: (item[0], item[1]),
+    )
+    found = []
+    for (_, _, right), (_, _, left) in itertools.pairwise(edges):
+        if right.kind != LandmarkKind.RIGHT_DISCONTINUITY:
+            continue
+        if left.kind != LandmarkKind.LEFT_DISCONTINUITY:
+            continue
+        d1, a1, d2, a2 = right.distance, right.angle_deg, left.distance, left.angle_deg
+        width = math.sqrt(
+            max(0.0, d1 * d1 + d2 * d2 - 2 * d1 * d2 * math.cos((a2 - a1) * math.pi / 180))
+        )
+        if settings.door_min_width <= width <= settings.door_max_width:
+            found.append(_point((a1 + a2) / 2, (d1 + d2) / 2))
+    return tuple(found)
+
+
+def goal_polar(facts: FrameFacts) -> tuple[float, float]:
+    """``(bearing deg in (-180, 180], distance m)`` of the goal from the robot."""
+    dx = facts.goal[0] - facts.robot.x
+    dy = facts.goal[1] - facts.robot.y
+    metres = math.sqrt(dx * dx + dy * dy)
+    bearing = (math.atan2(dy, dx) - facts.robot.theta) * (180 / math.pi)
+    return wrap_degrees(bearing), metres
+
+
+def rstate(facts: FrameFacts, settings: RelationalSettings = DEFAULT_SETTINGS) -> RState:
+    """The r-state of a frame, as ``rstate/1`` computes it."""
+    walls = []
+    corners = []
+    obstacles = []
+    for m in facts.landmarks:
+        if m.kind == LandmarkKind.WALL:
+            length = wall_length(m.attribute)
+            if length is not None:
+                p = _point(m.angle_deg, m.distance)
+                walls.append(
+                    WallElement(p.orientation, p.distance, length, p.angle_deg, p.distance_m)
+                )
+        elif m.kind == LandmarkKind.CORNER:
+            corners.append(_point(m.angle_deg, m.distance))
+        elif m.kind == LandmarkKind.OBSTACLE:
+            obstacles.append(_point(m.angle_deg, m.distance))
+    bearing, metres = goal_polar(facts)
+    return RState(
+        place=facts.place,
+        doors=doors(facts.landmarks, settings),
+        walls=tuple(walls),
+        corners=tuple(corners),
+        obstacles=tuple(obstacles),
+        goal_position=(orientation(bearing), distance_description(metres)),
+        goal_reached=metres <= settings.goal_reached_radius,
+    )
+
+
+def raction(facts: FrameFacts, settings: RelationalSettings = DEFAULT_SETTINGS) -> RAction:
+    """The r-action of a frame, as ``raction/1`` computes it."""
+    return RAction(
+        go=go_description(facts.speed, settings),
+        speed=round_value(facts.speed),
+        turn=turn_description(facts.turn_deg, settings),
+        turn_deg=round_value(facts.turn_deg),
+    )

@@ -1,0 +1,364 @@
+"""Typed r-states and r-actions (Section 4 of the paper) and the facts of one frame.
+
+An :class:`RState` is what the Prolog predicates of ``prolog/rstate.pl`` say about one frame,
+an :class:`RAction` what they say about its odometer reading; both keep the nominal
+descriptions and, like the paper's Table 2, the numeric values (rounded to 2 decimals) of every
+detected element. Their ``key`` holds only the nominal descriptions, each predicate's list
+sorted: two frames are in *the same r-state* when their keys are equal (``docs/relational.md``).
+
+Units: angles in degrees (robot frame, counter-clockwise positive), distances in metres,
+speeds in m/s. These classes are plain values: the bridge (:mod:`tsrrlca.relational.prolog`)
+and the reference implementation (:mod:`tsrrlca.relational.reference`) build them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any, NamedTuple
+
+from tsrrlca.sim.geometry import Pose
+from tsrrlca.vocabulary import Landmark, Place
+
+
+class Orientation(StrEnum):
+    """The eight sectors of a bearing (boundaries belong to the sector nearer the front)."""
+
+    FRONT = "front"
+    LEFT_FRONT = "left-front"
+    LEFT = "left"
+    LEFT_BACK = "left-back"
+    BACK = "back"
+    RIGHT_BACK = "right-back"
+    RIGHT = "right"
+    RIGHT_FRONT = "right-front"
+
+
+class Distance(StrEnum):
+    """Distance classes: hit <= 0.3 m < close <= 1.5 m < near <= 4.0 m < far."""
+
+    HIT = "hit"
+    CLOSE = "close"
+    NEAR = "near"
+    FAR = "far"
+
+
+class WallLength(StrEnum):
+    """Wall length classes: 0.15 m <= small <= 1.5 m < medium <= 4.0 m < large."""
+
+    SMALL = "small"
+    MEDIUM = "medium"
+    LARGE = "large"
+
+
+class Go(StrEnum):
+    """The ``go`` r-action: the odometer's speed described."""
+
+    FRONT = "front"
+    NIL = "nil"
+    BACK = "back"
+
+    @property
+    def speed(self) -> float:
+        """The speed (m/s) the paper executes for this description (Section 5.1)."""
+        return _GO_SPEED[self]
+
+
+class Turn(StrEnum):
+    """The ``turn`` r-action: the heading change of one control step described."""
+
+    SLIGHT_RIGHT = "slight-right"
+    RIGHT = "right"
+    FAR_RIGHT = "far-right"
+    SLIGHT_LEFT = "slight-left"
+    LEFT = "left"
+    FAR_LEFT = "far-left"
+    NIL = "nil"
+
+    @property
+    def degrees(self) -> float:
+        """The turn (degrees, counter-clockwise positive) the paper executes (Section 5.1)."""
+        return _TURN_DEGREES[self]
+
+
+_GO_SPEED = {Go.FRONT: 0.5, Go.NIL: 0.0, Go.BACK: -0.5}
+_TURN_DEGREES = {
+    Turn.SLIGHT_RIGHT: -45.0,
+    Turn.RIGHT: -90.0,
+    Turn.FAR_RIGHT: -135.0,
+    Turn.SLIGHT_LEFT: 45.0,
+    Turn.LEFT: 90.0,
+    Turn.FAR_LEFT: 135.0,
+    Turn.NIL: 0.0,
+}
+
+# Fast look-ups from the strings that come back from Prolog.
+ORIENTATIONS = {o.value: o for o in Orientation}
+DISTANCES = {d.value: d for d in Distance}
+WALL_LENGTHS = {w.value: w for w in WallLength}
+GOS = {g.value: g for g in Go}
+TURNS = {t.value: t for t in Turn}
+PLACES = {p.value: p for p in Place}
+
+
+@dataclass(frozen=True, slots=True)
+class Element:
+    """A detected door, corner or obstacle: ``[Orientation, Distance, AngleDeg, Metres]``."""
+
+    orientation: Orientation
+    distance: Distance
+    angle_deg: float
+    distance_m: float
+
+    @property
+    def nominal(self) -> tuple[str, str]:
+        return (self.orientation.value, self.distance.value)
+
+    def as_list(self) -> list[Any]:
+        return [self.orientation.value, self.distance.value, self.angle_deg, self.distance_m]
+
+
+@dataclass(frozen=True, slots=True)
+class WallElement:
+    """A detected wall: ``[Orientation, Distance, Length, AngleDeg, Metres]``."""
+
+    orientation: Orientation
+    distance: Distance
+    length: WallLength
+    angle_deg: float
+    distance_m: float
+
+    @property
+    def nominal(self) -> tuple[str, str, str]:
+        return (self.orientation.value, self.distance.value, self.length.value)
+
+    def as_list(self) -> list[Any]:
+        return [
+            self.orientation.value,
+            self.distance.value,
+            self.length.value,
+            self.angle_deg,
+            self.distance_m,
+        ]
+
+
+class RStateKey(NamedTuple):
+    """The canonical description of an r-state: nominal values only, each list sorted.
+
+    Plain strings (not enum members) so that it hashes like the tuples it equals.
+    """
+
+    place: str
+    doors: tuple[tuple[str, str], ...]
+    walls: tuple[tuple[str, str, str], ...]
+    corners: tuple[tuple[str, str], ...]
+    obstacles: tuple[tuple[str, str], ...]
+    goal_position: tuple[str, str]
+    goal_reached: bool
+
+
+@dataclass(frozen=True, slots=True)
+class RState:
+    """The r-state of one frame, as the predicates of Table 2 describe it."""
+
+    place: Place
+    doors: tuple[Element, ...]
+    walls: tuple[WallElement, ...]
+    corners: tuple[Element, ...]
+    obstacles: tuple[Element, ...]
+    goal_position: tuple[Orientation, Distance]
+    goal_reached: bool
+    key: RStateKey = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self,
+            "key",
+            RStateKey(
+                self.place.value,
+                tuple(sorted(e.nominal for e in self.doors)),
+                tuple(sorted(w.nominal for w in self.walls)),
+                tuple(sorted(e.nominal for e in self.corners)),
+                tuple(sorted(e.nominal for e in self.obstacles)),
+                (self.goal_position[0].value, self.goal_position[1].value),
+                self.goal_reached,
+            ),
+        )
+
+    def canonical(self) -> RState:
+        """This r-state with every element list sorted (nominal values, then bearing and
+        distance), as ``rstate_canonical/2``: registers with the same key then list their
+        elements in corresponding order."""
+        return RState(
+            self.place,
+            tuple(sorted(self.doors, key=Element.as_list)),
+            tuple(sorted(self.walls, key=WallElement.as_list)),
+            tuple(sorted(self.corners, key=Element.as_list)),
+            tuple(sorted(self.obstacles, key=Element.as_list)),
+            self.goal_position,
+            self.goal_reached,
+        )
+
+    def notation(self) -> str:
+        """The r-state written as in the paper's Table 2 (predicate names as in Prolog)."""
+        parts = [
+            f"place({self.place.value})",
+            f"doors_detected({_elements_text(self.doors)})",
+            f"walls_detected({_elements_text(self.walls)})",
+            f"corners_detected({_elements_text(self.corners)})",
+            f"obstacles_detected({_elements_text(self.obstacles)})",
+            f"goal_position([{self.goal_position[0].value}, {self.goal_position[1].value}])",
+            f"goal_reached({'true' if self.goal_reached else 'false'})",
+        ]
+        return ",\n".join(parts) + "."
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready dict: the Table 2 lists under the predicates' names, and the key."""
+        return {
+            "place": self.place.value,
+            "doors_detected": [e.as_list() for e in self.doors],
+            "walls_detected": [w.as_list() for w in self.walls],
+            "corners_detected": [e.as_list() for e in self.corners],
+            "obstacles_detected": [e.as_list() for e in self.obstacles],
+            "goal_position": [self.goal_position[0].value, self.goal_position[1].value],
+            "goal_reached": self.goal_reached,
+        }
+
+
+class RActionKey(NamedTuple):
+    """The nominal description of an r-action."""
+
+    go: str
+    turn: str
+
+
+@dataclass(frozen=True, slots=True)
+class RAction:
+    """The r-action of one frame: ``go(Go, Speed)`` and ``turn(Turn, AngleDeg)``."""
+
+    go: Go
+    speed: float
+    turn: Turn
+    turn_deg: float
+
+    @property
+    def key(self) -> RActionKey:
+        return RActionKey(self.go.value, self.turn.value)
+
+    @property
+    def executed(self) -> tuple[float, float]:
+        """``(speed m/s, turn degrees)`` the paper executes for the nominal r-action."""
+        return (self.go.speed, self.turn.degrees)
+
+    def notation(self) -> str:
+        return f"go({self.go.value}, {_number(self.speed)}),\nturn({self.turn.value}, " + (
+            f"{_number(self.turn_deg)})."
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        return {"go": [self.go.value, self.speed], "turn": [self.turn.value, self.turn_deg]}
+
+
+def _number(value: float) -> str:
+    return f"{value:.2f}"
+
+
+def _elements_text(elements: tuple[Element, ...] | tuple[WallElement, ...]) -> str:
+    items = (
+        "[" + ", ".join(_number(v) if isinstance(v, float) else str(v) for v in e.as_list()) + "]"
+        for e in elements
+    )
+    return "[" + ", ".join(items) + "]"
+
+
+@dataclass(frozen=True, slots=True)
+class FrameFacts:
+    """What the r-state predicates are evaluated on: one frame after perception.
+
+    Attributes:
+        landmarks: the natural landmarks (Table 1), in the order perception found them.
+        place: the robot's place.
+        robot: the robot's pose in the map frame (m, rad).
+        goal: the goal point ``(x, y)`` in the map frame (m).
+        speed: the odometer's mean forward speed over the last control step (m/s).
+        turn_deg: the odometer's heading change over the last control step (degrees,
+            counter-clockwise positive); see :meth:`from_odometer` for radians.
+    """
+
+    landmarks: tuple[Landmark, ...]
+    place: Place
+    robot: Pose
+    goal: tuple[float, float]
+    speed: float = 0.0
+    turn_deg: float = 0.0
+
+    def __post_init__(self) -> None:
+        landmarks = tuple(self.landmarks)
+        for i, m in enumerate(landmarks):
+            if not isinstance(m, Landmark):
+                raise ValueError(f"FrameFacts.landmarks[{i}]: expected a Landmark, got {m!r}")
+        object.__setattr__(self, "landmarks", landmarks)
+        object.__setattr__(self, "place", Place(self.place))
+        if len(self.goal) != 2:
+            raise ValueError(f"FrameFacts.goal: expected (x, y) in m, got {self.goal!r}")
+        goal = (float(self.goal[0]), float(self.goal[1]))
+        object.__setattr__(self, "goal", goal)
+        for name, value in (
+            ("goal", goal[0]),
+            ("goal", goal[1]),
+            ("speed", self.speed),
+            ("turn_deg", self.turn_deg),
+        ):
+            if not math.isfinite(value):
+                raise ValueError(f"FrameFacts.{name}: expected a finite number, got {value!r}")
+        object.__setattr__(self, "speed", float(self.speed))
+        object.__setattr__(self, "turn_deg", float(self.turn_deg))
+
+    @classmethod
+    def from_odometer(
+        cls,
+        landmarks: tuple[Landmark, ...] | list[Landmark],
+        place: Place,
+        robot: Pose,
+        goal: tuple[float, float],
+        speed: float,
+        turn_rad: float,
+    ) -> FrameFacts:
+        """Facts from an odometer that reports its heading change in radians."""
+        return cls(tuple(landmarks), place, robot, goal, speed, math.degrees(turn_rad))
+
+
+@dataclass(frozen=True, slots=True)
+class RelationalSettings:
+    """The choices the paper leaves open, with their defaults (``docs/relational.md``).
+
+    Attributes:
+        turn_nil_band: a heading change of at most this many degrees per control step is
+            ``turn(nil)`` (the paper: exactly 0; 0.0 reproduces that).
+        go_nil_band: a speed of at most this many m/s either way is ``go(nil)``.
+        door_min_width, door_max_width: the gap (m) between a door's discontinuities.
+        goal_reached_radius: the goal is reached within this distance (m).
+    """
+
+    turn_nil_band: float = 5.0
+    go_nil_band: float = 0.1
+    door_min_width: float = 0.5
+    door_max_width: float = 1.6
+    goal_reached_radius: float = 0.5
+
+    def __post_init__(self) -> None:
+        limits = {
+            "turn_nil_band": 45.0,
+            "go_nil_band": 1.0,
+            "door_min_width": 100.0,
+            "door_max_width": 100.0,
+            "goal_reached_radius": 100.0,
+        }
+        for name, high in limits.items():
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not 0.0 <= value <= high:
+                raise ValueError(
+                    f"RelationalSettings.{name}: expected a number in [0, {high}], got {value!r}"
+                )
+            object.__setattr__(self, name, float(value))

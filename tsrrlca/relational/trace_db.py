@@ -1,0 +1,151 @@
+"""The trace DB from Python: registers of r-state/r-action pairs, held and indexed in Prolog.
+
+The DB itself is ``prolog/trace_db.pl`` (format, indexing, journal, locking and recovery are
+described there and in ``docs/trace-db.md``); :class:`TraceDB` opens one directory and
+exchanges typed values with it, one Prolog call per batch.
+
+>>> with TraceDB("runs/db") as db:                        # doctest: +SKIP
+...     db.record([(facts, "nav01", 0), (facts2, "nav01", 1)])
+...     db.ractions(facts_rstate)                         # {RActionKey('nil', 'right'): 1}
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+
+from tsrrlca.errors import DatabaseError
+from tsrrlca.relational.prolog import (
+    PrologBridge,
+    bridge,
+    frame_to_prolog,
+    key_from_prolog,
+    key_to_prolog,
+    raction_from_prolog,
+    raction_to_prolog,
+    rstate_from_prolog,
+    rstate_to_prolog,
+)
+from tsrrlca.relational.rstate import FrameFacts, RAction, RActionKey, RState, RStateKey
+
+JOURNAL_NAME = "trace_db.journal"
+LOCK_NAME = "lock"
+
+
+@dataclass(frozen=True, slots=True)
+class Register:
+    """One register of the DB: frame ``frame`` of trace ``trace`` and its r-state/r-action."""
+
+    rstate: RState
+    raction: RAction
+    trace: str
+    frame: int
+
+
+def _register_from_prolog(shape: tuple) -> Register:
+    py_rstate, py_raction, trace, frame = shape
+    return Register(
+        rstate_from_prolog(py_rstate), raction_from_prolog(py_raction), str(trace), int(frame)
+    )
+
+
+def _key(of: RState | RStateKey) -> RStateKey:
+    return of.key if isinstance(of, RState) else of
+
+
+class TraceDB:
+    """The trace DB in directory ``path``, opened (and created if needed) on construction.
+
+    One DB can be open per process, and one process can have a DB open at a time (a second
+    one gets a :class:`DatabaseError` naming the first). A journal whose last line was cut
+    short by a crash is repaired on opening (``recovered_bytes`` says how much was cut); any
+    other damage raises :class:`DatabaseError` naming the file and line.
+    """
+
+    def __init__(self, path: str | Path, prolog: PrologBridge | None = None) -> None:
+        self.path = Path(path)
+        self._prolog = prolog or bridge()
+        if self.path.exists() and not self.path.is_dir():
+            raise DatabaseError(f"{self.path}: a trace DB is a directory, this is a file")
+        answer = self._prolog.query_once(
+            "trace_db:trace_db_open(Dir, _Recovery),"
+            "( _Recovery == none -> Cut = 0 ; _Recovery = cut(Cut) )",
+            {"Dir": str(self.path)},
+        )
+        #: Bytes of a half-written last journal line cut off when opening (0 if none).
+        self.recovered_bytes: int = int(answer["Cut"])
+        self._open = True
+
+    @property
+    def journal(self) -> Path:
+        return self.path / JOURNAL_NAME
+
+    def close(self) -> None:
+        """Close the DB: its registers leave memory and the lock is released."""
+        if self._open:
+            self._prolog.query_once("trace_db:trace_db_close")
+            self._open = False
+
+    def __enter__(self) -> TraceDB:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def _check_open(self) -> None:
+        if not self._open:
+            raise DatabaseError(f"trace DB {self.path} is closed")
+
+    def record(self, frames: Iterable[tuple[FrameFacts, str, int]]) -> list[Register]:
+        """Compute the r-state and r-action of each ``(facts, trace, frame)`` in Prolog and
+        add them as registers, in one call; returns the registers added.
+
+        Raises:
+            DatabaseError: a frame of a trace that is already in the DB.
+        """
+        self._check_open()
+        items = [(frame_to_prolog(facts), str(trace), int(frame)) for facts, trace, frame in frames]
+        return [_register_from_prolog(r) for r in self._prolog.call("py_record", items)]
+
+    def add(self, registers: Iterable[Register]) -> None:
+        """Add registers whose r-states and r-actions were computed already."""
+        self._check_open()
+        shapes = [
+            (rstate_to_prolog(r.rstate), raction_to_prolog(r.raction), str(r.trace), int(r.frame))
+            for r in registers
+        ]
+        self._prolog.query_once("tsrrlca_bridge:py_add(Registers)", {"Registers": shapes})
+
+    def registers(self, of: RState | RStateKey) -> list[Register]:
+        """All registers of the same r-state as ``of`` (an r-state or its key), in the order
+        they were added."""
+        self._check_open()
+        shapes = self._prolog.call("py_registers", key_to_prolog(_key(of)))
+        return [_register_from_prolog(r) for r in shapes]
+
+    def ractions(self, of: RState | RStateKey) -> dict[RActionKey, int]:
+        """The r-actions demonstrated in the r-state of ``of``, with how many registers each."""
+        self._check_open()
+        counts = self._prolog.call("py_ractions", key_to_prolog(_key(of)))
+        return {RActionKey(str(go), str(turn)): int(n) for go, turn, n in counts}
+
+    def rstate_keys(self) -> list[RStateKey]:
+        """The keys of all r-states in the DB, in the order of their first register."""
+        self._check_open()
+        return [key_from_prolog(k) for k in self._prolog.call("py_rstate_keys")]
+
+    def remove_trace(self, trace: str) -> None:
+        """Remove every register of one trace (e.g. to record it again)."""
+        self._check_open()
+        self._prolog.query_once("trace_db:trace_db_remove_trace(Trace)", {"Trace": str(trace)})
+
+    def __len__(self) -> int:
+        self._check_open()
+        return int(self._prolog.query_once("trace_db:trace_db_size(N)")["N"])
