@@ -1,4 +1,4 @@
-"""Simulator speed on Map 1: control steps with a full scan, the physics alone, one scan, the env.
+"""Simulator speed on Map 1: steps with a full scan, the physics alone, one scan, the env.
 
 The robot drives the paper's discrete actions (0.5 m/s with turns of 0, +-45, +-90, +-135 deg,
 drawn from a seeded generator), hitting walls now and then as a learner would. Each figure is the
@@ -15,7 +15,7 @@ from collections.abc import Callable
 import gymnasium as gym
 import numpy as np
 
-from tsrrlca.sim.env import NAVIGATION_ID, command_to_action
+from tsrrlca.sim.env import MAX_EPISODE_STEPS, NAVIGATION_ID, command_to_action
 from tsrrlca.sim.mapfile import bundled_map
 from tsrrlca.sim.world import SimConfig, World
 
@@ -64,7 +64,7 @@ def run(quick: bool) -> list[dict]:
     world.reset(start)
     without_scan = median_seconds(discrete_driver(world, 2, scan=False), calls, repeats)
     one_scan = median_seconds(world.scan, calls * 4, repeats)
-    env_step = _env_step_seconds(calls, repeats)
+    env_step, env_reset = _env_seconds(min(calls, MAX_EPISODE_STEPS // 2), repeats)
     return [
         _row(
             f"control steps per second with a full scan ({MAP})",
@@ -80,21 +80,32 @@ def run(quick: bool) -> list[dict]:
             "us",
             "step + scan + observation and info",
         ),
+        _row(
+            f"{NAVIGATION_ID} env.reset ({MAP})",
+            1e6 * env_reset,
+            "us",
+            "drawn start and goal, a new physics space",
+        ),
     ]
 
 
-def _env_step_seconds(calls: int, repeats: int) -> float:
+def _env_seconds(calls: int, repeats: int) -> tuple[float, float]:
+    """Median time (s) of one env step and of one env reset (drawn start and goal)."""
     env = gym.make(NAVIGATION_ID, map=MAP)
-    env.reset(seed=0)
     rng = np.random.default_rng(3)
     config = env.unwrapped.config
-
-    def step() -> None:
-        action = command_to_action(0.5, float(rng.choice(TURNS)), config)
-        if any(env.step(action)[2:4]):
-            env.reset()
-
-    return median_seconds(step, calls, repeats)
+    steps, resets = [], []
+    for seed in range(repeats):
+        started = time.perf_counter()
+        env.reset(seed=seed)
+        resets.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        for _ in range(calls):
+            action = command_to_action(0.5, float(rng.choice(TURNS)), config)
+            if any(env.step(action)[2:4]):
+                env.reset()
+        steps.append((time.perf_counter() - started) / calls)
+    return statistics.median(steps), statistics.median(resets)
 
 
 def _row(benchmark: str, value: float, unit: str, note: str) -> dict:
