@@ -12,9 +12,14 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.geometry import Pose
+
+if TYPE_CHECKING:
+    from tsrrlca.sim.maps import Map
+    from tsrrlca.traces.recording import Attempt
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -84,7 +89,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 # --------------------------------------------------------------------------- helpers
 
 
-def _load_map(spec: str):
+def _load_map(spec: str) -> tuple[Map, Path]:
     from tsrrlca.sim.mapfile import load_map, resolve_map_path
 
     path = resolve_map_path(spec)
@@ -102,7 +107,7 @@ def _display_path(path: Path) -> str:
         return str(resolved)
 
 
-def parse_start(text: str, map_) -> tuple[Pose, str | None]:
+def parse_start(text: str, map_: Map) -> tuple[Pose, str | None]:
     """``NAME`` (a start of the map) or ``X,Y,THETA_DEG`` (m, m, degrees)."""
     if text in map_.starts:
         return map_.starts[text], text
@@ -116,7 +121,7 @@ def parse_start(text: str, map_) -> tuple[Pose, str | None]:
     return Pose(x, y, math.radians(theta)), None
 
 
-def parse_goal(text: str, map_) -> tuple[tuple[float, float], str | None]:
+def parse_goal(text: str, map_: Map) -> tuple[tuple[float, float], str | None]:
     """``NAME`` (a goal of the map) or ``X,Y`` (m)."""
     if text in map_.goals:
         x, y = map_.goals[text]
@@ -186,7 +191,7 @@ def _record(args: argparse.Namespace) -> int:
         bar = progress.add_task(f"{args.task} on {map_.name}", total=args.traces, note="")
         failed = 0
 
-        def on_attempt(attempt, written: int) -> None:
+        def on_attempt(attempt: Attempt, written: int) -> None:
             nonlocal failed
             if attempt.file is None:
                 failed += 1
@@ -235,7 +240,7 @@ def _teleop(args: argparse.Namespace) -> int:
     from tsrrlca.traces.teleop import TeleopTask, run_teleop
 
     map_, map_path = _load_map(args.map)
-    rng, _ = draw_generators(args.seed, 0)
+    rng, _ = draw_generators(args.seed, args.task, 0)
     sampler = TaskSampler(map_, Demonstrator(map_).planner())
     start, start_name = (None, None) if args.start is None else parse_start(args.start, map_)
     if start is not None and not map_.is_free(start.x, start.y, clearance=ROBOT_RADIUS + 0.03):

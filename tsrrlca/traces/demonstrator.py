@@ -50,6 +50,8 @@ FOLLOW_STOP_DISTANCE = 0.7
 FOLLOW_BAND = (0.5, 2.0)
 #: A navigation task is reached when the robot's centre is this close to the goal (m).
 GOAL_REACHED_DISTANCE = 0.5
+#: Slowest approach speed (m/s): below it a person would simply stop.
+STOPPING_SPEED = 0.08
 #: A demonstration gives up when the safety check has held the robot this many steps in a row.
 STUCK_STEPS = 20
 #: Extra clearance (m) beyond the robot's radius the safety check keeps from walls.
@@ -330,6 +332,16 @@ def clear_aim(
     return aim
 
 
+def braking_speed(distance: float, deceleration: float, dt: float) -> float:
+    """The highest speed (m/s) from which braking by ``deceleration * dt`` per control step of
+    ``dt`` seconds comes to rest within ``distance`` metres: the root of
+    ``v^2 / (2 b) + v dt / 2 = distance`` (0 when ``distance <= 0``)."""
+    if distance <= 0.0:
+        return 0.0
+    half = 0.5 * deceleration * dt
+    return -half + math.sqrt(half * half + 2.0 * deceleration * distance)
+
+
 def navigation_step(
     driver: Driver, tracker: PathTracker, pose: Pose, goal: np.ndarray, *, humanlike: bool = True
 ) -> tuple[Command, bool]:
@@ -345,9 +357,13 @@ def navigation_step(
     aim = clear_aim(driver.map, tracker, pose, s, style.lookahead)
     if remaining < style.lookahead:
         aim = goal
-    # Brake so as to stop at the goal: v^2 <= 2 a d.
-    brake = math.sqrt(2.0 * style.accel * max(to_goal - 0.5 * style.goal_tolerance, 0.0))
-    desired = min(style.cruise_speed, max(brake, 0.08))
+    desired = min(
+        style.cruise_speed,
+        max(
+            braking_speed(to_goal - style.goal_tolerance, 2.0 * style.accel, driver.dt),
+            STOPPING_SPEED,
+        ),
+    )
     command = driver.steer(pose, aim, desired, humanlike=humanlike)
     return driver.make_safe(pose, command), False
 

@@ -1,7 +1,8 @@
 """Recording sets of training traces: task draws, retries, file names, the summary.
 
 ``tsrrlca record`` (see :mod:`tsrrlca.traces.commands`) calls :func:`record_traces`. Everything
-random comes from ``numpy.random.SeedSequence(seed, spawn_key=(draw,))`` for draw 0, 1, 2, ...:
+random comes from ``numpy.random.SeedSequence(seed, spawn_key=(task, draw))`` for draw 0, 1, 2,
+... (``task`` 0 for navigation, 1 for following, so the two sets are independent):
 the draw's generator picks the task (start, goal or target path), the person's
 :class:`HumanStyle`, the wobble and pauses, and a separate child gives the sensor noise. Trace
 ``i`` is the ``i``-th draw that succeeded; a draw that collides, does not reach its goal or
@@ -32,7 +33,14 @@ from tsrrlca.sim.geometry import Pose, wrap_angle
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.world import SimConfig, World
 from tsrrlca.traces.demonstrator import Demonstration, Demonstrator, HumanStyle
-from tsrrlca.traces.format import TRACE_SUFFIX, Trace, creation_info, file_sha256, write_trace
+from tsrrlca.traces.format import (
+    TASKS,
+    TRACE_SUFFIX,
+    Trace,
+    creation_info,
+    file_sha256,
+    write_trace,
+)
 from tsrrlca.traces.planner import Planner, PlanningError, arc_length, resample_path
 from tsrrlca.vocabulary import Place
 
@@ -245,10 +253,12 @@ class RecordSummary:
         return [a for a in self.attempts if a.file is None]
 
 
-def draw_generators(seed: int, draw: int) -> tuple[np.random.Generator, np.random.Generator]:
-    """The generator of draw ``draw`` (task, style, wobble, pauses) and that of its sensor
-    noise, both from ``SeedSequence(seed, spawn_key=(draw,))``."""
-    sequence = np.random.SeedSequence(seed, spawn_key=(draw,))
+def draw_generators(
+    seed: int, task: str, draw: int
+) -> tuple[np.random.Generator, np.random.Generator]:
+    """The generator of draw ``draw`` of ``task`` (task, style, wobble, pauses) and that of its
+    sensor noise, both from ``SeedSequence(seed, spawn_key=(TASKS.index(task), draw))``."""
+    sequence = np.random.SeedSequence(seed, spawn_key=(TASKS.index(task), draw))
     task_seq, noise_seq = sequence.spawn(2)
     return np.random.default_rng(task_seq), np.random.default_rng(noise_seq)
 
@@ -261,7 +271,7 @@ def demonstrate(
     draw: int,
 ) -> tuple[Demonstration, NavigationTask | FollowingTask, HumanStyle]:
     """Draw task ``draw`` of ``seed`` and drive it once (no retry)."""
-    rng, noise = draw_generators(seed, draw)
+    rng, noise = draw_generators(seed, task, draw)
     style = HumanStyle.draw(rng)
     world = World(demonstrator.map, rng=noise, config=demonstrator.sim_config)
     if task == "navigate":
@@ -361,7 +371,10 @@ def _build_trace(
         "style": style.to_json(),
         "planner": demo.planner,
         "draw": draw,
-        "reproduce": "numpy.random.SeedSequence(seed, spawn_key=(draw,)).spawn(2): task, noise",
+        "reproduce": (
+            "numpy.random.SeedSequence(seed, spawn_key=(TASKS.index(task), draw)).spawn(2): "
+            "(task, style, wobble and pauses), (sensor noise); TASKS = (navigate, follow)"
+        ),
     }
     return demo.recorder.build(
         map_name=map_.name,

@@ -213,7 +213,10 @@ class TeleopSession:
         ):
             self.finished = "arrived"
 
-    def trace(self, seed: int | None, map_file: str, map_sha256: str, command_line) -> Trace:
+    def trace(
+        self, seed: int | None, map_file: str, map_sha256: str, command_line: list[str] | None
+    ) -> Trace:
+        """The trace of the frames recorded so far, with the session's outcome."""
         pose = self.world.pose
         gx, gy = self.goal_point()
         outcome = {
