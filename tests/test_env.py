@@ -125,6 +125,8 @@ def test_named_starts_and_goals(box_map):
         env.reset(options={"begin": "home"})
     with pytest.raises(ValueError, match="outside map"):
         env.reset(options={"goal": (7.0, 1.0)})
+    with pytest.raises(ValueError, match=r"options\['start'\]: expected \(x, y, theta\)"):
+        env.reset(options={"start": (1.0, 1.0)})
 
 
 def test_drawn_starts_and_goals_are_free_and_within_the_task_length(box_map):
@@ -221,3 +223,14 @@ def test_the_default_map_is_the_papers_map_1():
     env = gym.make(FOLLOWING_ID)
     obs, info = env.reset(seed=4)
     assert world_map.is_free(*info["target_pose"][:2], 0.35)
+
+
+@pytest.mark.parametrize("map_name", ["map2", "map3"])
+@pytest.mark.parametrize("env_id", [NAVIGATION_ID, FOLLOWING_ID])
+def test_drawn_tasks_on_the_other_bundled_maps(map_name, env_id):
+    # Map 3 is a small flat: some free points there have no 1 m straight leg out of them.
+    env = gym.make(env_id, map=map_name)
+    for seed in range(30):
+        obs, info = env.reset(seed=seed)
+        assert env.observation_space.contains(obs)
+        assert env.unwrapped.map.is_free(*info["pose"][:2], 0.35)

@@ -7,7 +7,7 @@ Importing this module registers them (see :func:`register_envs`)::
 
     env = gym.make("tsrrlca/Navigation-v0")              # Map 1 (maps/map1.yaml)
     env = gym.make("tsrrlca/Following-v0", map="map3")    # or a path to any map file
-    obs, info = env.reset(seed=0, options={"start": (2.0, 2.0, 0.0), "goal": (12.0, 7.0)})
+    obs, info = env.reset(seed=0, options={"start": (2.0, 4.5, 0.0), "goal": "office_1"})
 
 The action is normalised to ``[-1, 1]^2`` (Gymnasium's recommendation for Box actions); it maps
 linearly onto ``(speed, turn)`` within the robot's limits, see :func:`action_to_command`.
@@ -125,8 +125,7 @@ def _as_pose(value: Any, map: Map, field: str) -> Pose:
                 f"{sorted(map.starts)}"
             )
         return map.starts[value]
-    x, y, theta = (float(v) for v in value)
-    return Pose(x, y, theta)
+    return Pose(*_floats(value, 3, field, "(x, y, theta)"))
 
 
 def _as_point(value: Any, map: Map, field: str) -> tuple[float, float]:
@@ -138,13 +137,24 @@ def _as_point(value: Any, map: Map, field: str) -> tuple[float, float]:
                 f"{sorted(map.goals)}"
             )
         value = map.goals[value]
-    x, y = (float(v) for v in value)
+    x, y = _floats(value, 2, field, "(x, y)")
     if not (0.0 <= x <= map.width and 0.0 <= y <= map.height):
         raise ValueError(
             f"options[{field!r}]: ({x}, {y}) lies outside map {map.name!r} "
             f"(0..{map.width} x 0..{map.height} m)"
         )
     return x, y
+
+
+def _floats(value: Any, count: int, field: str, form: str) -> list[float]:
+    """``value`` as ``count`` finite floats, or a ValueError naming ``options[field]``."""
+    try:
+        numbers = [float(v) for v in value]
+    except (TypeError, ValueError):
+        numbers = []
+    if len(numbers) != count or not all(math.isfinite(v) for v in numbers):
+        raise ValueError(f"options[{field!r}]: expected {form} as finite numbers, got {value!r}")
+    return numbers
 
 
 def _check_options(options: dict[str, Any] | None, allowed: tuple[str, ...]) -> dict[str, Any]:
@@ -464,15 +474,12 @@ class FollowingEnv(_RobotTaskEnv):
         super().reset(seed=seed)
         options = _check_options(options, ("start", "target_path", "target_speed"))
         speed = float(options.get("target_speed", self.target_speed))
+        given = _as_pose(options["start"], self.map, "start") if "start" in options else None
         if "target_path" in options:
             path = np.asarray(options["target_path"], dtype=float)
+            start = given if given is not None else self._draw_start(path[0])
         else:
-            x, y = draw_free_point(self.map, self.np_random, self._clearance)
-            path = random_path(self.map, self.np_random, (x, y), clearance=self._clearance)
-        if "start" in options:
-            start = _as_pose(options["start"], self.map, "start")
-        else:
-            start = self._draw_start(path[0])
+            path, start = self._draw_path_and_start(given)
         self._start_world(start, target_path=path, target_speed=speed)
         return self._get_obs(), self._get_info()
 
@@ -485,16 +492,50 @@ class FollowingEnv(_RobotTaskEnv):
         info["target_finished"] = world.target_finished
         return info
 
-    def _draw_start(self, target_xy: np.ndarray) -> Pose:
+    def _draw_path_and_start(
+        self, start: Pose | None, attempts: int = 100
+    ) -> tuple[np.ndarray, Pose]:
+        """A drawn target path and, unless ``start`` is given, a robot start near its beginning.
+
+        Raises:
+            ValueError: if none is found in ``attempts`` tries.
+        """
+        keep = self.config.robot_radius + self.config.target_radius + 0.1
+        for _ in range(attempts):
+            x, y = self.map.sample_free_point(self.np_random, self._clearance)
+            if start is not None and math.hypot(x - start.x, y - start.y) < keep:
+                continue
+            try:
+                path = random_path(self.map, self.np_random, (x, y), clearance=self._clearance)
+                return path, start if start is not None else self._draw_start(path[0])
+            except ValueError:
+                continue
+        raise ValueError(
+            f"map {self.map.name!r}: no following task found in {attempts} tries; pass "
+            f"target_path (and start) in the reset options"
+        )
+
+    def _draw_start(self, target_xy: np.ndarray, attempts: int = 200) -> Pose:
+        """A robot pose 1.5 to 3.5 m from ``target_xy``, free, with a clear line to it, facing
+        it within 45 deg.
+
+        Raises:
+            ValueError: if none is found in ``attempts`` draws.
+        """
         tx, ty = float(target_xy[0]), float(target_xy[1])
-
-        def near_and_in_sight(x: float, y: float) -> bool:
-            in_ring = 1.5 <= math.hypot(tx - x, ty - y) <= 3.5
-            return in_ring and segment_clearance((x, y), (tx, ty), self.map.segments) > 0.0
-
-        x, y = draw_free_point(self.map, self.np_random, self._clearance, near_and_in_sight)
-        facing = math.atan2(ty - y, tx - x) + self.np_random.uniform(-math.pi / 4, math.pi / 4)
-        return Pose(x, y, float(wrap_angle(facing)))
+        for _ in range(attempts):
+            distance = self.np_random.uniform(1.5, 3.5)
+            direction = self.np_random.uniform(-math.pi, math.pi)
+            x, y = tx + distance * math.cos(direction), ty + distance * math.sin(direction)
+            if segment_clearance((x, y), (tx, ty), self.map.segments) == 0.0:
+                continue  # a wall between them (the cheap test first)
+            if self.map.is_free(x, y, self._clearance):
+                facing = direction + math.pi + self.np_random.uniform(-math.pi / 4, math.pi / 4)
+                return Pose(x, y, float(wrap_angle(facing)))
+        raise ValueError(
+            f"map {self.map.name!r}: no free start 1.5-3.5 m from the target at "
+            f"({tx:.2f}, {ty:.2f}) with a clear line to it in {attempts} draws"
+        )
 
 
 register_envs()

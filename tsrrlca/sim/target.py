@@ -194,8 +194,9 @@ def _draw_leg(
         direction = rng.uniform(-math.pi, math.pi)
         length = rng.uniform(*leg_length)
         end = origin + length * np.array([math.cos(direction), math.sin(direction)])
-        if not map.is_free(end[0], end[1], clearance):
+        # The cheap vectorised test first: most rejected legs run into a wall.
+        if segment_clearance(origin, end, map.segments) < clearance:
             continue
-        if segment_clearance(origin, end, map.segments) >= clearance:
+        if map.is_free(end[0], end[1], clearance):
             return end
     return None

@@ -101,7 +101,7 @@ class Contact:
 
     kind: ContactKind
     name: str  # "wall 3" (row 3 of Map.walls), the obstacle's name, or "target"
-    point: tuple[float, float]  # contact point on the robot's rim (m, map frame)
+    point: tuple[float, float]  # where the two touched (m, map frame)
     time: float  # simulated time (s) at the end of the substep it happened in
 
 
