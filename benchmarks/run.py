@@ -76,11 +76,12 @@ def check_rows(name: str, rows: Any) -> list[dict[str, Any]]:
 def cpu_model() -> str:
     """The CPU's model name from /proc/cpuinfo, else what :mod:`platform` knows."""
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                return line.split(":", 1)[1].strip()
+        text = Path("/proc/cpuinfo").read_text()
     except OSError:
-        pass
+        text = ""
+    for line in text.splitlines():
+        if line.lower().startswith("model name"):
+            return line.split(":", 1)[1].strip()
     return platform.processor() or platform.machine()
 
 

@@ -41,19 +41,19 @@ def square(name: str, x0: float, y0: float, x1: float, y1: float) -> Obstacle:
     return Obstacle(name, np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]))
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def box_map() -> Map:
     """The empty 6 x 4 m box room."""
     return build_box_map()
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def make_box_map() -> Callable[..., Map]:
     """``make_box_map(obstacle, ...)``: the box room with the given obstacles."""
     return lambda *obstacles: build_box_map(tuple(obstacles))
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def make_square() -> Callable[..., Obstacle]:
     """``make_square(name, x0, y0, x1, y1)``: an axis-aligned rectangular obstacle."""
     return square
