@@ -11,7 +11,9 @@ keep it out of walls. The disc shape makes rotation collision-free, so turning i
 Chipmunk integrates positions with the velocity solved at the end of the previous substep. So that
 a command takes effect from the first substep of its control period, :meth:`Robot.command` sets the
 robot's velocity directly when it touches nothing; while it is in contact the new velocity arrives
-through the joints one substep later, which keeps the disc from being pushed into a wall.
+through the joints one substep later, which keeps the disc from being pushed into a wall. The
+joints are made afresh for every period, so that no push the solver remembers outlives the
+command that caused it.
 
 Units: metres, seconds, radians, kilograms.
 """
