@@ -7,6 +7,7 @@ robot's true pose (``frame.truth``) is what is drawn: a picture is an evaluation
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from tsrrlca.sim.maps import Map
@@ -29,15 +30,17 @@ def plot_traces(
     from matplotlib import colormaps
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
     from tsrrlca.sim.draw import draw_map
 
     output = Path(output)
-    width_in = min(16.0, 0.62 * map_.width + 1.5)
+    width_in = min(18.0, 0.62 * map_.width + 3.5)
     fig = Figure(figsize=(width_in, max(3.0, width_in * (map_.height + 1.0) / (map_.width + 1.0))))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    draw_map(ax, map_, names=False)
+    # The map's own named goals and starts are left out: the traces' starts and goals are drawn.
+    draw_map(ax, replace(map_, goals={}, starts={}), names=False)
     cmap = colormaps["tab20"]
     for i, trace in enumerate(traces):
         colour = cmap(i % 20)
@@ -60,6 +63,25 @@ def plot_traces(
                 markeredgewidth=0.4,
                 zorder=6,
             )
+    follow = any(t.task == "follow" for t in traces)
+    grey = "#444444"
+    handles = [
+        Line2D([], [], color=grey, linewidth=1.4, label="robot (true path)"),
+        Line2D([], [], color=grey, marker="o", linestyle="none", markersize=4, label="robot start"),
+    ]
+    if follow:
+        handles += [
+            Line2D([], [], color=grey, linewidth=0.9, linestyle="--", label="target path"),
+            Line2D([], [], color=grey, marker="s", linestyle="none", markersize=3.5,
+                   label="target start"),
+        ]  # fmt: skip
+    else:
+        handles.append(
+            Line2D([], [], color=grey, marker="*", linestyle="none", markersize=9,
+                   markeredgecolor="black", markeredgewidth=0.4, label="goal")
+        )  # fmt: skip
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              frameon=False)  # fmt: skip
     frames = sum(len(t) for t in traces)
     ax.set_title(title or f"{len(traces)} traces, {frames} frames on {map_.name}")
     fig.tight_layout()
