@@ -194,6 +194,7 @@ def test_teleop_command_line_writes_a_valid_trace(
     assert trace.header.map_file == "maps/map1.yaml" and len(trace.header.map_sha256) == 64
     assert trace.header.task_spec["goal_name"] == "east_corridor_end"
     assert trace.header.task_spec["start_name"] == "west_corridor"
+    assert "--start=west_corridor" in trace.header.created["command"]
     assert trace.odometry_speed[-1] == pytest.approx(KEY_FORWARD_SPEED)
 
 

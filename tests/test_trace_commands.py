@@ -35,6 +35,9 @@ def test_record_writes_the_traces_a_summary_and_a_picture(recorded: Path) -> Non
     assert [t.header.task for t in traces] == ["follow"] * 3
     assert all(t.header.seed == 11 and t.header.map_name == "map1" for t in traces)
     assert traces[0].header.map_file == "maps/map1.yaml"
+    command = traces[0].header.created["command"]
+    assert command[:6] == ["tsrrlca", "record", "--map", "map1", "--task", "follow"]
+    assert "--seed" in command and command[command.index("--seed") + 1] == "11"
     summary = json.loads((recorded / "follow-record.json").read_text())
     assert summary["traces"] == 3 and summary["seed"] == 11
     assert summary["frames"] == sum(len(t) for t in traces)

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -178,7 +177,8 @@ def _record(args: argparse.Namespace) -> int:
     for old in existing:
         old.unlink()
     console = Console(stderr=True)
-    command = ["tsrrlca", *sys.argv[1:]] if sys.argv and sys.argv[0].endswith("tsrrlca") else None
+    command = ["tsrrlca", "record", "--map", args.map, "--task", args.task]
+    command += ["--traces", str(args.traces), "--seed", str(args.seed), "-o", str(out)]
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -277,7 +277,7 @@ def _teleop(args: argparse.Namespace) -> int:
         seed=args.seed,
         map_file=_display_path(map_path),
         map_sha256=file_sha256(map_path),
-        command_line=["tsrrlca", *sys.argv[1:]],
+        command_line=_teleop_command_line(args),
     )
     if result.path is None:
         print("no frame recorded; nothing written")
@@ -289,6 +289,16 @@ def _teleop(args: argparse.Namespace) -> int:
         f"{outcome['collisions']} collision step(s), ended by {result.finished_by}"
     )
     return 130 if result.finished_by == "interrupt" else 0
+
+
+def _teleop_command_line(args: argparse.Namespace) -> list[str]:
+    """The ``tsrrlca teleop`` command that repeats this session's task."""
+    line = ["tsrrlca", "teleop", "--map", args.map, "--task", args.task]
+    if args.goal is not None:
+        line += ["--goal", args.goal]
+    if args.start is not None:
+        line.append(f"--start={args.start}")
+    return [*line, "--seed", str(args.seed), "-o", str(args.output)]
 
 
 # --------------------------------------------------------------------------- trace-info
