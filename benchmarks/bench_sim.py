@@ -2,13 +2,12 @@
 
 The robot drives the paper's discrete actions (0.5 m/s with turns of 0, +-45, +-90, +-135 deg,
 drawn from a seeded generator), hitting walls now and then as a learner would. Each figure is the
-median over repeated blocks; the machine is shared, so expect 10-50% between runs.
+fastest of repeated blocks; the machine is shared, so expect 10-50% between runs.
 """
 
 from __future__ import annotations
 
 import math
-import statistics
 import time
 from collections.abc import Callable
 
@@ -23,15 +22,19 @@ MAP = "map1"
 TURNS = np.radians([0.0, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0])
 
 
-def median_seconds(block: Callable[[], None], calls: int, repeats: int) -> float:
-    """Median over ``repeats`` blocks of the time (s) per call of ``block``, ``calls`` a block."""
+def best_seconds(block: Callable[[], None], calls: int, repeats: int) -> float:
+    """The time (s) per call of ``block`` in the fastest of ``repeats`` blocks of ``calls`` calls.
+
+    The fastest block is the one least disturbed by other work on the machine (as :mod:`timeit`
+    advises); the spread between runs is left to the reader of several runs.
+    """
     times = []
     for _ in range(repeats):
         started = time.perf_counter()
         for _ in range(calls):
             block()
         times.append((time.perf_counter() - started) / calls)
-    return statistics.median(times)
+    return min(times)
 
 
 def discrete_driver(world: World, seed: int, scan: bool) -> Callable[[], None]:
@@ -60,10 +63,10 @@ def run(quick: bool) -> list[dict]:
     )
     physics = f"{config.substeps} substeps of {1000 * config.substep:.0f} ms"
 
-    with_scan = median_seconds(discrete_driver(world, 1, scan=True), calls, repeats)
-    world.reset(start)
-    without_scan = median_seconds(discrete_driver(world, 2, scan=False), calls, repeats)
-    one_scan = median_seconds(world.scan, calls * 4, repeats)
+    with_scan = best_seconds(discrete_driver(world, 1, scan=True), calls, repeats)
+    world.reset(start)  # the same drive again (same seed), without the scans
+    without_scan = best_seconds(discrete_driver(world, 1, scan=False), calls, repeats)
+    one_scan = best_seconds(world.scan, calls * 4, repeats)
     env_step, env_reset = _env_seconds(min(calls, MAX_EPISODE_STEPS // 2), repeats)
     return [
         _row(
@@ -90,7 +93,8 @@ def run(quick: bool) -> list[dict]:
 
 
 def _env_seconds(calls: int, repeats: int) -> tuple[float, float]:
-    """Median time (s) of one env step and of one env reset (drawn start and goal)."""
+    """Time (s) of one env step and of one env reset (drawn start and goal), fastest of
+    ``repeats`` episodes."""
     env = gym.make(NAVIGATION_ID, map=MAP)
     rng = np.random.default_rng(3)
     config = env.unwrapped.config
@@ -105,7 +109,7 @@ def _env_seconds(calls: int, repeats: int) -> tuple[float, float]:
             if any(env.step(action)[2:4]):
                 env.reset()
         steps.append((time.perf_counter() - started) / calls)
-    return statistics.median(steps), statistics.median(resets)
+    return min(steps), min(resets)
 
 
 def _row(benchmark: str, value: float, unit: str, note: str) -> dict:
