@@ -22,8 +22,8 @@ trace DB in DIR open (module `trace_db`) and, when given, a policy file consulte
 %!  console_start(+Argv) is det.
 %
 %   Open the DB and consult the policy named by Argv (default: the `argv` flag, the
-%   arguments after `--`): `--db DIR` and `--policy FILE`, each at most once.  Prints
-%   one line saying what was loaded.
+%   arguments after `--`): `--db DIR` and `--policy FILE`.  Prints one line saying what
+%   was loaded, and makes the toplevel print answers in full (r-states are long).
 %
 %   @error domain_error(console_argument, Arg) for anything else in Argv.
 
@@ -34,6 +34,8 @@ console_start :-
 console_start(Argv) :-
     must_be(list, Argv),
     console_options(Argv, Options),
+    set_prolog_flag(answer_write_options,
+                    [quoted(true), portray(true), max_depth(0), spacing(next_argument)]),
     (   memberchk(db(Dir), Options)
     ->  trace_db_open(Dir, _Recovery),
         trace_db_size(Count),

@@ -102,7 +102,8 @@ place(Place) :-
 %   frame, make a door: Right is a right discontinuity (`r`), Left a left one (`l`),
 %   Left *follows* Right, i.e. it is the next discontinuity by increasing bearing (the
 %   next one the laser meets sweeping from right to left; equal bearings are ordered by
-%   landmark index), and the gap between their points (law of cosines) is between the
+%   kind, `l` before `r`, then by distance, so that the order in which the landmarks were
+%   found never matters), and the gap between their points (law of cosines) is between the
 %   settings `door_min_width` (0.5 m, the robot's diameter) and `door_max_width` (1.6 m),
 %   bounds included.  Without the width check every gap between two pieces of furniture
 %   and every corridor mouth would be a door.
@@ -122,7 +123,7 @@ followed_by(First, Next) :-
     nextto(First, Next, Discontinuities).
 
 discontinuities_by_bearing(Discontinuities) :-
-    findall(AngleDeg-Index-discontinuity(Kind, Index, Metres, AngleDeg),
+    findall(by(AngleDeg, Kind, Metres, Index)-discontinuity(Kind, Index, Metres, AngleDeg),
             ( frame_landmark(Kind, Index, Metres, AngleDeg, _),
               discontinuity_kind(Kind)
             ),

@@ -68,7 +68,12 @@ class SwiProlog:
 
 
 def runtime_variables(swipl: str | Path) -> dict[str, str] | None:
-    """``swipl --dump-runtime-variables`` as a dict, or None if that ``swipl`` does not run."""
+    """``swipl --dump-runtime-variables`` as a dict, or None if that ``swipl`` does not run.
+
+    ``SWI_HOME_DIR`` is removed from its environment: a home left there for another
+    installation would make even this ``swipl`` fail to start.
+    """
+    env = {k: v for k, v in os.environ.items() if k != "SWI_HOME_DIR"}
     try:
         out = subprocess.run(
             [str(swipl), "--dump-runtime-variables"],
@@ -76,6 +81,7 @@ def runtime_variables(swipl: str | Path) -> dict[str, str] | None:
             text=True,
             timeout=30,
             check=False,
+            env=env,
         ).stdout
     except (OSError, subprocess.TimeoutExpired):
         return None
@@ -270,7 +276,7 @@ class PrologBridge:
     def configure(self, settings: RelationalSettings) -> None:
         """Make the Prolog predicates use ``settings``."""
         pairs = [(f.name, float(getattr(settings, f.name))) for f in dataclasses.fields(settings)]
-        self.call("py_set_settings", pairs)
+        self.query_once("tsrrlca_bridge:py_set_settings(Settings)", {"Settings": pairs})
 
 
 @functools.cache

@@ -124,17 +124,18 @@ def _point(angle_deg: float, metres: float) -> Element:
 def doors(
     landmarks: tuple[Landmark, ...], settings: RelationalSettings = DEFAULT_SETTINGS
 ) -> tuple[Element, ...]:
-    """Each right discontinuity followed (next by bearing) by a left one, within the widths."""
+    """Each right discontinuity followed by a left one (the next by bearing; ties by kind, ``l``
+    first, then distance), their gap within the door widths."""
     edges = sorted(
         (
-            (m.angle_deg, index, m)
+            (m.angle_deg, m.kind.value, m.distance, index, m)
             for index, m in enumerate(landmarks, start=1)
             if m.kind in (LandmarkKind.RIGHT_DISCONTINUITY, LandmarkKind.LEFT_DISCONTINUITY)
         ),
-        key=lambda item: (item[0], item[1]),
+        key=lambda item: item[:4],
     )
     found = []
-    for (_, _, right), (_, _, left) in itertools.pairwise(edges):
+    for (*_, right), (*_, left) in itertools.pairwise(edges):
         if right.kind != LandmarkKind.RIGHT_DISCONTINUITY:
             continue
         if left.kind != LandmarkKind.LEFT_DISCONTINUITY:

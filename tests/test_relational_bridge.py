@@ -1,0 +1,168 @@
+"""The janus bridge: finding SWI-Prolog, loading prolog/ loudly, errors, data in and out."""
+
+from __future__ import annotations
+
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import tsrrlca
+from tsrrlca.errors import PrologError
+from tsrrlca.relational.prolog import PrologBridge, bridge, find_swipl
+from tsrrlca.relational.rstate import FrameFacts
+from tsrrlca.sim.geometry import Pose
+from tsrrlca.vocabulary import Landmark, Place
+
+REAL = find_swipl()
+
+
+def fake_swipl(directory: Path, version: int) -> Path:
+    """A ``swipl`` that reports SWI-Prolog version ``version`` (e.g. 90004 for 9.0.4)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    script = directory / "swipl"
+    script.write_text(
+        f"#!/bin/sh\necho 'PLBASE=\"{directory}\";'\necho 'PLVERSION=\"{version}\";'\n"
+    )
+    script.chmod(script.stat().st_mode | stat.S_IXUSR)
+    return script
+
+
+def test_environment_variable_wins(tmp_path: Path) -> None:
+    found = find_swipl({"TSRRLCA_SWIPL": str(REAL.swipl)}, record=tmp_path / "none", path="")
+    assert found == REAL
+    assert found.version >= (9, 1, 12)
+    assert (found.home / "boot.prc").is_file() or (found.home / "boot").is_dir()
+
+
+def test_environment_variable_must_be_usable(tmp_path: Path) -> None:
+    old = fake_swipl(tmp_path / "old", 90004)
+    with pytest.raises(PrologError, match=r"TSRRLCA_SWIPL=.*is 9\.0\.4.*bootstrap setup"):
+        find_swipl({"TSRRLCA_SWIPL": str(old)}, record=tmp_path / "none", path="")
+    with pytest.raises(PrologError, match="does not run"):
+        find_swipl({"TSRRLCA_SWIPL": str(tmp_path / "missing")}, record=tmp_path / "n", path="")
+
+
+def test_record_file_comes_before_path(tmp_path: Path) -> None:
+    old = fake_swipl(tmp_path / "old", 90004)
+    record = tmp_path / "tsrrlca-swipl"
+    record.write_text(f"{REAL.swipl}\n")
+    assert find_swipl({}, record=record, path=str(old.parent)) == REAL
+
+
+def test_too_old_swipl_on_path_is_refused(tmp_path: Path) -> None:
+    old = fake_swipl(tmp_path / "old", 90004)
+    with pytest.raises(PrologError) as error:
+        find_swipl({}, record=tmp_path / "none", path=str(old.parent))
+    message = str(error.value)
+    assert "9.0.4" in message
+    assert "run: python3 -m tsrrlca.bootstrap setup" in message
+
+
+def test_new_enough_swipl_on_path(tmp_path: Path) -> None:
+    assert find_swipl({}, record=tmp_path / "none", path=str(REAL.swipl.parent)) == REAL
+
+
+def test_nothing_found(tmp_path: Path) -> None:
+    with pytest.raises(PrologError, match=r"no swipl on PATH.*bootstrap setup"):
+        find_swipl({}, record=tmp_path / "none", path=str(tmp_path))
+
+
+def test_wrong_home_and_old_swipl_first_on_path_do_not_matter(tmp_path: Path) -> None:
+    """A process whose environment points at another SWI-Prolog still embeds the right one."""
+    old = fake_swipl(tmp_path / "old", 90004)
+    env = {
+        **os.environ,
+        "PATH": f"{old.parent}{os.pathsep}{os.environ.get('PATH', '')}",
+        "SWI_HOME_DIR": str(tmp_path / "old"),
+        "TSRRLCA_SWIPL": str(REAL.swipl),
+    }
+    code = (
+        "from tsrrlca.relational.prolog import bridge\n"
+        "print(bridge().query_once('current_prolog_flag(version, V)')['V'])\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60
+    )
+    assert result.returncode == 0, result.stderr
+    v = REAL.version
+    assert int(result.stdout.strip()) == v[0] * 10000 + v[1] * 100 + v[2]
+    # The same environment without the bridge: janus starts with the wrong home and the
+    # whole process aborts.
+    plain = subprocess.run(
+        [sys.executable, "-c", "import janus_swi"], env=env, capture_output=True, timeout=60
+    )
+    assert plain.returncode != 0
+
+
+def test_only_the_bridge_imports_janus() -> None:
+    package = Path(tsrrlca.__file__).parent
+    importers = sorted(
+        str(p.relative_to(package))
+        for p in package.rglob("*.py")
+        if "import janus" in p.read_text(encoding="utf-8")
+    )
+    assert importers == ["relational/prolog.py"]
+
+
+def test_syntax_error_names_file_and_line(tmp_path: Path) -> None:
+    (tmp_path / "broken_syntax.pl").write_text(
+        ":- module(broken_syntax, [p/1]).\np(X) :- X = a b.\n"
+    )
+    with pytest.raises(PrologError) as error:
+        PrologBridge(prolog_dir=tmp_path)
+    message = str(error.value)
+    assert f"{tmp_path / 'broken_syntax.pl'}:2" in message
+    assert "Syntax error" in message
+
+
+def test_warnings_fail_loudly_too(tmp_path: Path) -> None:
+    (tmp_path / "singleton_warning.pl").write_text(
+        ":- module(singleton_warning, [q/1]).\nq(X) :- true.\n"
+    )
+    with pytest.raises(PrologError, match=r"singleton_warning\.pl:2.*Singleton"):
+        PrologBridge(prolog_dir=tmp_path)
+
+
+def test_no_prolog_files(tmp_path: Path) -> None:
+    with pytest.raises(PrologError, match="no Prolog files"):
+        PrologBridge(prolog_dir=tmp_path)
+
+
+def test_prolog_exception_becomes_prolog_error() -> None:
+    with pytest.raises(PrologError, match="py_frame"):
+        bridge().call("py_rstate_raction", ("not", "a", "frame"))
+    with pytest.raises(PrologError, match="Type error"):
+        bridge().query_once("discretization:orientation(A, _)", {"A": "ahead"})
+
+
+def test_bad_place_is_reported_with_prologs_message() -> None:
+    facts = FrameFacts((), Place.ROOM, Pose(0.0, 0.0, 0.0), (1.0, 0.0))
+    shape = list(bridge_frame(facts))
+    shape[1] = "in-garden"
+    with pytest.raises(PrologError, match="in-garden"):
+        bridge().call("py_rstate_raction", tuple(shape))
+
+
+def bridge_frame(facts: FrameFacts) -> tuple:
+    from tsrrlca.relational.prolog import frame_to_prolog
+
+    return frame_to_prolog(facts)
+
+
+def test_values_are_data_not_query_text() -> None:
+    sneaky = "x'), halt, ('"
+    answer = bridge().query_once("atom_length(A, N), atom(A)", {"A": sneaky})
+    assert answer["N"] == len(sneaky)
+
+
+def test_numpy_values_are_sent_as_floats() -> None:
+    np = pytest.importorskip("numpy")
+    landmark = Landmark(float(np.float64(2.0)), float(np.float32(10.0)), 1.0, "w")
+    facts = FrameFacts((landmark,), Place.CORRIDOR, Pose(np.float64(0.0), 0.0, 0.0), (3.0, 0.0))
+    rstate = bridge().rstate(facts)
+    assert rstate.walls[0].distance_m == 2.0
+    assert rstate.place == Place.CORRIDOR

@@ -1,0 +1,181 @@
+"""The paper's worked example: the 15 landmarks of Table 1 give the r-state of Table 2.
+
+Table 2 is reproduced with its three inconsistencies corrected as ``docs/relational.md``
+decides: the stated orientation ranges make the corner at 31.68 degrees ``left-front`` and the
+one at 22.33 degrees ``front`` (the paper labels them the other way round), and a turn of 92
+degrees to the right is -92 degrees (counter-clockwise positive), still ``right``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from tsrrlca.relational import reference
+from tsrrlca.relational.prolog import bridge
+from tsrrlca.relational.rstate import (
+    Distance,
+    Element,
+    FrameFacts,
+    Go,
+    Orientation,
+    RAction,
+    RState,
+    Turn,
+    WallElement,
+    WallLength,
+)
+from tsrrlca.sim.geometry import Pose
+from tsrrlca.vocabulary import Landmark, Place
+
+TABLE_1 = [
+    (0.92, -17.60, 4.80, "r"),
+    (1.62, -7.54, 3.00, "l"),
+    (1.78, 17.60, 2.39, "l"),
+    (0.87, -35.70, 1.51, "w"),
+    (4.62, -8.55, 1.06, "w"),
+    (2.91, -6.54, 1.88, "w"),
+    (1.73, 23.63, 0.53, "w"),
+    (2.13, 53.80, 2.38, "w"),
+    (5.79, -14.58, 0.00, "c"),
+    (2.30, 31.68, 0.00, "c"),
+    (1.68, 22.33, 0.00, "c"),
+    (1.87, -170.00, 0.00, "o"),
+    (1.63, -150.00, 0.00, "o"),
+    (1.22, 170.00, 0.00, "o"),
+    (1.43, 150.00, 0.00, "o"),
+]
+
+F, LF, RF, B, LB, RB = (
+    Orientation.FRONT,
+    Orientation.LEFT_FRONT,
+    Orientation.RIGHT_FRONT,
+    Orientation.BACK,
+    Orientation.LEFT_BACK,
+    Orientation.RIGHT_BACK,
+)
+CLOSE, NEAR, FAR = Distance.CLOSE, Distance.NEAR, Distance.FAR
+SMALL, MEDIUM = WallLength.SMALL, WallLength.MEDIUM
+
+# Table 2, corrected (see the module docstring).
+TABLE_2 = RState(
+    place=Place.ROOM,
+    doors=(Element(F, CLOSE, -12.57, 1.27),),
+    walls=(
+        WallElement(RF, CLOSE, MEDIUM, -35.7, 0.87),
+        WallElement(F, FAR, SMALL, -8.55, 4.62),
+        WallElement(F, NEAR, MEDIUM, -6.54, 2.91),
+        WallElement(LF, NEAR, SMALL, 23.63, 1.73),
+        WallElement(LF, NEAR, MEDIUM, 53.80, 2.13),
+    ),
+    corners=(
+        Element(F, FAR, -14.58, 5.79),
+        Element(LF, NEAR, 31.68, 2.30),  # the paper: front
+        Element(F, NEAR, 22.33, 1.68),  # the paper: left-front
+    ),
+    obstacles=(
+        Element(B, NEAR, -170.00, 1.87),
+        Element(RB, NEAR, -150.00, 1.63),
+        Element(B, CLOSE, 170.00, 1.22),
+        Element(LB, CLOSE, 150.00, 1.43),
+    ),
+    goal_position=(RF, FAR),
+    goal_reached=False,
+)
+TABLE_2_RACTION = RAction(Go.NIL, 0.0, Turn.RIGHT, -92.0)  # the paper: turn(right, 92)
+
+TABLE_2_TEXT = """\
+place(in-room),
+doors_detected([[front, close, -12.57, 1.27]]),
+walls_detected([[right-front, close, medium, -35.70, 0.87], [front, far, small, -8.55, 4.62], \
+[front, near, medium, -6.54, 2.91], [left-front, near, small, 23.63, 1.73], \
+[left-front, near, medium, 53.80, 2.13]]),
+corners_detected([[front, far, -14.58, 5.79], [left-front, near, 31.68, 2.30], \
+[front, near, 22.33, 1.68]]),
+obstacles_detected([[back, near, -170.00, 1.87], [right-back, near, -150.00, 1.63], \
+[back, close, 170.00, 1.22], [left-back, close, 150.00, 1.43]]),
+goal_position([right-front, far]),
+goal_reached(false)."""
+
+
+def table_1_frame(**changes) -> FrameFacts:
+    """Table 1 seen by a robot at the origin heading +x, goal at (5, -3): 5.83 m away at
+    -30.96 degrees, so right-front and far; the odometer stands still and turned 92 degrees
+    clockwise."""
+    values = {
+        "landmarks": tuple(Landmark(*row) for row in TABLE_1),
+        "place": Place.ROOM,
+        "robot": Pose(0.0, 0.0, 0.0),
+        "goal": (5.0, -3.0),
+        "speed": 0.0,
+        "turn_deg": -92.0,
+    }
+    values.update(changes)
+    return FrameFacts(**values)
+
+
+def test_prolog_gives_table_2() -> None:
+    rstate, raction = bridge().rstate_raction(table_1_frame())
+    assert rstate == TABLE_2
+    assert raction == TABLE_2_RACTION
+
+
+def test_reference_gives_table_2() -> None:
+    assert reference.rstate(table_1_frame()) == TABLE_2
+    assert reference.raction(table_1_frame()) == TABLE_2_RACTION
+
+
+def test_goal_is_right_front_and_far_by_hand() -> None:
+    bearing, metres = reference.goal_polar(table_1_frame())
+    assert bearing == pytest.approx(-math.degrees(math.atan2(3.0, 5.0)))
+    assert metres == pytest.approx(math.sqrt(34.0))
+
+
+def test_corrections_are_the_only_departures_from_the_paper() -> None:
+    paper_corners = [("front", "far"), ("front", "near"), ("left-front", "near")]
+    ours = [c.nominal for c in TABLE_2.corners]
+    assert [i for i, (a, b) in enumerate(zip(paper_corners, ours, strict=True)) if a != b] == [
+        1,
+        2,
+    ]
+    # The paper's right turn of 92 degrees: right is defined on negative angles only.
+    assert reference.turn_description(92.0) == Turn.LEFT
+    assert reference.turn_description(-92.0) == Turn.RIGHT
+
+
+def test_notation_is_table_2() -> None:
+    rstate, raction = bridge().rstate_raction(table_1_frame())
+    assert rstate.notation() == TABLE_2_TEXT
+    assert raction.notation() == "go(nil, 0.00),\nturn(right, -92.00)."
+
+
+def test_json_round_trip() -> None:
+    rstate, raction = bridge().rstate_raction(table_1_frame())
+    document = json.loads(json.dumps({"rstate": rstate.to_json(), "raction": raction.to_json()}))
+    assert document["rstate"]["doors_detected"] == [["front", "close", -12.57, 1.27]]
+    assert document["rstate"]["goal_reached"] is False
+    assert document["raction"] == {"go": ["nil", 0.0], "turn": ["right", -92.0]}
+
+
+def test_key_of_table_2() -> None:
+    key = bridge().rstate_raction(table_1_frame())[0].key
+    assert key.walls == (
+        ("front", "far", "small"),
+        ("front", "near", "medium"),
+        ("left-front", "near", "medium"),
+        ("left-front", "near", "small"),
+        ("right-front", "close", "medium"),
+    )
+    assert key.corners == (("front", "far"), ("front", "near"), ("left-front", "near"))
+    assert key == bridge().rstate_key(TABLE_2)
+
+
+def test_landmark_order_does_not_change_the_key() -> None:
+    shuffled = table_1_frame(landmarks=tuple(Landmark(*row) for row in reversed(TABLE_1)))
+    forward = bridge().rstate(table_1_frame())
+    backward = bridge().rstate(shuffled)
+    assert forward != backward  # the element lists come in landmark order ...
+    assert forward.key == backward.key  # ... but it is the same r-state
+    assert forward.canonical() == backward.canonical()

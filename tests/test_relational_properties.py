@@ -1,0 +1,136 @@
+"""Prolog and the plain-Python reference agree on random frames; keys ignore landmark order.
+
+Angles, distances and lengths are drawn from continuous ranges mixed with the exact class
+boundaries (22.5 degrees, 1.5 m, ...), where an off-by-one in a comparison would show.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tsrrlca.relational import reference
+from tsrrlca.relational.prolog import bridge
+from tsrrlca.relational.rstate import FrameFacts, RelationalSettings
+from tsrrlca.sim.geometry import Pose
+from tsrrlca.vocabulary import Landmark, LandmarkKind, Place
+
+ANGLE_EDGES = [0.0, 22.5, -22.5, 67.5, -67.5, 112.5, -112.5, 157.5, -157.5, 180.0, -180.0]
+DISTANCE_EDGES = [0.0, 0.3, 1.5, 4.0]
+LENGTH_EDGES = [0.0, 0.149, 0.15, 1.5, 4.0]
+TURN_EDGES = [0.0, 5.0, -5.0, 45.0, -45.0, 135.0, -135.0]
+SPEED_EDGES = [0.0, 0.1, -0.1]
+ROUNDING = [0.125, -0.125, 1.005, 2.675, -0.005]  # halfway cases of round to 2 decimals
+
+
+def mixed(low: float, high: float, edges: list[float]) -> st.SearchStrategy[float]:
+    return st.one_of(
+        st.floats(low, high, allow_nan=False, allow_infinity=False),
+        st.sampled_from(edges),
+        st.sampled_from(ROUNDING),
+    )
+
+
+landmarks = st.builds(
+    Landmark,
+    distance=mixed(0.0, 8.0, DISTANCE_EDGES).map(abs),
+    angle_deg=mixed(-180.0, 180.0, ANGLE_EDGES),
+    attribute=mixed(0.0, 6.0, LENGTH_EDGES).map(abs),
+    kind=st.sampled_from(list(LandmarkKind)),
+)
+# Discontinuities close together, so that many pairs are doors of a valid width.
+door_edges = st.builds(
+    Landmark,
+    distance=st.floats(0.5, 3.0),
+    angle_deg=st.floats(-90.0, 90.0),
+    attribute=st.floats(0.1, 5.0),
+    kind=st.sampled_from([LandmarkKind.RIGHT_DISCONTINUITY, LandmarkKind.LEFT_DISCONTINUITY]),
+)
+coordinates = st.floats(-20.0, 20.0, allow_nan=False)
+frames = st.builds(
+    FrameFacts,
+    landmarks=st.lists(st.one_of(landmarks, door_edges), max_size=25).map(tuple),
+    place=st.sampled_from(list(Place)),
+    robot=st.builds(Pose, coordinates, coordinates, st.floats(-math.pi, math.pi)),
+    goal=st.one_of(
+        st.tuples(coordinates, coordinates),
+        st.tuples(st.just(0.5), st.just(0.0)),  # exactly the goal radius from a robot at 0
+    ),
+    speed=mixed(-0.7, 0.7, SPEED_EDGES),
+    turn_deg=mixed(-150.0, 150.0, TURN_EDGES),
+)
+relational_settings = st.builds(
+    RelationalSettings,
+    turn_nil_band=st.sampled_from([0.0, 2.5, 5.0, 10.0]),
+    go_nil_band=st.sampled_from([0.0, 0.1, 0.2]),
+    door_min_width=st.sampled_from([0.0, 0.5]),
+    door_max_width=st.sampled_from([1.6, 3.0, 100.0]),
+    goal_reached_radius=st.sampled_from([0.5, 1.0]),
+)
+
+CHECKS = settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@CHECKS
+@given(frames)
+def test_prolog_and_reference_agree(facts: FrameFacts) -> None:
+    rstate, raction = bridge().rstate_raction(facts)
+    assert rstate == reference.rstate(facts)
+    assert raction == reference.raction(facts)
+
+
+@settings(max_examples=60, deadline=None)
+@given(frames, relational_settings)
+def test_they_agree_under_other_settings(facts: FrameFacts, chosen: RelationalSettings) -> None:
+    prolog = bridge()
+    default = prolog.settings()
+    prolog.configure(chosen)
+    try:
+        assert prolog.settings() == chosen
+        rstate, raction = prolog.rstate_raction(facts)
+    finally:
+        prolog.configure(default)
+    assert rstate == reference.rstate(facts, chosen)
+    assert raction == reference.raction(facts, chosen)
+
+
+@CHECKS
+@given(frames)
+def test_python_key_is_prologs_key(facts: FrameFacts) -> None:
+    rstate = bridge().rstate(facts)
+    assert bridge().rstate_key(rstate) == rstate.key
+
+
+@CHECKS
+@given(frames, st.randoms(use_true_random=False))
+def test_key_ignores_landmark_order(facts: FrameFacts, random) -> None:
+    shuffled = list(facts.landmarks)
+    random.shuffle(shuffled)
+    again = FrameFacts(tuple(shuffled), facts.place, facts.robot, facts.goal)
+    first, second = bridge().rstate(facts), bridge().rstate(again)
+    assert first.key == second.key
+    assert first.canonical() == second.canonical()
+
+
+@CHECKS
+@given(frames)
+def test_counts_are_kept(facts: FrameFacts) -> None:
+    rstate = bridge().rstate(facts)
+    walls = [m for m in facts.landmarks if m.kind == LandmarkKind.WALL and m.attribute >= 0.15]
+    corners = [m for m in facts.landmarks if m.kind == LandmarkKind.CORNER]
+    obstacles = [m for m in facts.landmarks if m.kind == LandmarkKind.OBSTACLE]
+    assert len(rstate.key.walls) == len(walls)
+    assert len(rstate.key.corners) == len(corners)
+    assert len(rstate.key.obstacles) == len(obstacles)
+    rights = sum(m.kind == LandmarkKind.RIGHT_DISCONTINUITY for m in facts.landmarks)
+    assert len(rstate.doors) <= rights
+
+
+@CHECKS
+@given(st.floats(-1.0e4, 1.0e4, allow_nan=False))
+def test_rounding_is_within_half_a_hundredth(value: float) -> None:
+    rounded = reference.round_value(value)
+    assert abs(rounded - value) <= 0.005 + 1e-9 * max(1.0, abs(value))
+    assert rounded == round(rounded, 2)
