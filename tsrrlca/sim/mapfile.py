@@ -27,8 +27,8 @@ from shapely.ops import polygonize, unary_union
 
 from tsrrlca import MAPS_DIR
 from tsrrlca.errors import MapError
-from tsrrlca.sim.geometry import Pose
-from tsrrlca.sim.maps import ROBOT_RADIUS, Door, Map, Obstacle, Region, segment_distances
+from tsrrlca.sim.geometry import Pose, point_segment_distances
+from tsrrlca.sim.maps import ROBOT_RADIUS, Door, Map, Obstacle, Region
 from tsrrlca.vocabulary import Place
 
 #: The ``format`` line this reader accepts.
@@ -693,7 +693,7 @@ def _check_position(
     for obstacle in world.obstacles:
         if Polygon(obstacle.polygon).covers(point):
             raise _ElementError(name, f"{where} lies inside obstacles[{obstacle.name!r}]")
-    distances = segment_distances(np.asarray(xy, dtype=float)[None], world.segments)[0]
+    distances = point_segment_distances(np.asarray(xy, dtype=float)[None], world.segments)[0]
     nearest = int(np.argmin(distances))
     if distances[nearest] < ROBOT_RADIUS - LENGTH_TOLERANCE:
         raise _ElementError(

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.path import Path as _PolygonPath
 
-from tsrrlca.sim.geometry import Pose
+from tsrrlca.sim.geometry import Pose, point_segment_distances
 from tsrrlca.vocabulary import Place
 
 #: The robot is a disc of this radius (m); goals and starts keep at least this clearance.
@@ -31,16 +31,6 @@ EDGE_TOLERANCE = 1e-6
 
 def _polygon_contains(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     return _PolygonPath(polygon).contains_points(np.asarray(points, dtype=float).reshape(-1, 2))
-
-
-def segment_distances(points: np.ndarray, segments: np.ndarray) -> np.ndarray:
-    """``(P, N)`` distance (m) from each point ``(P, 2)`` to each segment ``(N, 4)``."""
-    a, b = segments[:, :2][None], segments[:, 2:][None]
-    ab = b - a
-    t = np.clip(
-        ((points[:, None] - a) * ab).sum(-1) / np.maximum((ab * ab).sum(-1), 1e-12), 0.0, 1.0
-    )
-    return np.linalg.norm(points[:, None] - (a + t[..., None] * ab), axis=-1)
 
 
 @dataclass(frozen=True)
@@ -93,7 +83,9 @@ class Region:
     def boundary_distance(self, points: np.ndarray) -> np.ndarray:
         """``(P,)`` distance (m) from each point ``(P, 2)`` to the polygon's edges."""
         edges = np.hstack([self.polygon, np.roll(self.polygon, -1, axis=0)])
-        return segment_distances(np.asarray(points, dtype=float).reshape(-1, 2), edges).min(axis=1)
+        return point_segment_distances(np.asarray(points, dtype=float).reshape(-1, 2), edges).min(
+            axis=1
+        )
 
 
 @dataclass(frozen=True)
@@ -172,7 +164,7 @@ class Map:
     def clearance(self, points: np.ndarray) -> np.ndarray:
         """``(P,)`` distance (m) from each point ``(P, 2)`` to the nearest wall or obstacle edge."""
         p = np.asarray(points, dtype=float).reshape(-1, 2)
-        return segment_distances(p, self.segments).min(axis=1)
+        return point_segment_distances(p, self.segments).min(axis=1)
 
     def is_free(self, x: float, y: float, clearance: float = 0.0) -> bool:
         """True if the point lies inside a labelled region, outside every obstacle, with at
