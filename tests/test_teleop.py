@@ -114,7 +114,7 @@ def test_window_close_and_ctrl_c_save_what_was_recorded(map1: Map, tmp_path: Pat
         TeleopTask("navigate", start, goal=(14.2, 4.5)),
         tmp_path / "closed.npz",
         realtime=False,
-        on_tick=lambda s, n: n == 3 and pygame.event.post(pygame.event.Event(pygame.QUIT)),
+        on_tick=scripted({0: [(DOWN, pygame.K_LEFT)], 3: [(pygame.QUIT, 0)]}),
     )
     assert closed.finished_by == "window" and len(read_trace(closed.path)) == 3
 
@@ -154,6 +154,27 @@ def test_following_with_the_keys_records_the_target(map1: Map, tmp_path: Path) -
     np.testing.assert_allclose(trace.truth.target_path, path)
     gap = targets[:, 0] - trace.truth.poses[:, 0]
     np.testing.assert_allclose(trace.goal_distance, gap, atol=1e-9)
+
+
+def test_nothing_is_recorded_before_the_first_drive_key(map1: Map, tmp_path: Path) -> None:
+    """The clock starts with the first drive key: a person reading the screen is not recorded
+    as standing still, and a session ended before any key writes nothing."""
+    ticks = {"n": 0}
+
+    def wait_then_quit(session, steps: int) -> None:
+        ticks["n"] += 1
+        if ticks["n"] == 20:
+            pygame.event.post(pygame.event.Event(DOWN, key=pygame.K_ESCAPE))
+
+    result = run_teleop(
+        map1,
+        TeleopTask("navigate", Pose(1.0, 4.5, 0.0), goal=(14.2, 4.5)),
+        tmp_path / "idle.npz",
+        realtime=False,
+        on_tick=wait_then_quit,
+    )
+    assert result.path is None and result.finished_by == "key"
+    assert not (tmp_path / "idle.npz").exists()
 
 
 def test_joystick_axes_drive_proportionally() -> None:

@@ -5,7 +5,9 @@
 period (0.5 s of simulated time, paced to the wall clock) the current command goes through
 :meth:`World.step` and a frame is recorded. The trace is written when the task is done (goal
 reached, or the target has arrived and the robot has stopped near it), when the person presses
-Esc or Q or closes the window, and also on Ctrl-C: nothing recorded is lost.
+Esc or Q or closes the window, and also on Ctrl-C: nothing recorded is lost. The clock and the
+recording start with the first drive key (or joystick deflection), so the time a person takes to
+read the screen is not recorded as standing still.
 
 Keys: Up / Down drive forward / backward (held; the speed ramps up over about a second);
 Left / Right turn (held; Shift turns faster); Space stops at once. A joystick's first two axes
@@ -154,19 +156,27 @@ class TeleopSession:
         self.controls = Controls()
         self.collisions = 0
         self.finished: str | None = None
+        self.started = False  # the clock and the recording start with the first drive input
         self.scan = self.world.scan()
         self.last_command = Command(0.0, 0.0)
 
     def handle_key(self, key: str, down: bool) -> None:
         """A key (``up``, ``down``, ``left``, ``right``, ``shift``, ``stop``, ``quit``) pressed
-        (``down`` True) or released."""
+        (``down`` True) or released. The first drive key starts the recording."""
         if key == "quit" and down:
             self.finished = "key"
             return
         if down:
             self.controls.held.add(key)
+            self.started = self.started or key in ("up", "down", "left", "right")
         else:
             self.controls.held.discard(key)
+
+    def handle_axis(self, axis: int, value: float) -> None:
+        """A joystick axis (0: left/right, 1: forward/back) moved to ``value`` in [-1, 1]."""
+        if axis in (0, 1):
+            self.controls.axes[axis] = float(value)
+            self.started = self.started or abs(value) >= JOYSTICK_DEAD_ZONE
 
     def goal_point(self) -> tuple[float, float]:
         if self.task.task == "navigate":
@@ -354,8 +364,8 @@ def _handle_event(pygame: Any, session: TeleopSession, event: Any, keymap: dict[
         key = keymap.get(event.key)
         if key is not None:
             session.handle_key(key, event.type == pygame.KEYDOWN)
-    elif event.type == pygame.JOYAXISMOTION and event.axis in (0, 1):
-        session.controls.axes[event.axis] = float(event.value)
+    elif event.type == pygame.JOYAXISMOTION:
+        session.handle_axis(event.axis, event.value)
 
 
 @dataclass
@@ -419,7 +429,9 @@ def run_teleop(
                 _handle_event(pygame, session, event, keymap)
             if session.finished is not None:
                 break
-            if not realtime or time.monotonic() >= next_step:
+            if not session.started:
+                next_step = time.monotonic()
+            elif not realtime or time.monotonic() >= next_step:
                 session.control_step()
                 steps += 1
                 next_step += config.dt
