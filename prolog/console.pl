@@ -23,7 +23,8 @@ trace DB in DIR open (module `trace_db`) and, when given, a policy file consulte
 %
 %   Open the DB and consult the policy named by Argv (default: the `argv` flag, the
 %   arguments after `--`): `--db DIR` and `--policy FILE`.  Prints one line saying what
-%   was loaded, and makes the toplevel print answers in full (r-states are long).
+%   was loaded, and makes the toplevel print answers in full (r-states are long) and
+%   leave out variables whose names start with `_`.
 %
 %   @error domain_error(console_argument, Arg) for anything else in Argv.
 
@@ -36,6 +37,7 @@ console_start(Argv) :-
     console_options(Argv, Options),
     set_prolog_flag(answer_write_options,
                     [quoted(true), portray(true), max_depth(0), spacing(next_argument)]),
+    set_prolog_flag(toplevel_print_anon, false),
     (   memberchk(db(Dir), Options)
     ->  trace_db_open(Dir, _Recovery),
         trace_db_size(Count),

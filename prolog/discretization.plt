@@ -1,5 +1,6 @@
 :- use_module(discretization).
 :- use_module(library(settings), [setting/2, set_setting/2]).
+:- use_module(library(apply), [maplist/3]).
 
 :- begin_tests(orientation).
 

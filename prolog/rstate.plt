@@ -1,7 +1,7 @@
 :- use_module(rstate).
 :- use_module(frame_facts).
 :- use_module(library(settings), [setting/2, set_setting/2]).
-:- use_module(library(lists), [nth1/3]).
+:- use_module(library(lists), [reverse/2]).
 
 % The 15 natural landmarks of the paper's Table 1, with the robot at the origin heading
 % along +x and the goal at (5, -3): 5.83 m away at -30.96 degrees, right-front and far.

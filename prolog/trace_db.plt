@@ -2,6 +2,8 @@
 :- use_module(rstate, [rstate_key/2, rstate_key_hash/2, same_rstate/2]).
 :- use_module(library(filesex), [delete_directory_and_contents/1, directory_file_path/3]).
 :- use_module(library(lists), [nth0/3, nextto/3]).
+:- use_module(library(apply), [maplist/3]).
+:- use_module(library(aggregate), [aggregate_all/3]).
 :- use_module(library(readutil), [read_file_to_string/3]).
 
 % A valid r-state numbered N: its obstacles spell N in base 32 over the 32 nominal
