@@ -1,6 +1,6 @@
 """The human-like demonstrator on Map 1: the 20 + 20 training traces, checked against the map.
 
-The traces are recorded once per test session (about 5-10 s) with the same code path as
+The traces are recorded once per test run (about 5-10 s) with the same code path as
 ``tsrrlca record`` and then read back from their files.
 """
 

@@ -43,7 +43,7 @@ def scripted(script: dict[int, list[tuple[int, int]]]):
     key of ``script``."""
     done: set[int] = set()
 
-    def on_tick(session, steps: int) -> None:
+    def on_tick(drive, steps: int) -> None:
         if steps in script and steps not in done:
             done.add(steps)
             for kind, key in script[steps]:
@@ -118,7 +118,7 @@ def test_window_close_and_ctrl_c_save_what_was_recorded(map1: Map, tmp_path: Pat
     )
     assert closed.finished_by == "window" and len(read_trace(closed.path)) == 3
 
-    def interrupt(session, steps: int) -> None:
+    def interrupt(drive, steps: int) -> None:
         if steps == 0:
             pygame.event.post(pygame.event.Event(DOWN, key=pygame.K_UP))
         if steps == 5:
@@ -158,10 +158,10 @@ def test_following_with_the_keys_records_the_target(map1: Map, tmp_path: Path) -
 
 def test_nothing_is_recorded_before_the_first_drive_key(map1: Map, tmp_path: Path) -> None:
     """The clock starts with the first drive key: a person reading the screen is not recorded
-    as standing still, and a session ended before any key writes nothing."""
+    as standing still, and a drive ended before any key writes nothing."""
     ticks = {"n": 0}
 
-    def wait_then_quit(session, steps: int) -> None:
+    def wait_then_quit(drive, steps: int) -> None:
         ticks["n"] += 1
         if ticks["n"] == 20:
             pygame.event.post(pygame.event.Event(DOWN, key=pygame.K_ESCAPE))

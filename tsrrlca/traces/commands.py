@@ -85,7 +85,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plot.set_defaults(func=_plot_traces)
 
 
-# --------------------------------------------------------------------------- helpers
+# --------------------------------------------------------------------------- shared parsing
 
 
 def _load_map(spec: str) -> tuple[Map, Path]:
@@ -292,7 +292,7 @@ def _teleop(args: argparse.Namespace) -> int:
 
 
 def _teleop_command_line(args: argparse.Namespace) -> list[str]:
-    """The ``tsrrlca teleop`` command that repeats this session's task."""
+    """The ``tsrrlca teleop`` command that repeats this drive's task."""
     line = ["tsrrlca", "teleop", "--map", args.map, "--task", args.task]
     if args.goal is not None:
         line += ["--goal", args.goal]

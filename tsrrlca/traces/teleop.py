@@ -133,11 +133,11 @@ class Controls:
         return Command(self.speed, direction * turn)
 
 
-class TeleopSession:
+class TeleopDrive:
     """One teleoperated demonstration: the world, the controls, the recorder.
 
-    The session knows nothing about windows; :func:`run_teleop` feeds it pygame events and
-    draws it. ``finished`` becomes the reason the session ended (``goal``, ``arrived``,
+    The drive knows nothing about windows; :func:`run_teleop` feeds it pygame events and
+    draws it. ``finished`` becomes the reason the drive ended (``goal``, ``arrived``,
     ``key``, ``window``, ``interrupt`` or ``steps``).
     """
 
@@ -226,7 +226,7 @@ class TeleopSession:
     def trace(
         self, seed: int | None, map_file: str, map_sha256: str, command_line: list[str] | None
     ) -> Trace:
-        """The trace of the frames recorded so far, with the session's outcome."""
+        """The trace of the frames recorded so far, with the drive's outcome."""
         pose = self.world.pose
         gx, gy = self.goal_point()
         outcome = {
@@ -267,7 +267,7 @@ class TeleopSession:
 
 
 class _View:
-    """Draws a session into a pygame surface: map at ``scale`` pixels per metre, y up."""
+    """Draws a drive into a pygame surface: map at ``scale`` pixels per metre, y up."""
 
     def __init__(self, pygame: Any, map_: Map, scale: float) -> None:
         self.pg = pygame
@@ -289,7 +289,7 @@ class _View:
         m = self.margin
         return (int(m + x * self.scale), int(m + (self.map.height - y) * self.scale))
 
-    def draw(self, surface: Any, session: TeleopSession) -> None:
+    def draw(self, surface: Any, drive: TeleopDrive) -> None:
         pg, s = self.pg, self.scale
         surface.fill((250, 248, 240))
         for obstacle in self.map.obstacles:
@@ -300,42 +300,42 @@ class _View:
             pg.draw.line(
                 surface, (40, 150, 40), self.px(*door.jambs[0]), self.px(*door.jambs[1]), 1
             )
-        pose = session.world.pose
-        if session.task.task == "navigate":
-            gx, gy = session.goal_point()
+        pose = drive.world.pose
+        if drive.task.task == "navigate":
+            gx, gy = drive.goal_point()
             pg.draw.circle(
                 surface, (200, 20, 120), self.px(gx, gy), int(GOAL_REACHED_DISTANCE * s), 2
             )
         else:
-            if session.task.target_path is not None:
-                pts = [self.px(*p) for p in session.task.target_path]
+            if drive.task.target_path is not None:
+                pts = [self.px(*p) for p in drive.task.target_path]
                 if len(pts) > 1:
                     pg.draw.lines(surface, (230, 170, 190), False, pts, 1)
-            target = session.world.target_pose
+            target = drive.world.target_pose
             if target is not None:
-                radius = int(session.config.target_radius * s)
+                radius = int(drive.config.target_radius * s)
                 pg.draw.circle(surface, (200, 20, 120), self.px(target.x, target.y), radius)
-        scan = session.scan
+        scan = drive.scan
         ends = pose.to_map_frame(scan.laser_points())
         hit = scan.laser_ranges < scan.laser_max_range
         for (x, y), seen in zip(ends, hit, strict=True):
             if seen:
                 surface.set_at(self.px(x, y), (220, 30, 30))
         centre = self.px(pose.x, pose.y)
-        pg.draw.circle(surface, (42, 157, 143), centre, int(session.config.robot_radius * s))
+        pg.draw.circle(surface, (42, 157, 143), centre, int(drive.config.robot_radius * s))
         tip = self.px(
-            pose.x + session.config.robot_radius * math.cos(pose.theta),
-            pose.y + session.config.robot_radius * math.sin(pose.theta),
+            pose.x + drive.config.robot_radius * math.cos(pose.theta),
+            pose.y + drive.config.robot_radius * math.sin(pose.theta),
         )
         pg.draw.line(surface, (0, 0, 0), centre, tip, 2)
         if self.font is not None:
-            gx, gy = session.goal_point()
+            gx, gy = drive.goal_point()
             lines = [
-                f"t {session.world.time:5.1f} s   frames {len(session.recorder)}   "
-                f"speed {session.last_command.speed:+.2f} m/s   "
-                f"turn {math.degrees(session.last_command.turn):+4.0f} deg   "
-                f"to {'goal' if session.task.task == 'navigate' else 'target'} "
-                f"{math.hypot(gx - pose.x, gy - pose.y):.2f} m   hits {session.collisions}",
+                f"t {drive.world.time:5.1f} s   frames {len(drive.recorder)}   "
+                f"speed {drive.last_command.speed:+.2f} m/s   "
+                f"turn {math.degrees(drive.last_command.turn):+4.0f} deg   "
+                f"to {'goal' if drive.task.task == 'navigate' else 'target'} "
+                f"{math.hypot(gx - pose.x, gy - pose.y):.2f} m   hits {drive.collisions}",
                 "arrows drive, Shift turns faster, Space stops, Esc/Q saves and quits",
             ]
             y = self.size[1] - self.panel + 6
@@ -357,15 +357,15 @@ _KEYS = {
 }
 
 
-def _handle_event(pygame: Any, session: TeleopSession, event: Any, keymap: dict[int, str]) -> None:
+def _handle_event(pygame: Any, drive: TeleopDrive, event: Any, keymap: dict[int, str]) -> None:
     if event.type == pygame.QUIT:
-        session.finished = "window"
+        drive.finished = "window"
     elif event.type in (pygame.KEYDOWN, pygame.KEYUP):
         key = keymap.get(event.key)
         if key is not None:
-            session.handle_key(key, event.type == pygame.KEYDOWN)
+            drive.handle_key(key, event.type == pygame.KEYDOWN)
     elif event.type == pygame.JOYAXISMOTION:
-        session.handle_axis(event.axis, event.value)
+        drive.handle_axis(event.axis, event.value)
 
 
 @dataclass
@@ -388,7 +388,7 @@ def run_teleop(
     config: SimConfig | None = None,
     realtime: bool = True,
     max_steps: int | None = None,
-    on_tick: Callable[[TeleopSession, int], None] | None = None,
+    on_tick: Callable[[TeleopDrive, int], None] | None = None,
     command_line: list[str] | None = None,
     scale: float | None = None,
 ) -> TeleopResult:
@@ -398,17 +398,17 @@ def run_teleop(
         realtime: pace control steps to the wall clock (0.5 s each); False steps as fast as the
             loop runs (for tests and scripted input).
         max_steps: stop after this many control steps.
-        on_tick: called as ``on_tick(session, steps_done)`` at the start of every loop pass,
+        on_tick: called as ``on_tick(drive, steps_done)`` at the start of every loop pass,
             before events are read (scripted input posts events from here).
 
-    The trace is written whatever ends the session, Ctrl-C included, if it has a frame.
+    The trace is written whatever ends the drive, Ctrl-C included, if it has a frame.
     """
     output = Path(output)
     if output.suffix != ".npz":
         raise TsrrlcaError(f"-o {output}: expected a file name ending in .npz")
     pygame = _pygame()
     config = config or SimConfig()
-    session = TeleopSession(map_, task, seed, config)
+    drive = TeleopDrive(map_, task, seed, config)
     keymap = {getattr(pygame, name): key for name, key in _KEYS.items()}
     pygame.display.init()
     pygame.joystick.init()
@@ -422,32 +422,32 @@ def run_teleop(
     steps = 0
     next_step = time.monotonic()
     try:
-        while session.finished is None:
+        while drive.finished is None:
             if on_tick is not None:
-                on_tick(session, steps)
+                on_tick(drive, steps)
             for event in pygame.event.get():
-                _handle_event(pygame, session, event, keymap)
-            if session.finished is not None:
+                _handle_event(pygame, drive, event, keymap)
+            if drive.finished is not None:
                 break
-            if not session.started:
+            if not drive.started:
                 next_step = time.monotonic()
             elif not realtime or time.monotonic() >= next_step:
-                session.control_step()
+                drive.control_step()
                 steps += 1
                 next_step += config.dt
-                if max_steps is not None and steps >= max_steps and session.finished is None:
-                    session.finished = "steps"
-            view.draw(screen, session)
+                if max_steps is not None and steps >= max_steps and drive.finished is None:
+                    drive.finished = "steps"
+            view.draw(screen, drive)
             pygame.display.flip()
             if realtime:
                 clock.tick(FPS)
     except KeyboardInterrupt:
-        session.finished = "interrupt"
+        drive.finished = "interrupt"
     finally:
         del sticks
         pygame.display.quit()
         pygame.quit()
-    if len(session.recorder) == 0:
-        return TeleopResult(None, None, session.finished or "key")
-    trace = session.trace(seed, map_file, map_sha256, command_line)
-    return TeleopResult(write_trace(trace, output), trace, session.finished or "key")
+    if len(drive.recorder) == 0:
+        return TeleopResult(None, None, drive.finished or "key")
+    trace = drive.trace(seed, map_file, map_sha256, command_line)
+    return TeleopResult(write_trace(trace, output), trace, drive.finished or "key")
