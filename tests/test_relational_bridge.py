@@ -166,3 +166,10 @@ def test_numpy_values_are_sent_as_floats() -> None:
     rstate = bridge().rstate(facts)
     assert rstate.walls[0].distance_m == 2.0
     assert rstate.place == Place.CORRIDOR
+
+
+def test_query_gives_every_answer() -> None:
+    answers = [a["X"] for a in bridge().query("between(1, 3, X)")]
+    assert answers == [1, 2, 3]
+    with pytest.raises(PrologError, match="instantiated"):
+        list(bridge().query("atom_length(_A, N), integer(N)"))
