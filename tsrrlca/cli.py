@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "tsrrlca.sim.commands",
     "tsrrlca.relational.commands",
     "tsrrlca.traces.commands",
+    "tsrrlca.demo",
 )
 
 
