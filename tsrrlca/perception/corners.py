@@ -1,0 +1,104 @@
+"""Corners: where two detected walls meet at an angle, and the meeting point is seen (Figure 1(d)).
+
+Two walls make a corner when
+
+* the angle between their lines is between ``corner_min_angle_deg`` (45) and 180 minus it (135):
+  nearly parallel walls do not meet;
+* their lines' intersection lies within ``corner_reach`` (0.3 m) of both walls' visible segments:
+  the walls really reach the point (an ``L``, or the end of one wall against the other, a ``T``);
+* the corner is seen: a laser beam within one step of the corner's bearing reads its distance
+  within ``corner_seen_tolerance`` (0.3 m). A corner hidden behind something, or the virtual
+  meeting point of two walls across an opening, is not a corner.
+
+The corner landmark is ``(DL, thetaL, 0, c)``, the distance and bearing of the intersection point.
+Corners closer together than ``corner_merge_distance`` are reported once.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
+from tsrrlca.perception.readings import LaserReadings, laser_readings
+from tsrrlca.perception.walls import WallSegment, find_wall_segments
+from tsrrlca.sim.sensors import Scan
+from tsrrlca.vocabulary import Landmark, LandmarkKind
+
+
+def line_intersection(a: WallSegment, b: WallSegment) -> np.ndarray | None:
+    """``(2,)`` the intersection of the two walls' lines, None when they are parallel."""
+    da, db = a.direction, b.direction
+    denom = da[0] * db[1] - da[1] * db[0]
+    if abs(denom) < 1e-9:
+        return None
+    w = b.start - a.start
+    s = (w[0] * db[1] - w[1] * db[0]) / denom
+    return a.start + s * da
+
+
+def wall_angle_deg(a: WallSegment, b: WallSegment) -> float:
+    """The angle (deg) between the two walls' lines, in [0, 90]."""
+    c = abs(float(np.dot(a.direction, b.direction)))
+    return math.degrees(math.acos(min(c, 1.0)))
+
+
+def is_seen(point: np.ndarray, readings: LaserReadings, tolerance: float) -> bool:
+    """True if a beam within one step of ``point``'s bearing reads its distance (m) within
+    ``tolerance``."""
+    if len(readings) == 0:
+        return False
+    bearing = math.atan2(point[1], point[0])
+    distance = math.hypot(point[0], point[1])
+    angles = readings.angles
+    if bearing < angles[0] or bearing > angles[-1]:
+        return False
+    i = int(np.searchsorted(angles, bearing))
+    near = readings.ranges[max(i - 1, 0) : min(i + 2, len(readings))]
+    return bool(np.any(np.abs(near - distance) <= tolerance))
+
+
+def find_corner_points(
+    segments: tuple[WallSegment, ...],
+    readings: LaserReadings,
+    config: PerceptionConfig = DEFAULT_CONFIG,
+) -> list[np.ndarray]:
+    """``(2,)`` corner points (m, robot frame) of the detected walls, by the rules above."""
+    corners: list[np.ndarray] = []
+    for i, a in enumerate(segments):
+        for b in segments[i + 1 :]:
+            if wall_angle_deg(a, b) < config.corner_min_angle_deg:
+                continue
+            x = line_intersection(a, b)
+            if x is None:
+                continue
+            if a.distance_to(x) > config.corner_reach or b.distance_to(x) > config.corner_reach:
+                continue
+            if not is_seen(x, readings, config.corner_seen_tolerance):
+                continue
+            if any(float(np.linalg.norm(x - c)) < config.corner_merge_distance for c in corners):
+                continue
+            corners.append(x)
+    return corners
+
+
+def corner_landmarks(points: list[np.ndarray]) -> tuple[Landmark, ...]:
+    """The ``c`` landmarks of corner points, by angle."""
+    marks = (
+        Landmark(
+            distance=float(math.hypot(p[0], p[1])),
+            angle_deg=math.degrees(math.atan2(p[1], p[0])),
+            attribute=0.0,
+            kind=LandmarkKind.CORNER,
+        )
+        for p in points
+    )
+    return tuple(sorted(marks, key=lambda m: m.angle_deg))
+
+
+def corners(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> tuple[Landmark, ...]:
+    """The corner landmarks (``c``) of one scan, by angle."""
+    readings = laser_readings(scan, config)
+    segments = find_wall_segments(readings, config)
+    return corner_landmarks(find_corner_points(segments, readings, config))

@@ -1,0 +1,34 @@
+"""Obstacles: sonar echoes within range (Figure 1(e)).
+
+Each back sonar that hears an echo closer than its maximum range gives ``(DL, thetaL, 0, o)``: the
+echo's range (m) and the sonar's axis (deg). A sonar at its maximum range heard nothing.
+"""
+
+from __future__ import annotations
+
+import math
+
+from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
+from tsrrlca.perception.readings import SonarReadings, sonar_readings
+from tsrrlca.sim.sensors import Scan
+from tsrrlca.vocabulary import Landmark, LandmarkKind
+
+
+def find_obstacles(readings: SonarReadings) -> tuple[Landmark, ...]:
+    """The ``o`` landmarks of the sonar readings, by angle."""
+    marks = (
+        Landmark(
+            distance=float(r),
+            angle_deg=math.degrees(float(a)),
+            attribute=0.0,
+            kind=LandmarkKind.OBSTACLE,
+        )
+        for a, r in zip(readings.angles.tolist(), readings.ranges.tolist(), strict=True)
+        if r < readings.max_range
+    )
+    return tuple(sorted(marks, key=lambda m: m.angle_deg))
+
+
+def obstacles(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> tuple[Landmark, ...]:
+    """The obstacle landmarks (``o``) of one scan, by angle."""
+    return find_obstacles(sonar_readings(scan, config))

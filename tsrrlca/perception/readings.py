@@ -1,0 +1,121 @@
+"""Usable readings of one scan: what perception does with NaN, inf, negative and missing values.
+
+Every detector works on :class:`LaserReadings` and :class:`SonarReadings`, never on a raw
+:class:`~tsrrlca.sim.sensors.Scan`, so a bad frame gives a defined result instead of an exception.
+The rules, for laser and sonars alike:
+
+=====================================  ===========================================================
+reading                                becomes
+=====================================  ===========================================================
+NaN range, or NaN/inf angle            dropped
+negative range, ``-inf``               dropped
+``+inf`` range                         the max range: the beam saw nothing (``LaserScan`` custom)
+range above the max range              the max range (clamped)
+angles and ranges of unequal length    the longer array is cut to the shorter one
+max range not a positive number        the fallback of :class:`PerceptionConfig` (8 m laser, 6 m
+                                       sonar)
+=====================================  ===========================================================
+
+Laser readings are then sorted by angle (right to left, as the laser scans). A range of exactly 0 is
+kept: the sensor is touching something.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
+from tsrrlca.sim.sensors import Scan
+
+
+@dataclass(frozen=True)
+class LaserReadings:
+    """The usable laser readings of one scan, robot frame, sorted by angle (right to left).
+
+    Attributes:
+        angles: ``(B,)`` beam angles (rad), ascending.
+        ranges: ``(B,)`` ranges (m) in ``[0, max_range]``.
+        max_range: the laser's maximum range (m); a reading equal to it saw nothing.
+    """
+
+    angles: np.ndarray
+    ranges: np.ndarray
+    max_range: float
+
+    def __len__(self) -> int:
+        return len(self.ranges)
+
+    @property
+    def echo(self) -> np.ndarray:
+        """``(B,)`` True where the beam met something within range."""
+        return self.ranges < self.max_range
+
+    def points(self) -> np.ndarray:
+        """``(B, 2)`` end points (m, robot frame), max-range readings included."""
+        return np.stack(
+            [self.ranges * np.cos(self.angles), self.ranges * np.sin(self.angles)], axis=1
+        )
+
+
+@dataclass(frozen=True)
+class SonarReadings:
+    """The usable sonar readings: ``(S,)`` axes (rad), ``(S,)`` ranges (m), the max range (m)."""
+
+    angles: np.ndarray
+    ranges: np.ndarray
+    max_range: float
+
+
+def _as_vector(values: object) -> np.ndarray:
+    """A 1-D float64 array from whatever a scan holds; unreadable content gives an empty array."""
+    try:
+        array = np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return np.zeros(0)
+    return array
+
+
+def _usable_max_range(value: object, fallback: float) -> float:
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return fallback
+    return number if math.isfinite(number) and number > 0.0 else fallback
+
+
+def _clean(
+    angles: object, ranges: object, max_range: object, fallback: float
+) -> tuple[np.ndarray, np.ndarray, float]:
+    a, r = _as_vector(angles), _as_vector(ranges)
+    n = min(len(a), len(r))
+    a, r = a[:n], r[:n]
+    top = _usable_max_range(max_range, fallback)
+    r = np.where(r == np.inf, top, r)
+    keep = np.isfinite(a) & np.isfinite(r) & (r >= 0.0)
+    return a[keep], np.minimum(r[keep], top), top
+
+
+def laser_readings(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> LaserReadings:
+    """The usable laser readings of ``scan``, by the rules of the module docstring."""
+    angles, ranges, top = _clean(
+        scan.laser_angles,
+        scan.laser_ranges,
+        scan.laser_max_range,
+        config.fallback_laser_max_range,
+    )
+    order = np.argsort(angles, kind="stable")
+    return LaserReadings(angles=angles[order], ranges=ranges[order], max_range=top)
+
+
+def sonar_readings(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> SonarReadings:
+    """The usable sonar readings of ``scan``, by the rules of the module docstring."""
+    angles, ranges, top = _clean(
+        scan.sonar_angles,
+        scan.sonar_ranges,
+        scan.sonar_max_range,
+        config.fallback_sonar_max_range,
+    )
+    return SonarReadings(angles=angles, ranges=ranges, max_range=top)
