@@ -18,6 +18,7 @@ from tsrrlca.errors import TsrrlcaError
 #: Modules that define sub-commands, in the order ``tsrrlca --help`` lists them.
 COMMAND_MODULES = (
     "tsrrlca.sim.commands",
+    "tsrrlca.perception.commands",
     "tsrrlca.relational.commands",
     "tsrrlca.traces.commands",
     "tsrrlca.demo",

@@ -37,13 +37,13 @@ class PerceptionConfig:
     compared: the reading between them is unknown."""
 
     # --- walls ----------------------------------------------------------------------------
-    hough_rho_step: float = 0.05
+    hough_rho_step: float = 0.08
     """Distance resolution (m) of the Hough accumulator."""
-    hough_theta_step_deg: float = 1.0
+    hough_theta_step_deg: float = 2.0
     """Angle resolution (deg) of the Hough accumulator."""
     hough_candidates: int = 40
     """Lines asked from one Hough transform; they are taken greedily by votes."""
-    hough_rounds: int = 3
+    hough_rounds: int = 2
     """Hough transforms run at most, each over the points no wall has claimed yet."""
     hough_band: float = 0.10
     """Half-width (m) of the band around a Hough line whose points seed the least-squares fit."""

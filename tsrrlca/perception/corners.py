@@ -59,27 +59,42 @@ def is_seen(point: np.ndarray, readings: LaserReadings, tolerance: float) -> boo
     return bool(np.any(np.abs(near - distance) <= tolerance))
 
 
+def _segment_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """``(K,)`` distance (m) from each point to its segment, all arrays ``(K, 2)``."""
+    d = ends - starts
+    t = ((points - starts) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-12)
+    foot = starts + np.clip(t, 0.0, 1.0)[:, None] * d
+    return np.hypot(*(points - foot).T)
+
+
 def find_corner_points(
     segments: tuple[WallSegment, ...],
     readings: LaserReadings,
     config: PerceptionConfig = DEFAULT_CONFIG,
 ) -> list[np.ndarray]:
     """``(2,)`` corner points (m, robot frame) of the detected walls, by the rules above."""
+    if len(segments) < 2:
+        return []
+    starts = np.array([s.start for s in segments])
+    ends = np.array([s.end for s in segments])
+    u = np.array([s.direction for s in segments])
+    i, j = np.triu_indices(len(segments), k=1)
+    cross = u[i, 0] * u[j, 1] - u[i, 1] * u[j, 0]  # sine of the angle between the lines
+    steep = np.abs(cross) >= math.sin(math.radians(config.corner_min_angle_deg)) - 1e-12
+    i, j, cross = i[steep], j[steep], cross[steep]
+    w = starts[j] - starts[i]
+    along = (w[:, 0] * u[j, 1] - w[:, 1] * u[j, 0]) / cross
+    x = starts[i] + along[:, None] * u[i]
+    reach = np.maximum(
+        _segment_distances(x, starts[i], ends[i]), _segment_distances(x, starts[j], ends[j])
+    )
     corners: list[np.ndarray] = []
-    for i, a in enumerate(segments):
-        for b in segments[i + 1 :]:
-            if wall_angle_deg(a, b) < config.corner_min_angle_deg:
-                continue
-            x = line_intersection(a, b)
-            if x is None:
-                continue
-            if a.distance_to(x) > config.corner_reach or b.distance_to(x) > config.corner_reach:
-                continue
-            if not is_seen(x, readings, config.corner_seen_tolerance):
-                continue
-            if any(float(np.linalg.norm(x - c)) < config.corner_merge_distance for c in corners):
-                continue
-            corners.append(x)
+    for point in x[reach <= config.corner_reach]:
+        if not is_seen(point, readings, config.corner_seen_tolerance):
+            continue
+        if any(math.dist(point, c) < config.corner_merge_distance for c in corners):
+            continue
+        corners.append(point)
     return corners
 
 

@@ -247,3 +247,37 @@ def evaluate_map(
     for pose in random_free_poses(world, poses, rng):
         evaluate_pose(world, truth, pose, rng, classifier, result, config)
     return result
+
+
+def _number(value: float | None) -> str:
+    return "  n/a" if value is None else f"{value:5.3f}"
+
+
+def format_evaluation(result: Evaluation, seed: int | None = None) -> str:
+    """A readable table of ``result``: precision/recall per landmark, place confusion."""
+    seeded = f", seed {seed}" if seed is not None else ""
+    lines = [
+        f"{result.map_name}: {result.poses} random free poses{seeded}, sensor noise on",
+        f"{'':9}{'precision':>10}{'recall':>8}{'correct/detected':>18}{'found/visible':>15}",
+    ]
+    for name, tally in (
+        ("doors", result.doors),
+        ("corners", result.corners),
+        ("walls", result.walls),
+    ):
+        lines.append(
+            f"{name:9}{_number(tally.precision):>10}{_number(tally.recall):>8}"
+            f"{f'{tally.correct}/{tally.detected}':>18}{f'{tally.found}/{tally.visible}':>15}"
+        )
+    lines.append(f"place accuracy: {_number(result.place_accuracy).strip()}")
+    lines.append("confusion (rows: labelled place, columns: classified as)")
+    header = "".join(f"{p.value:>17}" for p in Place)
+    lines.append(f"{'':17}{header}")
+    for truth, row in result.confusion.items():
+        lines.append(f"{truth.value:17}" + "".join(f"{row[p]:>17}" for p in Place))
+    lines.append(
+        f"matching: door centre within {MATCH_DISTANCE} m (detections within "
+        f"{DOOR_VISIBLE_RANGE:g} m); corner within {MATCH_DISTANCE} m; wall nearest point within "
+        f"{MATCH_DISTANCE} m and direction within {MATCH_ANGLE_DEG:g} deg"
+    )
+    return "\n".join(lines)

@@ -66,7 +66,9 @@ class Geometry:
 
     def place_features(self, config: PerceptionConfig = DEFAULT_CONFIG) -> np.ndarray:
         """The place classifier's features of this frame."""
-        return place_features(self.laser, self.sonar, self.segments, self.doors, config)
+        return place_features(
+            self.laser, self.sonar, self.segments, self.doors, self.discontinuities, config
+        )
 
 
 def frame_geometry(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> Geometry:

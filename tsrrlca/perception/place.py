@@ -32,7 +32,7 @@ from tsrrlca.perception.discontinuities import discontinuity_indices
 from tsrrlca.perception.doors import Doorway
 from tsrrlca.perception.readings import LaserReadings, SonarReadings
 from tsrrlca.perception.walls import WallSegment
-from tsrrlca.vocabulary import Place
+from tsrrlca.vocabulary import Landmark, Place
 
 #: The committed model, trained on Map 1.
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parent / "place_model.json"
@@ -80,9 +80,27 @@ _RIGHT = (math.radians(-90.0), math.radians(-60.0))
 _FRONT = (math.radians(-15.0), math.radians(15.0))
 
 
+def _median(values: np.ndarray) -> float:
+    """Median of a small array (0.0 when empty)."""
+    n = len(values)
+    if n == 0:
+        return 0.0
+    v = np.sort(values)
+    return float(v[n // 2]) if n % 2 else 0.5 * float(v[n // 2 - 1] + v[n // 2])
+
+
 def _sector_median(readings: LaserReadings, sector: tuple[float, float]) -> float:
-    inside = (readings.angles >= sector[0]) & (readings.angles <= sector[1])
-    return float(np.median(readings.ranges[inside])) if inside.any() else 0.0
+    lo = np.searchsorted(readings.angles, sector[0])
+    hi = np.searchsorted(readings.angles, sector[1], side="right")
+    return _median(readings.ranges[lo:hi])
+
+
+def _quantile(ordered: np.ndarray, q: float) -> float:
+    """Linear-interpolated quantile of an ascending array (numpy's default method)."""
+    position = q * (len(ordered) - 1)
+    low = int(position)
+    high = min(low + 1, len(ordered) - 1)
+    return float(ordered[low] + (position - low) * (ordered[high] - ordered[low]))
 
 
 def free_width(segments: Sequence[WallSegment], sonar: SonarReadings | None = None) -> float:
@@ -130,6 +148,7 @@ def place_features(
     sonar: SonarReadings | None = None,
     segments: Sequence[WallSegment] = (),
     doors: Sequence[Doorway] = (),
+    discontinuities: Sequence[Landmark] | None = None,
     config: PerceptionConfig = DEFAULT_CONFIG,
 ) -> np.ndarray:
     """``(F,)`` the features :data:`FEATURE_NAMES` of one frame.
@@ -138,35 +157,48 @@ def place_features(
         readings: the usable laser readings; ranges that saw nothing count as the max range.
         sonar: the usable sonar readings (they close ``free_width`` behind the robot).
         segments, doors: the frame's walls and doors.
+        discontinuities: the frame's ``r``/``l`` landmarks; None finds them in ``readings``.
 
     Every feature of a frame without laser readings is 0; a sector without readings has free
     space 0.
     """
     r = readings.ranges
-    if len(r) == 0:
+    n = len(r)
+    if n == 0:
         return np.zeros(len(FEATURE_NAMES))
-    q10, q50, q90 = np.quantile(r, (0.1, 0.5, 0.9))
+    ordered = np.sort(r)
     left, right = _sector_median(readings, _LEFT), _sector_median(readings, _RIGHT)
-    near, far = discontinuity_indices(readings, config)
-    openings = int(np.count_nonzero(np.abs(r[far] - r[near]) >= OPENING_DEPTH))
-    points = readings.points()
-    x = np.concatenate([[0.0], points[:, 0]])
-    y = np.concatenate([[0.0], points[:, 1]])
-    free_area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
-    echoes = points[readings.echo]
-    if len(echoes) >= 2:
-        eigen = np.linalg.eigvalsh(np.cov(echoes.T))
-        spread_minor, spread_major = math.sqrt(max(eigen[0], 0.0)), math.sqrt(max(eigen[1], 0.0))
+    if discontinuities is None:
+        near, far = discontinuity_indices(readings, config)
+        openings = int(np.count_nonzero(np.abs(r[far] - r[near]) >= OPENING_DEPTH))
+    else:
+        openings = sum(m.attribute >= OPENING_DEPTH for m in discontinuities)
+    x = r * np.cos(readings.angles)
+    y = r * np.sin(readings.angles)
+    # shoelace over origin -> points -> origin (the origin's terms vanish)
+    free_area = 0.5 * abs(float(x[:-1] @ y[1:] - y[:-1] @ x[1:]))
+    echo = readings.echo
+    ex, ey = x[echo], y[echo]
+    if len(ex) >= 2:
+        dx, dy = ex - ex.mean(), ey - ey.mean()
+        sxx, syy, sxy = (
+            (dx @ dx) / (len(ex) - 1),
+            (dy @ dy) / (len(ex) - 1),
+            (dx @ dy) / (len(ex) - 1),
+        )
+        mid, half = 0.5 * (sxx + syy), math.hypot(0.5 * (sxx - syy), sxy)
+        spread_minor, spread_major = math.sqrt(max(mid - half, 0.0)), math.sqrt(mid + half)
     else:
         spread_minor = spread_major = 0.0
+    total = float(r.sum())
     return np.array(
         [
-            float(r.mean()),
-            float(r.std()),
-            float(q10),
-            float(q50),
-            float(q90),
-            float(np.count_nonzero(~readings.echo)) / len(r),
+            total / n,
+            math.sqrt(max(float(r @ r) / n - (total / n) ** 2, 0.0)),
+            _quantile(ordered, 0.1),
+            _quantile(ordered, 0.5),
+            _quantile(ordered, 0.9),
+            float(n - np.count_nonzero(echo)) / n,
             left,
             right,
             _sector_median(readings, _FRONT),

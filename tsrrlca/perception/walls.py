@@ -11,8 +11,9 @@ The steps, on the laser points that met something (max-range readings carry no s
 3. The inliers are split where consecutive points along the line are more than
    ``wall_split_gap`` apart with a beam between them that saw something else (a door in the wall,
    an obstacle in front of it), or more than ``wall_split_gap_always`` apart in any case.
-4. Each piece with at least ``wall_min_points`` points is fitted once more; a piece at least
-   ``wall_min_length`` long is a wall, and its points are claimed. Up to ``hough_rounds``
+4. Each piece with at least ``wall_min_points`` points is fitted once more (an unsplit line
+   keeps its fit); a piece at least ``wall_min_length`` long is a wall, and its points are
+   claimed. Up to ``hough_rounds``
    transforms run, each over the points still unclaimed.
 
 The wall landmark ``(DL, thetaL, A, w)``: ``A`` is the visible length, the extent of its points
@@ -95,8 +96,8 @@ def fit_line(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     centroid = points.sum(axis=0) / len(points)
     d = points - centroid
-    sxx, sxy, syy = (d[:, 0] @ d[:, 0]), (d[:, 0] @ d[:, 1]), (d[:, 1] @ d[:, 1])
-    angle = 0.5 * math.atan2(2.0 * float(sxy), float(sxx - syy))
+    (sxx, sxy), (_, syy) = (d.T @ d).tolist()
+    angle = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
     return centroid, np.array([math.cos(angle), math.sin(angle)])
 
 
@@ -105,10 +106,15 @@ def _line_distance(points: np.ndarray, centroid: np.ndarray, direction: np.ndarr
     return np.abs(d[:, 0] * direction[1] - d[:, 1] * direction[0])
 
 
-def _segment(points: np.ndarray, indices: np.ndarray) -> WallSegment:
-    """The wall fitted to ``points[indices]`` (indices ascending), spanning its points."""
+def _segment(
+    points: np.ndarray, indices: np.ndarray, line: tuple[np.ndarray, np.ndarray] | None = None
+) -> WallSegment:
+    """The wall fitted to ``points[indices]`` (indices ascending), spanning its points.
+
+    ``line`` (centroid, direction), when given, is the fit of exactly these points.
+    """
     own = points[indices]
-    centroid, direction = fit_line(own)
+    centroid, direction = line if line is not None else fit_line(own)
     t = (own - centroid) @ direction
     if t[-1] < t[0]:
         direction, t = -direction, -t
@@ -129,6 +135,8 @@ def split_at_gaps(
     gap = np.abs(np.diff(t))
     skipped = np.diff(indices) > 1
     cut = ((gap > config.wall_split_gap) & skipped) | (gap > config.wall_split_gap_always)
+    if not cut.any():
+        return [indices]
     return np.split(indices, np.flatnonzero(cut) + 1)
 
 
@@ -168,26 +176,30 @@ def find_wall_segments(
         )
         bands = np.abs(offsets) <= config.hough_band
         claimed_any = False
-        for band_mask in bands:
+        pool = np.flatnonzero(available)
+        p = points[pool]
+        for band_mask in bands[(bands & available).sum(axis=1) >= config.wall_min_points]:
             band = np.flatnonzero(band_mask & available)
             if len(band) < config.wall_min_points:
                 continue
-            pool = np.flatnonzero(available)
-            p = points[pool]
             centroid, direction = fit_line(points[band])
             inliers = pool[_line_distance(p, centroid, direction) <= config.inlier_tolerance]
             if len(inliers) < config.wall_min_points:
                 continue
             centroid, direction = fit_line(points[inliers])
             inliers = pool[_line_distance(p, centroid, direction) <= config.inlier_tolerance]
-            for piece in split_at_gaps(points, inliers, direction, config):
+            pieces = split_at_gaps(points, inliers, direction, config)
+            whole = len(pieces) == 1
+            for piece in pieces:
                 if len(piece) < config.wall_min_points:
                     continue
-                wall = _segment(points, piece)
+                wall = _segment(points, piece, (centroid, direction) if whole else None)
                 if wall.length >= config.wall_min_length:
                     found.append(wall)
                     available[piece] = False
                     claimed_any = True
+                    pool = np.flatnonzero(available)
+                    p = points[pool]
         if not claimed_any:
             break
     return tuple(found)

@@ -1,0 +1,178 @@
+"""Sub-commands for perception: ``perceive``, ``train-place`` and ``eval-perception``.
+
+``perceive --map FILE --robot X,Y,THETA_DEG [-o overlay.png]`` reads one scan at a pose and
+prints its landmarks as Table 1 of the paper (N, DL, thetaL, A, T), the doors and the place;
+``-o`` draws them over the scan. ``train-place --map FILE -o MODEL.json`` trains the place
+classifier on a map's labelled regions. ``eval-perception --map FILE`` measures landmarks and
+place against the map's ground truth at random free poses. ``FILE`` may also be the name of a
+bundled map (``map1``, ``map2``, ``map3``). Every random draw comes from ``--seed``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from tsrrlca.errors import TsrrlcaError
+from tsrrlca.sim.commands import parse_robot_pose
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``perceive``, ``train-place`` and ``eval-perception`` to the command line."""
+    perceive = subparsers.add_parser(
+        "perceive",
+        help="landmarks (Table 1) and place of one scan at a pose",
+        description=(
+            "Read the laser and sonars at a pose of a map, print the natural landmarks in the "
+            "layout of the paper's Table 1 (N, DL m, thetaL deg, A, T), the doors and the "
+            "place; optionally draw them over the scan. Write negative values as "
+            "--robot=-1,2,90."
+        ),
+    )
+    perceive.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
+    perceive.add_argument(
+        "--robot",
+        required=True,
+        type=parse_robot_pose,
+        metavar="X,Y,THETA_DEG",
+        help="robot pose: position in metres, heading in degrees (counter-clockwise from +x)",
+    )
+    perceive.add_argument("-o", "--output", type=Path, help="overlay picture to write (.png)")
+    perceive.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
+    perceive.add_argument(
+        "--no-noise", action="store_true", help="noise-free readings instead of seeded noise"
+    )
+    perceive.add_argument(
+        "--model", type=Path, help="place model (default: the one trained on Map 1)"
+    )
+    perceive.set_defaults(func=_perceive)
+
+    train = subparsers.add_parser(
+        "train-place",
+        help="train the place classifier on a map's labelled regions",
+        description=(
+            "Cluster the features of noisy scans at random free poses of a map (k-means) and "
+            "name each cluster by the majority labelled place of its scans; write the model."
+        ),
+    )
+    train.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
+    train.add_argument("--poses", type=int, default=None, help="scans to train on (default 3000)")
+    train.add_argument("--clusters", type=int, default=None, help="k-means clusters (default 32)")
+    train.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    train.add_argument("-o", "--output", required=True, type=Path, help="model to write (.json)")
+    train.set_defaults(func=_train_place)
+
+    evaluate = subparsers.add_parser(
+        "eval-perception",
+        help="precision/recall of doors, corners, walls and place accuracy on a map",
+        description=(
+            "Perceive noisy scans at random free poses of a map and compare with what the map "
+            "says is visible: precision and recall of doors, corners and walls, place accuracy "
+            "and confusion matrix. Matching rules: docs/perception.md."
+        ),
+    )
+    evaluate.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
+    evaluate.add_argument("--poses", type=int, default=500, help="random poses (default 500)")
+    evaluate.add_argument(
+        "--seed", type=int, default=0, help="seed of every random draw (default 0)"
+    )
+    evaluate.add_argument("--json", action="store_true", help="print one JSON object")
+    evaluate.add_argument(
+        "--model", type=Path, help="place model (default: the one trained on Map 1)"
+    )
+    evaluate.set_defaults(func=_eval_perception)
+
+
+def _load_map(name: str):
+    from tsrrlca.sim.mapfile import load_map, resolve_map_path
+
+    return load_map(resolve_map_path(name))
+
+
+def _classifier(path: Path | None):
+    from tsrrlca.perception.place import PlaceClassifier, default_classifier
+
+    return PlaceClassifier.load(path) if path is not None else default_classifier()
+
+
+def _positive(value: int | None, name: str) -> None:
+    if value is not None and value < 1:
+        raise TsrrlcaError(f"{name}: expected a positive number, got {value}")
+
+
+def _perceive(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from tsrrlca.perception.overlay import draw_analysis, landmark_table
+    from tsrrlca.perception.percept import analyse
+    from tsrrlca.sim.sensors import read_scan
+
+    world = _load_map(args.map)
+    pose = args.robot
+    if not (0.0 <= pose.x <= world.width and 0.0 <= pose.y <= world.height):
+        raise TsrrlcaError(
+            f"--robot: ({pose.x}, {pose.y}) is outside map {world.name!r} "
+            f"(0..{world.width} x 0..{world.height} m)"
+        )
+    rng = None if args.no_noise else np.random.default_rng(args.seed)
+    scan = read_scan(pose, world.segments, rng=rng)
+    analysis = analyse(scan, classifier=_classifier(args.model))
+    percept = analysis.percept
+    heading = math.degrees(pose.theta)
+    noise = "noise-free" if args.no_noise else f"noise seed {args.seed}"
+    print(f"{world.name} at x={pose.x:.2f} m, y={pose.y:.2f} m, theta={heading:.1f} deg ({noise})")
+    print(landmark_table(percept.landmarks))
+    for door in percept.doors:
+        n_right = percept.landmarks.index(door.right) + 1
+        n_left = percept.landmarks.index(door.left) + 1
+        print(
+            f"door: landmarks {n_right} (r) and {n_left} (l), {door.distance:.2f} m at "
+            f"{door.angle_deg:.2f} deg, {door.width:.2f} m wide"
+        )
+    truth = world.place_at(pose.x, pose.y)
+    truth_text = truth.value if truth is not None else "outside every region"
+    print(f"place: {percept.place.value} (map region: {truth_text})")
+    if args.output is not None:
+        title = f"{world.name}  x={pose.x:.2f} y={pose.y:.2f} theta={heading:.0f} deg"
+        path = draw_analysis(analysis, args.output, world=world, pose=pose, title=title)
+        print(f"wrote {path}")
+    return 0
+
+
+def _train_place(args: argparse.Namespace) -> int:
+    from tsrrlca.perception.training import (
+        DEFAULT_CLUSTERS,
+        DEFAULT_TRAINING_POSES,
+        train_place_classifier,
+    )
+
+    _positive(args.poses, "--poses")
+    _positive(args.clusters, "--clusters")
+    world = _load_map(args.map)
+    poses = args.poses or DEFAULT_TRAINING_POSES
+    clusters = args.clusters or DEFAULT_CLUSTERS
+    classifier = train_place_classifier(world, poses=poses, seed=args.seed, clusters=clusters)
+    classifier.save(args.output)
+    print(
+        f"trained on {poses} scans of {world.name} (seed {args.seed}): {len(classifier.places)} "
+        f"clusters, training accuracy {classifier.info['training_accuracy']:.3f}; "
+        f"wrote {args.output}"
+    )
+    return 0
+
+
+def _eval_perception(args: argparse.Namespace) -> int:
+    from tsrrlca.perception.evaluation import evaluate_map, format_evaluation
+
+    _positive(args.poses, "--poses")
+    world = _load_map(args.map)
+    result = evaluate_map(
+        world, poses=args.poses, seed=args.seed, classifier=_classifier(args.model)
+    )
+    if args.json:
+        print(json.dumps(result.as_dict(), sort_keys=False))
+    else:
+        print(format_evaluation(result, seed=args.seed))
+    return 0
