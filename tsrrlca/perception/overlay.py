@@ -64,7 +64,9 @@ def draw_analysis(
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         return -p[:, 1], p[:, 0]
 
-    fig, ax = plt.subplots(figsize=(9.0, 7.5), dpi=110)
+    fig, (ax, side) = plt.subplots(
+        1, 2, figsize=(12.5, 7.5), dpi=110, gridspec_kw={"width_ratios": [3.2, 1.0]}
+    )
     laser, percept = analysis.laser, analysis.percept
     reach = laser.max_range
     ax.add_patch(Wedge((0, 0), reach, 0, 180, color="#f4f4f4", zorder=0))
@@ -151,9 +153,19 @@ def draw_analysis(
     ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{-v:g}"))
     ax.grid(True, lw=0.3, alpha=0.5)
     ax.set_title(f"{title}  place: {percept.place.value}".strip(), fontsize=11)
-    ax.legend(loc="lower left", fontsize=8, framealpha=0.9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=8, frameon=False)
+    side.axis("off")
+    table = landmark_table(percept.landmarks)
+    doors = "\n".join(
+        f"door {percept.landmarks.index(d.right) + 1}-{percept.landmarks.index(d.left) + 1}: "
+        f"{d.distance:.2f} m, {d.angle_deg:.1f} deg"
+        for d in percept.doors
+    )
+    text = f"{table}\n\n{doors}\nplace: {percept.place.value}"
     path = Path(path)
     fig.tight_layout()
+    top = ax.get_position().y1
+    fig.text(side.get_position().x0, top, text, family="monospace", fontsize=8, va="top")
     fig.savefig(path)
     plt.close(fig)
     return path
