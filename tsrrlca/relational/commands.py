@@ -162,9 +162,10 @@ def _rstate(args: argparse.Namespace) -> int:
         f"{world.name}, robot at ({pose.x:g}, {pose.y:g}) heading "
         f"{math.degrees(pose.theta):g} deg, goal ({args.goal[0]:g}, {args.goal[1]:g})"
     )
-    print("landmarks (Table 1):  N     DL   thetaL      A  T")
+    print("landmarks (Table 1):")
+    print("   N      DL   thetaL       A  T")
     for n, m in enumerate(percept.landmarks, start=1):
-        print(f"{n:24d} {m.distance:6.2f} {m.angle_deg:8.2f} {m.attribute:6.2f}  {m.kind.value}")
+        print(f"{n:4d}  {m.distance:6.2f} {m.angle_deg:8.2f}  {m.attribute:6.2f}  {m.kind.value}")
     print("r-state:")
     print(rstate.notation())
     print("r-action:")
