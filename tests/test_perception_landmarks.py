@@ -218,3 +218,14 @@ def test_obstacle_from_sonar_only_within_range():
     for m in marks:
         assert m.distance < 6.0
         assert m.attribute == 0.0
+
+
+def test_percept_doors_point_at_their_landmarks():
+    from tsrrlca.perception import perceive
+
+    percept = perceive(scene_scan())
+    assert len(percept.doors) == 1
+    (right, left), = percept.door_indices()
+    assert percept.landmarks[right] is percept.doors[0].right
+    assert percept.landmarks[left].kind == LandmarkKind.LEFT_DISCONTINUITY
+    assert percept.landmarks[left].angle_deg == pytest.approx(8.0)

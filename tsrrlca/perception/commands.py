@@ -124,9 +124,8 @@ def _perceive(args: argparse.Namespace) -> int:
     noise = "noise-free" if args.no_noise else f"noise seed {args.seed}"
     print(f"{world.name} at x={pose.x:.2f} m, y={pose.y:.2f} m, theta={heading:.1f} deg ({noise})")
     print(landmark_table(percept.landmarks))
-    for door in percept.doors:
-        n_right = percept.landmarks.index(door.right) + 1
-        n_left = percept.landmarks.index(door.left) + 1
+    for door, (right, left) in zip(percept.doors, percept.door_indices(), strict=True):
+        n_right, n_left = right + 1, left + 1
         print(
             f"door: landmarks {n_right} (r) and {n_left} (l), {door.distance:.2f} m at "
             f"{door.angle_deg:.2f} deg, {door.width:.2f} m wide"

@@ -157,9 +157,8 @@ def draw_analysis(
     side.axis("off")
     table = landmark_table(percept.landmarks)
     doors = "\n".join(
-        f"door {percept.landmarks.index(d.right) + 1}-{percept.landmarks.index(d.left) + 1}: "
-        f"{d.distance:.2f} m, {d.angle_deg:.1f} deg"
-        for d in percept.doors
+        f"door {r + 1}-{left + 1}: {d.distance:.2f} m, {d.angle_deg:.1f} deg"
+        for d, (r, left) in zip(percept.doors, percept.door_indices(), strict=True)
     )
     text = f"{table}\n\n{doors}\nplace: {percept.place.value}"
     path = Path(path)

@@ -36,6 +36,11 @@ class Percept:
     place: Place
     doors: tuple[Doorway, ...] = ()
 
+    def door_indices(self) -> tuple[tuple[int, int], ...]:
+        """``(right, left)`` 0-based positions in ``landmarks`` of each door's ``r`` and ``l``."""
+        position = {id(m): i for i, m in enumerate(self.landmarks)}
+        return tuple((position[id(d.right)], position[id(d.left)]) for d in self.doors)
+
     def of_kind(self, *kinds: LandmarkKind | str) -> tuple[Landmark, ...]:
         """The landmarks of the given kinds, in their order."""
         wanted = {LandmarkKind(k) for k in kinds}
