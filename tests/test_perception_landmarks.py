@@ -225,7 +225,7 @@ def test_percept_doors_point_at_their_landmarks():
 
     percept = perceive(scene_scan())
     assert len(percept.doors) == 1
-    (right, left), = percept.door_indices()
+    ((right, left),) = percept.door_indices()
     assert percept.landmarks[right] is percept.doors[0].right
     assert percept.landmarks[left].kind == LandmarkKind.LEFT_DISCONTINUITY
     assert percept.landmarks[left].angle_deg == pytest.approx(8.0)
