@@ -19,7 +19,7 @@
             same_rstate/2               % +RState1, +RState2
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
-:- use_module(library(lists), [nextto/3]).
+:- use_module(library(lists), [nextto/3, memberchk/2]).
 :- use_module(library(apply), [maplist/3]).
 :- use_module(library(pairs), [pairs_values/2]).
 :- use_module(library(settings), [setting/4, setting/2]).
@@ -74,13 +74,24 @@ and turn/2; both are ground terms that are true of the frame they describe:
 S = (place('in-room'), doors_detected([[front, close, -12.57, 1.27]]), ...).
 ```
 
-Two r-states are *the same r-state* (Section 5: "the same r-state description") when their
-keys are identical: rstate_key/2 keeps only the nominal descriptions and sorts each
-predicate's list, so the key does not depend on the order in which landmarks were found;
-it keeps duplicates (a multiset), so that registers sharing a key have the same number
-of elements of each kind, which the triangulation of Section 6 pairs one to one.
+Two r-states are *the same r-state* (Section 6: "the same r-state description, i.e. the
+same discretized values") when their keys are identical: rstate_key/2 keeps only the
+nominal descriptions and sorts each predicate's list, so the key does not depend on the
+order in which landmarks were found; it keeps duplicates (a multiset), so that registers
+sharing a key have the same number of doors, which the triangulation of Section 6 pairs
+one to one.
+
+Which element predicates enter the key is the setting `key_elements`.  By default only the
+doors do: place, doors, goal position and goal reached decide the r-state, while walls,
+corners and obstacles are still described in every r-state (with their numeric values, for
+the triangulation of stage 2) but do not split it.  With all four kinds, nearly every pose
+of a map is an r-state of its own (4,758 distinct over 5,000 random poses of Map 1, against
+the paper's 655), no r-state recurs between buildings, and neither learning nor transfer is
+possible; `docs/relational.md` gives the measurements behind the default.
 */
 
+:- setting(key_elements, list(oneof([doors, walls, corners, obstacles])), [doors],
+           'The element predicates whose nominal descriptions make the r-state key').
 :- setting(door_min_width, between(0.0, 100.0), 0.5,
            'Narrowest gap (m) between the discontinuities of a door').
 :- setting(door_max_width, between(0.0, 100.0), 1.6,
@@ -290,16 +301,19 @@ raction((go(Go, Speed), turn(Turn, AngleDeg))) :-
 %   Key is the canonical description of RState: the same conjunction with only the
 %   nominal values of each element (`[Orientation, Distance]`, for walls
 %   `[Orientation, Distance, Length]`), each list sorted in the standard order of terms
-%   with duplicates kept.  Two r-states are the same r-state iff their keys are ==.
+%   with duplicates kept.  The lists of the element kinds left out of the setting
+%   `key_elements` are empty in the key.  Two r-states are the same r-state iff their keys
+%   are ==.
 %
 %   @error domain_error(rstate, RState) if RState is not an r-state.
 
 rstate_key(RState, Key) :-
     rstate_parts(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached),
-    nominal_multiset(Doors, 2, DoorKeys),
-    nominal_multiset(Walls, 3, WallKeys),
-    nominal_multiset(Corners, 2, CornerKeys),
-    nominal_multiset(Obstacles, 2, ObstacleKeys),
+    setting(key_elements, Kinds),
+    key_multiset(doors, Kinds, Doors, 2, DoorKeys),
+    key_multiset(walls, Kinds, Walls, 3, WallKeys),
+    key_multiset(corners, Kinds, Corners, 2, CornerKeys),
+    key_multiset(obstacles, Kinds, Obstacles, 2, ObstacleKeys),
     Key = ( place(Place),
             doors_detected(DoorKeys),
             walls_detected(WallKeys),
@@ -308,6 +322,12 @@ rstate_key(RState, Key) :-
             goal_position(Goal),
             goal_reached(Reached)
           ).
+
+key_multiset(Kind, Kinds, Elements, Arity, Multiset) :-
+    (   memberchk(Kind, Kinds)
+    ->  nominal_multiset(Elements, Arity, Multiset)
+    ;   Multiset = []
+    ).
 
 rstate_parts(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached) :-
     must_be(ground, RState),

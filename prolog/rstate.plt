@@ -207,16 +207,31 @@ test(order_kept, Is == [1, 2, 3]) :-
 
 :- begin_tests(rstate_key, [cleanup(clear_frame)]).
 
-test(key, K == ( place('in-room'),
-                 doors_detected([[front, close]]),
-                 walls_detected([ [front, far, small], [front, near, medium],
-                                  ['left-front', near, medium], ['left-front', near, small],
-                                  ['right-front', close, medium] ]),
-                 corners_detected([[front, far], [front, near], ['left-front', near]]),
-                 obstacles_detected([ [back, close], [back, near], ['left-back', close],
-                                      ['right-back', near] ]),
-                 goal_position(['right-front', far]),
-                 goal_reached(false) )) :-
+% With every element kind in the key (setting key_elements) ...
+test(full_key, [ setup(key_elements([doors, walls, corners, obstacles])),
+                 cleanup(key_elements([doors])),
+                 K == ( place('in-room'),
+                        doors_detected([[front, close]]),
+                        walls_detected([ [front, far, small], [front, near, medium],
+                                         ['left-front', near, medium],
+                                         ['left-front', near, small],
+                                         ['right-front', close, medium] ]),
+                        corners_detected([[front, far], [front, near], ['left-front', near]]),
+                        obstacles_detected([ [back, close], [back, near], ['left-back', close],
+                                             ['right-back', near] ]),
+                        goal_position(['right-front', far]),
+                        goal_reached(false) ) ]) :-
+    table1_frame,
+    rstate(S),
+    rstate_key(S, K).
+% ... and by default, where only the doors among the elements make the key.
+test(default_key, K == ( place('in-room'),
+                         doors_detected([[front, close]]),
+                         walls_detected([]),
+                         corners_detected([]),
+                         obstacles_detected([]),
+                         goal_position(['right-front', far]),
+                         goal_reached(false) )) :-
     table1_frame,
     rstate(S),
     rstate_key(S, K).
@@ -237,8 +252,17 @@ test(numbers_ignored) :-
     frame_of([landmark(3.9, 60.0, 1.4, w)]),
     rstate(S2),
     same_rstate(S1, S2).
-% ... but counts matter: two walls are not one.
-test(counts_matter, [fail]) :-
+% ... but counts matter: two walls are not one (when walls are in the key) ...
+test(counts_matter, [ setup(key_elements([doors, walls, corners, obstacles])),
+                      cleanup(key_elements([doors])),
+                      fail ]) :-
+    frame_of([landmark(2.0, 30.0, 1.0, w)]),
+    rstate(S1),
+    frame_of([landmark(2.0, 30.0, 1.0, w), landmark(2.5, 35.0, 1.0, w)]),
+    rstate(S2),
+    same_rstate(S1, S2).
+% ... and walls do not split an r-state by default.
+test(walls_left_out_by_default) :-
     frame_of([landmark(2.0, 30.0, 1.0, w)]),
     rstate(S1),
     frame_of([landmark(2.0, 30.0, 1.0, w), landmark(2.5, 35.0, 1.0, w)]),
@@ -269,5 +293,8 @@ test(canonical, C == ( place('in-room'), doors_detected([]), walls_detected([]),
              ]),
     rstate(S),
     rstate_canonical(S, C).
+
+key_elements(Kinds) :-
+    set_setting(rstate:key_elements, Kinds).
 
 :- end_tests(rstate_key).

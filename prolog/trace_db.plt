@@ -6,18 +6,19 @@
 :- use_module(library(aggregate), [aggregate_all/3]).
 :- use_module(library(readutil), [read_file_to_string/3]).
 
-% A valid r-state numbered N: its obstacles spell N in base 32 over the 32 nominal
-% [Orientation, Distance] pairs, so different N give different keys.
+% A valid r-state numbered N: its doors spell N in base 32 over the 32 nominal
+% [Orientation, Distance] pairs, so different N give different keys (doors are part of the
+% key by default).
 numbered_rstate(N, ( place('in-room'),
-                     doors_detected([]),
+                     doors_detected(Doors),
                      walls_detected([[front, near, small, 1.0, 2.0]]),
                      corners_detected([]),
-                     obstacles_detected(Obstacles),
+                     obstacles_detected([]),
                      goal_position([front, far]),
                      goal_reached(false)
                    )) :-
     digits32(N, Digits),
-    maplist(obstacle, Digits, Obstacles).
+    maplist(door, Digits, Doors).
 
 digits32(N, [D]) :-
     N < 32,
@@ -28,7 +29,7 @@ digits32(N, [D|Ds]) :-
     M is N // 32,
     digits32(M, Ds).
 
-obstacle(Digit, [Orientation, Distance, 0.0, 1.0]) :-
+door(Digit, [Orientation, Distance, 0.0, 1.0]) :-
     O is Digit // 4,
     D is Digit mod 4,
     nth0(O, [front, 'left-front', left, 'left-back', back, 'right-back', right,

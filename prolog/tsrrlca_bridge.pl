@@ -12,6 +12,8 @@
             py_rstate_keys/1,           % -PyKeys
             py_set_settings/1,          % +PySettings
             py_settings/1,              % -PySettings
+            py_set_key_elements/1,      % +Kinds
+            py_key_elements/1,          % -Kinds
             error_kind/2                % +Error, -Kind
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
@@ -232,6 +234,21 @@ py_settings(PySettings) :-
               setting(Module:Name, Value)
             ),
             PySettings).
+
+%!  py_set_key_elements(+Kinds) is det.
+%!  py_key_elements(-Kinds) is det.
+%
+%   Set or read the element predicates that make the r-state key (rstate_key/2): a list of
+%   `doors`, `walls`, `corners` and `obstacles`.
+%
+%   @error type_error(list(oneof([doors, walls, corners, obstacles])), Kinds)
+
+py_set_key_elements(Kinds) :-
+    must_be(list(oneof([doors, walls, corners, obstacles])), Kinds),
+    set_setting(rstate:key_elements, Kinds).
+
+py_key_elements(Kinds) :-
+    setting(rstate:key_elements, Kinds).
 
 setting_module(turn_nil_band, discretization).
 setting_module(go_nil_band, discretization).

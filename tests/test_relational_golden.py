@@ -8,6 +8,7 @@ degrees to the right is -92 degrees (counter-clockwise positive), still ``right`
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -16,6 +17,7 @@ import pytest
 from tsrrlca.relational import reference
 from tsrrlca.relational.prolog import bridge
 from tsrrlca.relational.rstate import (
+    ELEMENT_KINDS,
     Distance,
     Element,
     FrameFacts,
@@ -160,7 +162,20 @@ def test_json_round_trip() -> None:
 
 
 def test_key_of_table_2() -> None:
-    key = bridge().rstate_raction(table_1_frame())[0].key
+    rstate = bridge().rstate_raction(table_1_frame())[0]
+    # By default the doors are the only elements in the key ...
+    assert rstate.key == (
+        "in-room",
+        (("front", "close"),),
+        (),
+        (),
+        (),
+        ("right-front", "far"),
+        False,
+    )
+    assert rstate.key == bridge().rstate_key(TABLE_2)
+    # ... while the description keeps every element's nominal values.
+    key = rstate.description
     assert key.walls == (
         ("front", "far", "small"),
         ("front", "near", "medium"),
@@ -169,7 +184,22 @@ def test_key_of_table_2() -> None:
         ("right-front", "close", "medium"),
     )
     assert key.corners == (("front", "far"), ("front", "near"), ("left-front", "near"))
-    assert key == bridge().rstate_key(TABLE_2)
+    assert key.doors == rstate.key.doors
+
+
+def test_key_with_every_element_kind() -> None:
+    prolog = bridge()
+    default = prolog.settings()
+    every = dataclasses.replace(default, key_elements=ELEMENT_KINDS)
+    prolog.configure(every)
+    try:
+        rstate = prolog.rstate(table_1_frame())
+        assert rstate.key == rstate.description
+        assert prolog.rstate_key(rstate) == rstate.description
+        assert len(rstate.key.obstacles) == 4
+    finally:
+        prolog.configure(default)
+    assert prolog.rstate(table_1_frame()).key.walls == ()
 
 
 def test_landmark_order_does_not_change_the_key() -> None:

@@ -121,9 +121,11 @@ def test_counts_are_kept(facts: FrameFacts) -> None:
     walls = [m for m in facts.landmarks if m.kind == LandmarkKind.WALL and m.attribute >= 0.15]
     corners = [m for m in facts.landmarks if m.kind == LandmarkKind.CORNER]
     obstacles = [m for m in facts.landmarks if m.kind == LandmarkKind.OBSTACLE]
-    assert len(rstate.key.walls) == len(walls)
-    assert len(rstate.key.corners) == len(corners)
-    assert len(rstate.key.obstacles) == len(obstacles)
+    description = rstate.description
+    assert len(description.walls) == len(walls)
+    assert len(description.corners) == len(corners)
+    assert len(description.obstacles) == len(obstacles)
+    assert len(rstate.key.doors) == len(rstate.doors)
     rights = sum(m.kind == LandmarkKind.RIGHT_DISCONTINUITY for m in facts.landmarks)
     assert len(rstate.doors) <= rights
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
+import json
 import signal
 import subprocess
 import sys
@@ -188,7 +190,7 @@ def test_tampered_register_is_rejected(db_dir: Path) -> None:
         db.record([(frame(0), "nav01", 0)])
     journal = db_dir / "trace_db.journal"
     text = journal.read_text()
-    tampered = text.replace("walls_detected([[front,close,medium]])", "walls_detected([])", 1)
+    tampered = text.replace("place('in-room')", "place('in-corridor')", 1)
     assert tampered != text
     journal.write_text(tampered)
     with pytest.raises(DatabaseError, match="line 2: the stored key is not the key"):
@@ -232,3 +234,21 @@ def test_two_writers_one_after_the_other(db_dir: Path) -> None:
         assert writer.returncode == 0 and out.strip() == "done", err
     with TraceDB(db_dir) as db:
         assert len(db) == 20
+
+
+def test_a_db_keeps_the_key_it_was_built_with(db_dir: Path) -> None:
+    with TraceDB(db_dir) as db:
+        db.record([(frame(0), "nav01", 0)])
+    assert json.loads((db_dir / "key_elements.json").read_text()) == ["doors"]
+    prolog = bridge()
+    default = prolog.settings()
+    prolog.configure(dataclasses.replace(default, key_elements=("doors", "walls")))
+    try:
+        with pytest.raises(
+            DatabaseError, match=r"made of \['doors'\].*key on \['doors', 'walls'\]"
+        ):
+            TraceDB(db_dir)
+    finally:
+        prolog.configure(default)
+    with TraceDB(db_dir) as db:  # the refused open released the DB
+        assert len(db) == 1

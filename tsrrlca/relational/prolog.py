@@ -38,6 +38,7 @@ from tsrrlca.errors import DatabaseError, PrologError
 from tsrrlca.relational.rstate import (
     DISTANCES,
     GOS,
+    KEY_ELEMENTS,
     ORIENTATIONS,
     PLACES,
     TURNS,
@@ -195,6 +196,8 @@ class PrologBridge:
         if not files:
             raise PrologError(f"{self.prolog_dir}: no Prolog files (*.pl) to load")
         self.load_files(files)
+        #: The element predicates that make the r-state key (Prolog's ``key_elements``).
+        self.key_elements: tuple[str, ...] = tuple(self.call("py_key_elements"))
 
     # ------------------------------------------------------------------ calling Prolog
 
@@ -259,7 +262,10 @@ class PrologBridge:
     def rstate_raction(self, facts: FrameFacts) -> tuple[RState, RAction]:
         """The r-state and r-action of one frame, computed by the Prolog predicates."""
         py_rstate, py_raction = self.call("py_rstate_raction", frame_to_prolog(facts))
-        return rstate_from_prolog(py_rstate), raction_from_prolog(py_raction)
+        return (
+            rstate_from_prolog(py_rstate, self.key_elements),
+            raction_from_prolog(py_raction),
+        )
 
     def rstate(self, facts: FrameFacts) -> RState:
         """The r-state of one frame (see :meth:`rstate_raction`)."""
@@ -271,12 +277,22 @@ class PrologBridge:
 
     def settings(self) -> RelationalSettings:
         """The settings the Prolog predicates use now."""
-        return RelationalSettings(**dict(self.call("py_settings")))
+        return RelationalSettings(
+            **dict(self.call("py_settings")), key_elements=tuple(self.call("py_key_elements"))
+        )
 
     def configure(self, settings: RelationalSettings) -> None:
         """Make the Prolog predicates use ``settings``."""
-        pairs = [(f.name, float(getattr(settings, f.name))) for f in dataclasses.fields(settings)]
+        pairs = [
+            (f.name, float(getattr(settings, f.name)))
+            for f in dataclasses.fields(settings)
+            if f.name != "key_elements"
+        ]
         self.query_once("tsrrlca_bridge:py_set_settings(Settings)", {"Settings": pairs})
+        self.query_once(
+            "tsrrlca_bridge:py_set_key_elements(Kinds)", {"Kinds": list(settings.key_elements)}
+        )
+        self.key_elements = settings.key_elements
 
 
 @functools.cache
@@ -323,8 +339,10 @@ def _wall_from_prolog(item: list[Any]) -> WallElement:
     )
 
 
-def rstate_from_prolog(shape: tuple[Any, ...]) -> RState:
-    """An :class:`RState` from its Prolog shape."""
+def rstate_from_prolog(
+    shape: tuple[Any, ...], key_elements: tuple[str, ...] = KEY_ELEMENTS
+) -> RState:
+    """An :class:`RState` from its Prolog shape, keyed on ``key_elements``."""
     place, doors, walls, corners, obstacles, goal_orientation, goal_distance, reached = shape
     return RState(
         place=PLACES[place],
@@ -334,6 +352,7 @@ def rstate_from_prolog(shape: tuple[Any, ...]) -> RState:
         obstacles=tuple(_point_from_prolog(e) for e in obstacles),
         goal_position=(ORIENTATIONS[goal_orientation], DISTANCES[goal_distance]),
         goal_reached=_truth(reached),
+        key_elements=key_elements,
     )
 
 

@@ -184,6 +184,7 @@ def rstate(facts: FrameFacts, settings: RelationalSettings = DEFAULT_SETTINGS) -
         obstacles=tuple(obstacles),
         goal_position=(orientation(bearing), distance_description(metres)),
         goal_reached=metres <= settings.goal_reached_radius,
+        key_elements=settings.key_elements,
     )
 
 

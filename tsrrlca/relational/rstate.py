@@ -5,6 +5,8 @@ an :class:`RAction` what they say about its odometer reading; both keep the nomi
 descriptions and, like the paper's Table 2, the numeric values (rounded to 2 decimals) of every
 detected element. Their ``key`` holds only the nominal descriptions, each predicate's list
 sorted: two frames are in *the same r-state* when their keys are equal (``docs/relational.md``).
+Which element predicates enter the key is :data:`KEY_ELEMENTS` (by default the doors only);
+:attr:`RState.description` keeps every nominal description.
 
 Units: angles in degrees (robot frame, counter-clockwise positive), distances in metres,
 speeds in m/s. These classes are plain values: the bridge (:mod:`tsrrlca.relational.prolog`)
@@ -143,6 +145,28 @@ class WallElement:
         ]
 
 
+#: The element predicates of an r-state, as named in the key settings.
+ELEMENT_KINDS = ("doors", "walls", "corners", "obstacles")
+
+#: The element predicates whose nominal descriptions make the key by default. Walls, corners
+#: and obstacles are still described in every r-state (stage 2 uses their numbers) but do not
+#: split it: with all four kinds nearly every pose is an r-state of its own and no r-state
+#: recurs in another building (``docs/relational.md``). Prolog's setting ``key_elements``
+#: has the same default.
+KEY_ELEMENTS: tuple[str, ...] = ("doors",)
+
+
+def check_key_elements(kinds: tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """``kinds`` as a tuple, or ValueError naming what is not an element kind."""
+    kinds = tuple(kinds)
+    for kind in kinds:
+        if kind not in ELEMENT_KINDS:
+            raise ValueError(
+                f"key_elements: expected some of {', '.join(ELEMENT_KINDS)}, got {kind!r}"
+            )
+    return kinds
+
+
 class RStateKey(NamedTuple):
     """The canonical description of an r-state: nominal values only, each list sorted.
 
@@ -169,21 +193,31 @@ class RState:
     obstacles: tuple[Element, ...]
     goal_position: tuple[Orientation, Distance]
     goal_reached: bool
+    key_elements: tuple[str, ...] = field(default=KEY_ELEMENTS, repr=False, compare=False)
+    """The element predicates that make :attr:`key` (see :data:`KEY_ELEMENTS`)."""
     key: RStateKey = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(
-            self,
-            "key",
-            RStateKey(
-                self.place.value,
-                tuple(sorted(e.nominal for e in self.doors)),
-                tuple(sorted(w.nominal for w in self.walls)),
-                tuple(sorted(e.nominal for e in self.corners)),
-                tuple(sorted(e.nominal for e in self.obstacles)),
-                (self.goal_position[0].value, self.goal_position[1].value),
-                self.goal_reached,
-            ),
+        object.__setattr__(self, "key_elements", check_key_elements(self.key_elements))
+        object.__setattr__(self, "key", self._nominal(self.key_elements))
+
+    @property
+    def description(self) -> RStateKey:
+        """Every nominal description of the r-state: the key with all element kinds."""
+        return self._nominal(ELEMENT_KINDS)
+
+    def _nominal(self, kinds: tuple[str, ...]) -> RStateKey:
+        def part(kind: str, elements: tuple) -> tuple:
+            return tuple(sorted(e.nominal for e in elements)) if kind in kinds else ()
+
+        return RStateKey(
+            self.place.value,
+            part("doors", self.doors),
+            part("walls", self.walls),
+            part("corners", self.corners),
+            part("obstacles", self.obstacles),
+            (self.goal_position[0].value, self.goal_position[1].value),
+            self.goal_reached,
         )
 
     def canonical(self) -> RState:
@@ -198,6 +232,7 @@ class RState:
             tuple(sorted(self.obstacles, key=Element.as_list)),
             self.goal_position,
             self.goal_reached,
+            self.key_elements,
         )
 
     def notation(self) -> str:
@@ -339,6 +374,7 @@ class RelationalSettings:
         go_nil_band: a speed of at most this many m/s either way is ``go(nil)``.
         door_min_width, door_max_width: the gap (m) between a door's discontinuities.
         goal_reached_radius: the goal is reached within this distance (m).
+        key_elements: the element predicates whose descriptions make the r-state key.
     """
 
     turn_nil_band: float = 5.0
@@ -346,6 +382,7 @@ class RelationalSettings:
     door_min_width: float = 0.5
     door_max_width: float = 1.6
     goal_reached_radius: float = 0.5
+    key_elements: tuple[str, ...] = KEY_ELEMENTS
 
     def __post_init__(self) -> None:
         limits = {
@@ -362,3 +399,4 @@ class RelationalSettings:
                     f"RelationalSettings.{name}: expected a number in [0, {high}], got {value!r}"
                 )
             object.__setattr__(self, name, float(value))
+        object.__setattr__(self, "key_elements", check_key_elements(self.key_elements))

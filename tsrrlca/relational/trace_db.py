@@ -11,6 +11,8 @@ exchanges typed values with it, one Prolog call per batch.
 
 from __future__ import annotations
 
+import json
+import os
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +34,8 @@ from tsrrlca.relational.rstate import FrameFacts, RAction, RActionKey, RState, R
 
 JOURNAL_NAME = "trace_db.journal"
 LOCK_NAME = "lock"
+#: The element predicates the DB's r-state keys were made of (JSON list), written on creation.
+KEY_NAME = "key_elements.json"
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,10 +48,13 @@ class Register:
     frame: int
 
 
-def _register_from_prolog(shape: tuple) -> Register:
+def _register_from_prolog(shape: tuple, key_elements: tuple[str, ...]) -> Register:
     py_rstate, py_raction, trace, frame = shape
     return Register(
-        rstate_from_prolog(py_rstate), raction_from_prolog(py_raction), str(trace), int(frame)
+        rstate_from_prolog(py_rstate, key_elements),
+        raction_from_prolog(py_raction),
+        str(trace),
+        int(frame),
     )
 
 
@@ -69,6 +76,7 @@ class TraceDB:
         self._prolog = prolog or bridge()
         if self.path.exists() and not self.path.is_dir():
             raise DatabaseError(f"{self.path}: a trace DB is a directory, this is a file")
+        self._check_key_elements()
         answer = self._prolog.query_once(
             "trace_db:trace_db_open(Dir, _Recovery),"
             "( _Recovery == none -> Cut = 0 ; _Recovery = cut(Cut) )",
@@ -77,6 +85,32 @@ class TraceDB:
         #: Bytes of a half-written last journal line cut off when opening (0 if none).
         self.recovered_bytes: int = int(answer["Cut"])
         self._open = True
+        self._write_key_elements()
+
+    def _check_key_elements(self) -> None:
+        """Registers are indexed on their r-state key, so a DB is only usable with the key
+        it was built with (recorded on creation): refuse a process keyed otherwise."""
+        path = self.path / KEY_NAME
+        if not path.exists():
+            return
+        current = list(self._prolog.key_elements)
+        try:
+            stored = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise DatabaseError(f"{path}: expected a JSON list of element kinds ({exc})") from exc
+        if stored != current:
+            raise DatabaseError(
+                f"{path}: this DB's r-state keys are made of {stored}, but the r-state "
+                f"predicates now key on {current}; rebuild the DB (tsrrlca clone) or "
+                "configure the same key_elements"
+            )
+
+    def _write_key_elements(self) -> None:
+        path = self.path / KEY_NAME
+        if not path.exists():
+            partial = path.with_suffix(".part")
+            partial.write_text(json.dumps(list(self._prolog.key_elements)) + "\n")
+            os.replace(partial, path)
 
     @property
     def journal(self) -> Path:
@@ -112,7 +146,10 @@ class TraceDB:
         """
         self._check_open()
         items = [(frame_to_prolog(facts), str(trace), int(frame)) for facts, trace, frame in frames]
-        return [_register_from_prolog(r) for r in self._prolog.call("py_record", items)]
+        return [
+            _register_from_prolog(r, self._prolog.key_elements)
+            for r in self._prolog.call("py_record", items)
+        ]
 
     def add(self, registers: Iterable[Register]) -> None:
         """Add registers whose r-states and r-actions were computed already."""
@@ -128,7 +165,7 @@ class TraceDB:
         they were added."""
         self._check_open()
         shapes = self._prolog.call("py_registers", key_to_prolog(_key(of)))
-        return [_register_from_prolog(r) for r in shapes]
+        return [_register_from_prolog(r, self._prolog.key_elements) for r in shapes]
 
     def ractions(self, of: RState | RStateKey) -> dict[RActionKey, int]:
         """The r-actions demonstrated in the r-state of ``of``, with how many registers each."""
