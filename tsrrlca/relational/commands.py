@@ -194,7 +194,8 @@ def _count_rstates(args: argparse.Namespace) -> int:
     print(
         f"{world.name}: {result.distinct} distinct r-states over {result.poses} random poses "
         f"(seed {args.seed}, goal ({goal[0]:g}, {goal[1]:g})); "
-        f"{result.distinct_without_goal} without the goal predicates"
+        f"{result.distinct_without_goal} without the goal predicates; "
+        f"{result.distinct_descriptions} distinct full descriptions (every element kind)"
     )
     for place, n in result.distinct_per_place.items():
         print(f"  {place}: {n} r-states from {result.poses_per_place.get(place, 0)} poses")

@@ -35,6 +35,8 @@ class RStateCount:
     """Distinct r-states (keys) over all poses."""
     distinct_without_goal: int
     """Distinct r-states once goal_position and goal_reached are left out."""
+    distinct_descriptions: int
+    """Distinct full descriptions (every element kind's nominal values, RState.description)."""
     distinct_per_place: dict[str, int] = field(default_factory=dict)
     poses_per_place: dict[str, int] = field(default_factory=dict)
     most_common: list[tuple[int, str]] = field(default_factory=list)
@@ -47,6 +49,7 @@ class RStateCount:
             "goal": list(self.goal),
             "distinct_rstates": self.distinct,
             "distinct_rstates_without_goal": self.distinct_without_goal,
+            "distinct_descriptions": self.distinct_descriptions,
             "distinct_rstates_per_place": self.distinct_per_place,
             "poses_per_place": self.poses_per_place,
             "most_common": [{"poses": n, "rstate": text} for n, text in self.most_common],
@@ -75,6 +78,7 @@ def count_rstates(
     """
     prolog = prolog or bridge()
     keys: Counter[RStateKey] = Counter()
+    descriptions: set[RStateKey] = set()
     notation: dict[RStateKey, str] = {}
     poses_per_place: Counter[str] = Counter()
     for pose in poses:
@@ -82,6 +86,7 @@ def count_rstates(
         percept = perceive(scan)
         rstate = prolog.rstate(FrameFacts(percept.landmarks, percept.place, pose, goal))
         keys[rstate.key] += 1
+        descriptions.add(rstate.description)
         notation.setdefault(rstate.key, rstate.notation())
         poses_per_place[rstate.place.value] += 1
     per_place: Counter[str] = Counter(key.place for key in keys)
@@ -91,6 +96,7 @@ def count_rstates(
         goal=(float(goal[0]), float(goal[1])),
         distinct=len(keys),
         distinct_without_goal=len({_without_goal(k) for k in keys}),
+        distinct_descriptions=len(descriptions),
         distinct_per_place=dict(sorted(per_place.items())),
         poses_per_place=dict(sorted(poses_per_place.items())),
         most_common=[(n, notation[k]) for k, n in keys.most_common(5)],
