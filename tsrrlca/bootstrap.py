@@ -77,8 +77,11 @@ def cache_dir() -> Path:
 def swipl_version(swipl: str | Path) -> tuple[int, int, int] | None:
     """The version of a ``swipl`` binary, or None if it does not run."""
     try:
+        # A stale SWI_HOME_DIR (another installation's) makes even the right swipl fail here.
+        env = {k: v for k, v in os.environ.items() if k != "SWI_HOME_DIR"}
         out = subprocess.run(
-            [str(swipl), "--dump-runtime-variables"], capture_output=True, text=True, timeout=30
+            [str(swipl), "--dump-runtime-variables"],
+            capture_output=True, text=True, timeout=30, env=env,
         ).stdout
     except (OSError, subprocess.TimeoutExpired):
         return None
