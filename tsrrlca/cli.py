@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "tsrrlca.perception.commands",
     "tsrrlca.relational.commands",
     "tsrrlca.traces.commands",
+    "tsrrlca.learning.commands",
     "tsrrlca.demo",
 )
 

@@ -1,0 +1,7 @@
+"""Learning from demonstrations.
+
+:mod:`tsrrlca.learning.cloning` is behavioural cloning (Algorithm 1 of the paper):
+:func:`~tsrrlca.learning.cloning.clone_traces` turns every frame of a set of traces into an
+r-state/r-action register of the trace DB (``docs/cloning.md``). The package itself imports
+nothing, so that the command line stays quick to start.
+"""

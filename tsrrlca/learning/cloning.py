@@ -1,0 +1,519 @@
+"""Behavioural cloning (Algorithm 1 of the paper): every frame of every trace becomes a register.
+
+For each frame ``j`` of each trace ``i`` the stored laser and sonar readings are turned into
+natural landmarks and the robot's place, the Prolog predicates give the r-state (with the goal
+as the robot perceived it: the frame's stored distance and bearing) and, from the frame's
+odometry, the r-action; the pair is added to the trace DB together with the trace id and the
+frame number. All of that is :func:`tsrrlca.pipeline.observe`, one Prolog call per frame; the
+registers of a trace are written in one batch (:meth:`TraceDB.add`). The frames' ground truth
+(``frame.truth``) is never read.
+
+>>> summary = clone_traces("runs/traces/nav", "runs/nav.db")     # doctest: +SKIP
+>>> summary.frames, summary.rstates, summary.pairs, f"{summary.reduction:.0%}"
+(918, 246, 363, '82%')
+
+Trace ids
+    ``NAME@DIGEST``: the file name without ``.npz`` and the first 12 hex digits of the SHA-256
+    of the frames (:func:`frames_digest`: the columns cloning reads, with their shapes and
+    types). The same demonstration saved twice, or copied under another name, has the same
+    digest and is cloned once.
+
+The clone record, ``DB/cloned.jsonl``
+    Beside the DB's journal, one JSON object per line: ``begin`` (with where the trace came
+    from: file, digest, task, map and its hash, seed, draw) before a trace's registers are
+    written, ``done`` after, ``removed`` when an interrupted clone's registers were taken out.
+    Each line is flushed and synced before the next step. A trace counts as in the DB when
+    the DB holds one register for each of its frames and no clone of it was interrupted.
+
+Crash safety
+    A trace whose ``begin`` has no ``done`` was cut short: the next :func:`clone_traces` on
+    that DB removes its registers and (if it is among the traces given) clones it again, so
+    re-running the same command finishes the job. Between the crash and that re-run the DB can
+    hold at most the registers of the one trace that was being written.
+
+Existing DBs
+    Cloning a set into a DB that holds only traces of the same set (a re-run, or a run that
+    was interrupted) adds what is missing and skips the rest. A DB that also holds other
+    traces is refused unless ``append=True`` (``tsrrlca clone --append``), so that, say,
+    following traces are not mixed into a navigation DB by accident.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import os
+import time
+from collections import Counter
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tsrrlca.errors import DatabaseError, TraceError, TsrrlcaError
+from tsrrlca.perception import PlaceClassifier
+from tsrrlca.pipeline import observe
+from tsrrlca.relational.prolog import PrologBridge
+from tsrrlca.relational.prolog import bridge as default_bridge
+from tsrrlca.relational.trace_db import Register, TraceDB
+from tsrrlca.sim.sensors import Scan
+from tsrrlca.traces.format import TRACE_SUFFIX, Trace, read_trace, trace_files
+
+#: The r-actions the paper counts per r-state for its RRL baseline (Section 6): a state-action
+#: space of r-states x 8.
+ACTIONS_PER_RSTATE = 8
+#: File name of the clone record inside the DB directory.
+RECORD_NAME = "cloned.jsonl"
+#: Hex digits of the frames' SHA-256 kept in a trace id.
+DIGEST_DIGITS = 12
+
+#: What :func:`clone_traces` takes: a directory or trace file, a trace, or several of them.
+TraceSource = str | os.PathLike[str] | Trace | Iterable[Trace | str | os.PathLike[str]]
+#: ``progress(frames_done, frames_total, trace_id)``, called after every frame cloned.
+Progress = Callable[[int, int, str], None]
+
+# The columns of a trace that cloning reads, in the order they are hashed.
+_CLONED_COLUMNS = (
+    "time",
+    "laser_ranges",
+    "sonar_ranges",
+    "odometry_speed",
+    "odometry_turn",
+    "goal_distance",
+    "goal_bearing",
+)
+
+
+# --------------------------------------------------------------------------- trace ids
+
+
+def frames_digest(trace: Trace) -> str:
+    """Hex SHA-256 of what cloning reads from ``trace``: its task, laser and sonar set-up and
+    the columns time, laser and sonar ranges, odometry and goal, each with shape and dtype."""
+    digest = hashlib.sha256()
+    setup = {"task": trace.task, "sensors": trace.header.sensors.to_json()}
+    digest.update(json.dumps(setup, sort_keys=True).encode("utf-8"))
+    for name in _CLONED_COLUMNS:
+        column = np.ascontiguousarray(getattr(trace, name))
+        digest.update(f"{name}{column.shape}{column.dtype.str}".encode())
+        digest.update(column.tobytes())
+    return digest.hexdigest()
+
+
+def trace_id(trace: Trace, digest: str | None = None) -> str:
+    """``NAME@DIGEST``: the trace file's name without its suffix (the task if the trace has no
+    file) and the first :data:`DIGEST_DIGITS` hex digits of :func:`frames_digest`."""
+    name = trace.source.stem if trace.source is not None else trace.task
+    return f"{name}@{(digest or frames_digest(trace))[:DIGEST_DIGITS]}"
+
+
+def id_digest(trace: str) -> str:
+    """The digest part of a trace id (empty for a trace not named ``NAME@DIGEST``)."""
+    _name, at, digest = trace.rpartition("@")
+    return digest if at else ""
+
+
+# --------------------------------------------------------------------------- one trace
+
+
+def frame_scan(trace: Trace, j: int) -> Scan:
+    """The laser and sonar readings of frame ``j`` of ``trace`` as a :class:`Scan` (robot
+    frame; angles and ranges from the trace header's sensor set-up)."""
+    sensors = trace.header.sensors
+    return Scan(
+        laser_angles=trace.laser_angles,
+        laser_ranges=trace.laser_ranges[j],
+        laser_max_range=sensors.laser.max_range,
+        sonar_angles=trace.sonar_angles,
+        sonar_ranges=trace.sonar_ranges[j],
+        sonar_max_range=sensors.sonar.max_range,
+    )
+
+
+def clone_trace(
+    trace: Trace,
+    trace_name: str,
+    bridge: PrologBridge | None = None,
+    *,
+    classifier: PlaceClassifier | None = None,
+    on_frame: Callable[[int], None] | None = None,
+) -> list[Register]:
+    """The register of every frame of ``trace``, in frame order (nothing is written).
+
+    Each frame goes through :func:`tsrrlca.pipeline.observe` with its stored readings, goal
+    distance (m) and bearing (rad) and odometry (m/s, rad): one Prolog call per frame.
+
+    Args:
+        trace: the demonstration.
+        trace_name: the trace id the registers carry.
+        bridge: the Prolog bridge (default: the process's).
+        classifier: the place classifier (default: perception's, trained on Map 1).
+        on_frame: called with the frame number after each frame.
+    """
+    prolog = bridge or default_bridge()
+    registers = []
+    for j in range(len(trace)):
+        scan = frame_scan(trace, j)
+        seen = observe(
+            prolog,
+            scan,
+            float(trace.goal_distance[j]),
+            float(trace.goal_bearing[j]),
+            float(trace.odometry_speed[j]),
+            float(trace.odometry_turn[j]),
+            classifier=classifier,
+        )
+        registers.append(Register(seen.rstate, seen.raction, trace_name, j))
+        if on_frame is not None:
+            on_frame(j)
+    return registers
+
+
+# --------------------------------------------------------------------------- counting
+
+
+@dataclass(frozen=True)
+class PairCounts:
+    """What a trace DB holds: registers (frames), distinct r-states and r-state/r-action pairs."""
+
+    frames: int
+    rstates: int
+    pairs: int
+    traces: int
+
+    @property
+    def possible_pairs(self) -> int:
+        """``rstates * 8``: every r-action in every r-state, the RRL baseline's space."""
+        return self.rstates * ACTIONS_PER_RSTATE
+
+    @property
+    def reduction(self) -> float:
+        """``1 - pairs / (rstates * 8)`` (the paper's "around 75%"); 0.0 for an empty DB."""
+        return reduction(self.pairs, self.rstates)
+
+
+def reduction(pairs: int, rstates: int, actions: int = ACTIONS_PER_RSTATE) -> float:
+    """The fraction of the state-action space behavioural cloning leaves out:
+    ``1 - pairs / (rstates * actions)``; 0.0 when there are no r-states."""
+    if rstates <= 0:
+        return 0.0
+    return 1.0 - pairs / (rstates * actions)
+
+
+def count_pairs(db: TraceDB, bridge: PrologBridge | None = None) -> PairCounts:
+    """Registers, distinct r-states, distinct r-state/r-action pairs and traces in ``db``."""
+    keys = db.rstate_keys()
+    pairs = sum(len(db.ractions(key)) for key in keys)
+    return PairCounts(len(db), len(keys), pairs, len(registers_per_trace(bridge)))
+
+
+def registers_per_trace(bridge: PrologBridge | None = None) -> Counter[str]:
+    """How many registers each trace has in the open trace DB."""
+    prolog = bridge or default_bridge()
+    answer = prolog.query_once(
+        "findall(_T, trace_db:trace_db_register(_K, _S, _A, _T, _F), Traces)"
+    )
+    return Counter(str(t) for t in answer["Traces"])
+
+
+# --------------------------------------------------------------------------- the clone record
+
+
+@dataclass
+class CloneRecord:
+    """The clone record of a DB directory (``DB/cloned.jsonl``, see the module docstring).
+
+    ``state`` maps each trace id to the last event recorded for it: ``begin``, ``done`` or
+    ``removed``. A last line cut short by a crash is removed when the record is read.
+    """
+
+    path: Path
+    state: dict[str, str] = field(default_factory=dict)
+    cut_bytes: int = 0
+
+    @classmethod
+    def read(cls, db_dir: Path) -> CloneRecord:
+        """The record in ``db_dir`` (empty if there is none).
+
+        Raises:
+            DatabaseError: a line (other than a half-written last one) is not a record entry.
+        """
+        record = cls(Path(db_dir) / RECORD_NAME)
+        if not record.path.exists():
+            return record
+        record.cut_bytes = _cut_partial_line(record.path)
+        text = record.path.read_text(encoding="utf-8")
+        for number, line in enumerate(text.splitlines(), start=1):
+            try:
+                entry = json.loads(line)
+                event, trace = entry["event"], entry["trace"]
+            except (json.JSONDecodeError, KeyError, TypeError):
+                raise DatabaseError(
+                    f"clone record {record.path}, line {number}: expected a JSON object with "
+                    f"'event' and 'trace', got {line[:80]!r}"
+                ) from None
+            if event not in ("begin", "done", "removed"):
+                raise DatabaseError(
+                    f"clone record {record.path}, line {number}: field 'event': expected "
+                    f"begin, done or removed, got {event!r}"
+                )
+            record.state[str(trace)] = event
+        return record
+
+    def write(self, event: str, trace: str, **details: Any) -> None:
+        """Append one entry and sync it to disk before returning."""
+        entry = {"event": event, "trace": trace, "utc": _utc_now(), **details}
+        with open(self.path, "a", encoding="utf-8") as out:
+            out.write(json.dumps(entry) + "\n")
+            out.flush()
+            os.fsync(out.fileno())
+        self.state[trace] = event
+
+    def interrupted(self) -> list[str]:
+        """Traces whose clone began and did not finish."""
+        return [trace for trace, event in self.state.items() if event == "begin"]
+
+
+def _cut_partial_line(path: Path) -> int:
+    """Cut a last line without its newline off ``path``; the number of bytes cut."""
+    data = path.read_bytes()
+    if not data or data.endswith(b"\n"):
+        return 0
+    keep = data.rfind(b"\n") + 1
+    with open(path, "r+b") as out:
+        out.truncate(keep)
+        out.flush()
+        os.fsync(out.fileno())
+    return len(data) - keep
+
+
+def _utc_now() -> str:
+    return _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _provenance(trace: Trace, digest: str) -> dict[str, Any]:
+    header = trace.header
+    return {
+        "file": None if trace.source is None else str(trace.source.resolve()),
+        "frames_sha256": digest,
+        "frames": len(trace),
+        "task": header.task,
+        "map": header.map_name,
+        "map_sha256": header.map_sha256,
+        "seed": header.seed,
+        "draw": header.demonstrator.get("draw"),
+    }
+
+
+# --------------------------------------------------------------------------- the clone
+
+
+@dataclass(frozen=True)
+class CloneSummary:
+    """What :func:`clone_traces` did, and what the DB holds afterwards.
+
+    ``frames``, ``rstates``, ``pairs`` and ``traces`` count the whole DB (registers, distinct
+    r-states, distinct r-state/r-action pairs, traces); the other fields this run.
+    """
+
+    db: Path
+    frames: int
+    rstates: int
+    pairs: int
+    traces: int
+    added: tuple[str, ...]
+    frames_added: int
+    skipped: tuple[str, ...]
+    repaired: tuple[str, ...]
+    seconds: float
+
+    @property
+    def possible_pairs(self) -> int:
+        """``rstates * 8``."""
+        return self.rstates * ACTIONS_PER_RSTATE
+
+    @property
+    def reduction(self) -> float:
+        """``1 - pairs / (rstates * 8)``."""
+        return reduction(self.pairs, self.rstates)
+
+    @property
+    def frames_per_second(self) -> float:
+        """Frames cloned per second of this run (0.0 if none was)."""
+        return self.frames_added / self.seconds if self.seconds > 0 else 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        """The summary as ``tsrrlca clone --json`` prints it."""
+        return {
+            "frames": self.frames,
+            "rstates": self.rstates,
+            "pairs": self.pairs,
+            "reduction": self.reduction,
+            "possible_pairs": self.possible_pairs,
+            "ractions_per_rstate": self.pairs / self.rstates if self.rstates else 0.0,
+            "traces": self.traces,
+            "db": str(self.db),
+            "run": {
+                "traces_added": list(self.added),
+                "frames_added": self.frames_added,
+                "traces_skipped": list(self.skipped),
+                "traces_repaired": list(self.repaired),
+                "seconds": self.seconds,
+                "frames_per_second": self.frames_per_second,
+            },
+        }
+
+
+def load_traces(traces_or_dir: TraceSource) -> list[Trace]:
+    """The traces to clone: a directory's trace files (sorted by name), or the given traces
+    and trace files (directories among them are expanded).
+
+    Raises:
+        TraceError: a bad or missing trace file or directory (named), or no traces at all.
+    """
+    if isinstance(traces_or_dir, (str, os.PathLike, Trace)):
+        items: list[Trace | str | os.PathLike[str]] = [traces_or_dir]
+    else:
+        items = list(traces_or_dir)
+    traces: list[Trace] = []
+    for item in items:
+        if isinstance(item, Trace):
+            traces.append(item)
+            continue
+        path = Path(item)
+        if path.is_dir():
+            files = trace_files(path)
+            if not files:
+                raise TraceError(f"{path}: no trace files (*{TRACE_SUFFIX}) in this directory")
+            traces.extend(read_trace(f) for f in files)
+        elif not path.exists():
+            raise TraceError(f"{path}: no such directory of traces or trace file")
+        elif path.suffix == TRACE_SUFFIX:
+            traces.append(read_trace(path))
+        else:
+            raise TraceError(f"{path}: not a directory of traces or a trace file")
+    if not traces:
+        raise TraceError("no traces to clone")
+    return traces
+
+
+def clone_traces(
+    traces_or_dir: TraceSource,
+    db: TraceDB | str | os.PathLike[str],
+    bridge: PrologBridge | None = None,
+    progress: Progress | None = None,
+    *,
+    append: bool = False,
+    classifier: PlaceClassifier | None = None,
+) -> CloneSummary:
+    """Algorithm 1: add the r-state/r-action pair of every frame of every trace to ``db``.
+
+    Args:
+        traces_or_dir: a directory of trace files, or traces and trace files.
+        db: an open :class:`TraceDB`, or the directory of one (opened, created if needed,
+            and closed again).
+        bridge: the Prolog bridge (default: the process's).
+        progress: ``progress(frames_done, frames_total, trace_id)`` after every frame.
+        append: allow a DB that already holds traces not among these.
+        classifier: the place classifier (default: perception's, trained on Map 1).
+
+    Traces already in the DB are skipped; an interrupted clone is repaired first (module
+    docstring). Every trace is read and checked before the DB is touched.
+
+    Raises:
+        TraceError: a bad trace file or directory (named), or no traces.
+        TsrrlcaError: the DB holds other traces and ``append`` is false.
+        DatabaseError: the DB cannot be opened or its clone record is damaged.
+    """
+    prolog = bridge or default_bridge()
+    traces = load_traces(traces_or_dir)
+    if isinstance(db, TraceDB):
+        return _clone_into(traces, db, prolog, progress, append, classifier)
+    with TraceDB(db, prolog=prolog) as opened:
+        return _clone_into(traces, opened, prolog, progress, append, classifier)
+
+
+def _clone_into(
+    traces: list[Trace],
+    db: TraceDB,
+    prolog: PrologBridge,
+    progress: Progress | None,
+    append: bool,
+    classifier: PlaceClassifier | None,
+) -> CloneSummary:
+    digests = [frames_digest(t) for t in traces]
+    ids = [trace_id(t, d) for t, d in zip(traces, digests, strict=True)]
+    record = CloneRecord.read(db.path)
+    in_db = registers_per_trace(prolog)
+    interrupted = record.interrupted()
+    present = {id_digest(t): t for t in in_db if id_digest(t) and t not in interrupted}
+
+    todo: list[tuple[Trace, str, str]] = []
+    skipped, stale = [], []
+    seen: set[str] = set()
+    for trace, digest, name in zip(traces, digests, ids, strict=True):
+        short = digest[:DIGEST_DIGITS]
+        if short in seen:
+            skipped.append(name)
+            continue
+        seen.add(short)
+        have = present.get(short)
+        if have is not None and in_db[have] == len(trace):
+            skipped.append(have)
+            continue
+        if have is not None:  # some but not all of its frames: take them out, clone again
+            stale.append(have)
+        todo.append((trace, digest, name))
+    others = sorted(t for t in in_db if id_digest(t) not in seen)
+    if todo and others and not append:
+        raise TsrrlcaError(
+            f"trace DB {db.path} already holds {sum(in_db[t] for t in others)} registers of "
+            f"{len(others)} other trace(s) (e.g. {others[0]}); use --append (clone_traces: "
+            "append=True) to add these traces to them, or clone into a new DB"
+        )
+
+    repaired = []
+    for name in interrupted:
+        if in_db.get(name):
+            db.remove_trace(name)
+            repaired.append(name)
+        record.write("removed", name)
+    for name in stale:
+        db.remove_trace(name)
+        repaired.append(name)
+
+    total = sum(len(trace) for trace, _, _ in todo)
+    done_frames = 0
+    started = time.perf_counter()
+    added = []
+    for trace, digest, name in todo:
+
+        def on_frame(_j: int, name: str = name) -> None:
+            nonlocal done_frames
+            done_frames += 1
+            if progress is not None:
+                progress(done_frames, total, name)
+
+        record.write("begin", name, **_provenance(trace, digest))
+        registers = clone_trace(trace, name, prolog, classifier=classifier, on_frame=on_frame)
+        db.add(registers)
+        record.write("done", name, frames=len(registers))
+        added.append(name)
+    seconds = time.perf_counter() - started
+
+    counts = count_pairs(db, prolog)
+    return CloneSummary(
+        db=db.path,
+        frames=counts.frames,
+        rstates=counts.rstates,
+        pairs=counts.pairs,
+        traces=counts.traces,
+        added=tuple(added),
+        frames_added=total,
+        skipped=tuple(skipped),
+        repaired=tuple(repaired),
+        seconds=seconds,
+    )
