@@ -1,0 +1,490 @@
+"""Triangulation (Section 6, equations 1-4): how far was the robot of a trace from this robot?
+
+The robot R sees two elements E and E' (doors, corners, ...) at distances ``a`` and ``b`` with
+bearing difference ``alpha``; the robot R' of a DB register of the same r-state saw the same two
+elements at ``a'`` and ``b'`` with bearing difference ``beta``. Both give an estimate of the
+distance ``d = |R - R'|``, the input of the kernel of equation 5.
+
+Two estimators, vectorised over numpy arrays (any broadcastable shapes):
+
+* :func:`paper_distance`, equations 1-4 as written::
+
+      EE'       = sqrt(a^2 + b^2 - 2 a b cos(alpha))          (1)
+      theta + w = arcsin(a' / EE')                              (2)
+      w         = arcsin(a / EE')                               (3)
+      d         = sqrt(a^2 + a'^2 - 2 a a' cos(theta))          (4)
+
+  It is exact only when both robots see E and E' at a right angle (alpha = beta = 90 deg) from
+  the same side of EE': then arcsin(a / EE') is 90 deg minus the angle at E, and theta is the
+  angle R E R'. Elsewhere the ratios of (2)-(3) can exceed 1; they are clamped to [-1, 1].
+* :func:`exact_distance`: E at the origin, E' on the x axis; each robot is where the circles of
+  radius ``a`` about E and ``b`` about E' meet, on the side of EE' given by the sign of its
+  bearing difference; ``d`` is the distance between the two points. Exact for exact
+  measurements, whatever the angles.
+
+Robustness (both estimators; property-tested): the result is never NaN and never raises.
+
+* Distances below 0 are clamped to 0. A non-finite distance or bearing makes ``d = +inf``:
+  the register cannot be triangulated and gets kernel weight 0.
+* Bearing differences are wrapped into (-180, 180] degrees; equation (1) uses its absolute
+  value (cos is even, so the paper's "absolute difference" needs no wrapping).
+* Both estimators are homogeneous in the distances and are computed on distances divided by
+  the largest one, so no finite input overflows.
+* E and E' at the same place (EE' = 0, or below ``1e-9`` of the largest distance): the
+  direction of EE' is undefined and the only information left is the radial one,
+  ``d = |a - a'|`` (the smallest distance consistent with the measurements). Equations 2-3
+  give this as their limit (both ratios clamp to 1, theta = 0).
+* Circles that do not meet (noisy ranges): the robot is put on the line EE' at the midpoint of
+  the two circles' closest points (which is where the circles meet when they touch, so the
+  estimate is continuous across the boundary).
+* Noisy measurements give the two robots different estimates of EE'. With
+  ``Baseline.MEAN`` (default) both robots are placed on the mean EE'; with ``Baseline.OWN``
+  each on its own EE' (E at the origin and E' on the x axis for both, the frames aligned at E
+  and along EE'). ``docs/continuous-actions.md`` compares them.
+
+Which elements: registers of the same r-state have the same nominal descriptions (the key),
+so their elements correspond one to one in canonical order (:meth:`RState.canonical`).
+:func:`element_values` lists the elements of the kinds used, :func:`correspondence` pairs two
+such lists by kind and nominal description (in canonical order within equal descriptions, so
+lists that differ, as under a coarser key, still pair what they share), and
+:func:`robot_pairs` chooses which pairs (E, E') triangulate. Units: metres and degrees, as the
+r-states hold them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from itertools import combinations
+
+import numpy as np
+
+from tsrrlca.relational.rstate import RState
+
+#: Element lists of an r-state that can hold landmarks for triangulation.
+ELEMENT_KINDS = ("doors", "corners", "walls", "obstacles")
+#: A baseline EE' shorter than this fraction of the largest distance is "E and E' coincide".
+DEGENERATE_BASELINE = 1e-9
+
+
+class Method(StrEnum):
+    """How a pair of elements gives ``d``."""
+
+    PAPER = "paper"
+    EXACT = "exact"
+
+
+class Baseline(StrEnum):
+    """Which estimate of EE' the exact method places each robot on."""
+
+    MEAN = "mean"
+    OWN = "own"
+
+
+class Pairing(StrEnum):
+    """Which pairs of corresponding elements triangulate a register."""
+
+    NEAREST = "nearest"
+    """The two elements nearest to this robot (with a baseline of at least ``min_baseline``)."""
+    MEDIAN = "median"
+    """The median of ``d`` over every pair among the ``max_elements`` nearest elements."""
+
+
+def wrap_degrees(angle: np.ndarray | float) -> np.ndarray:
+    """``angle`` (degrees) wrapped into (-180, 180]."""
+    return 180.0 - np.mod(180.0 - np.asarray(angle, dtype=float), 360.0)
+
+
+def _prepare(
+    distances: Sequence[np.ndarray | float], angles: Sequence[np.ndarray | float]
+) -> tuple[list[np.ndarray], list[np.ndarray], np.ndarray, np.ndarray]:
+    """Broadcast, mark invalid entries, clamp negative distances and scale them by the largest.
+
+    Returns the scaled distances, the angles in radians (invalid ones set to 0), the scale
+    (the largest distance, 1 where all are 0) and the mask of invalid entries.
+    """
+    arrays = np.broadcast_arrays(
+        *(np.asarray(x, dtype=float) for x in distances),
+        *(np.asarray(x, dtype=float) for x in angles),
+    )
+    dist, ang = arrays[: len(distances)], arrays[len(distances) :]
+    invalid = np.zeros(dist[0].shape, dtype=bool)
+    for x in arrays:
+        invalid |= ~np.isfinite(x)
+    dist = [np.where(invalid, 0.0, np.maximum(x, 0.0)) for x in dist]
+    scale = np.maximum.reduce(dist)
+    scale = np.where(scale > 0.0, scale, 1.0)
+    dist = [x / scale for x in dist]
+    ang = [np.radians(np.where(invalid, 0.0, wrap_degrees(np.where(invalid, 0.0, x)))) for x in ang]
+    return dist, ang, scale, invalid
+
+
+def _law_of_cosines(a: np.ndarray, b: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Third side of a triangle with sides ``a``, ``b`` (>= 0) enclosing ``angle`` (rad).
+
+    Written ``(a - b)^2 + 4 a b sin^2(angle / 2)``, equal to ``a^2 + b^2 - 2 a b cos(angle)``
+    but without its cancellation when the side is short."""
+    half = np.sin(0.5 * angle)
+    return np.sqrt((a - b) ** 2 + 4.0 * a * b * half * half)
+
+
+def _finish(d: np.ndarray, scale: np.ndarray, invalid: np.ndarray) -> np.ndarray:
+    with np.errstate(over="ignore"):
+        return np.where(invalid, np.inf, d * scale)
+
+
+def baseline_length(
+    a: np.ndarray | float, b: np.ndarray | float, alpha_deg: np.ndarray | float
+) -> np.ndarray:
+    """Equation 1: the distance EE' (m) from the distances ``a``, ``b`` (m) of E and E' and
+    their bearing difference ``alpha_deg`` (degrees). Invalid input gives ``+inf``."""
+    (a, b), (alpha,), scale, invalid = _prepare((a, b), (alpha_deg,))
+    return _finish(_law_of_cosines(a, b, alpha), scale, invalid)
+
+
+def paper_distance(
+    a: np.ndarray | float,
+    b: np.ndarray | float,
+    alpha_deg: np.ndarray | float,
+    a2: np.ndarray | float,
+) -> np.ndarray:
+    """Equations 1-4 as written: ``d`` (m) between R and R'.
+
+    Args:
+        a, b: distances (m) from R to E and E'.
+        alpha_deg: bearing difference (degrees) of E' and E seen from R (its absolute value
+            is used).
+        a2: distance (m) from R' to E (the paper's a'). Equations 1-4 use neither the
+            distance b' from R' to E' nor the angle beta.
+
+    Returns:
+        ``d`` (m), ``>= 0``; ``+inf`` where an input is not finite. See the module docstring
+        for the clamping of equations 2-3 and the degenerate case EE' = 0.
+    """
+    (a, b, a2), (alpha,), scale, invalid = _prepare((a, b, a2), (alpha_deg,))
+    ee = _law_of_cosines(a, b, np.abs(alpha))
+    degenerate = ee <= DEGENERATE_BASELINE
+    safe_ee = np.where(degenerate, 1.0, ee)
+    ratio_a = np.where(degenerate, 1.0, np.clip(a / safe_ee, -1.0, 1.0))
+    ratio_a2 = np.where(degenerate, 1.0, np.clip(a2 / safe_ee, -1.0, 1.0))
+    omega = np.arcsin(ratio_a)  # (3)
+    theta = np.arcsin(ratio_a2) - omega  # (2)
+    return _finish(_law_of_cosines(a, a2, theta), scale, invalid)  # (4)
+
+
+def robot_position(
+    a: np.ndarray, b: np.ndarray, alpha: np.ndarray, ee: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where a robot at distances ``a``, ``b`` from E = (0, 0) and E' = (``ee``, 0) is.
+
+    ``alpha`` (rad, signed) is the bearing of E' minus the bearing of E as the robot sees them:
+    the robot is on the side ``y > 0`` of EE' when ``sin(alpha) > 0``. ``ee`` must be > 0.
+    Circles that do not meet put the robot on the x axis at the midpoint of their closest
+    points. Returns ``(x, y)``, in the units of the inputs.
+    """
+    apart = a + b < ee
+    a_around_b = a > b + ee
+    b_around_a = b > a + ee
+    x_meet = (a * a - b * b + ee * ee) / (2.0 * ee)
+    x = np.select(
+        [apart, a_around_b, b_around_a],
+        [(a + ee - b) / 2.0, (a + ee + b) / 2.0, (ee - a - b) / 2.0],
+        default=x_meet,
+    )
+    meet = ~(apart | a_around_b | b_around_a)
+    y = np.where(meet, np.sign(np.sin(alpha)) * np.sqrt(np.maximum(a * a - x * x, 0.0)), 0.0)
+    return x, y
+
+
+def exact_distance(
+    a: np.ndarray | float,
+    b: np.ndarray | float,
+    alpha_deg: np.ndarray | float,
+    a2: np.ndarray | float,
+    b2: np.ndarray | float,
+    beta_deg: np.ndarray | float,
+    baseline: Baseline = Baseline.MEAN,
+) -> np.ndarray:
+    """``d`` (m) between R and R' by intersecting circles about E and E'.
+
+    Args:
+        a, b: distances (m) from R to E and E'.
+        alpha_deg: bearing of E' minus bearing of E seen from R (degrees, signed: its sign
+            says on which side of EE' R is).
+        a2, b2: distances (m) from R' to E and E'.
+        beta_deg: bearing of E' minus bearing of E seen from R' (degrees, signed).
+        baseline: place both robots on the mean EE' (default) or each on its own.
+
+    Returns:
+        ``d`` (m), ``>= 0``; ``+inf`` where an input is not finite; ``|a - a2|`` where E and E'
+        coincide (see the module docstring).
+    """
+    (a, b, a2, b2), (alpha, beta), scale, invalid = _prepare((a, b, a2, b2), (alpha_deg, beta_deg))
+    ee_r = _law_of_cosines(a, b, alpha)
+    ee_r2 = _law_of_cosines(a2, b2, beta)
+    if Baseline(baseline) is Baseline.MEAN:
+        ee_r = ee_r2 = 0.5 * (ee_r + ee_r2)
+    degenerate = (ee_r <= DEGENERATE_BASELINE) | (ee_r2 <= DEGENERATE_BASELINE)
+    x1, y1 = robot_position(a, b, alpha, np.where(degenerate, 1.0, ee_r))
+    x2, y2 = robot_position(a2, b2, beta, np.where(degenerate, 1.0, ee_r2))
+    d = np.where(degenerate, np.abs(a - a2), np.hypot(x1 - x2, y1 - y2))
+    return _finish(d, scale, invalid)
+
+
+def pair_distance(
+    method: Method,
+    a: np.ndarray | float,
+    b: np.ndarray | float,
+    alpha_deg: np.ndarray | float,
+    a2: np.ndarray | float,
+    b2: np.ndarray | float,
+    beta_deg: np.ndarray | float,
+    baseline: Baseline = Baseline.MEAN,
+) -> np.ndarray:
+    """``d`` (m) by ``method`` from one pair of elements seen by both robots (arguments as
+    :func:`exact_distance`; the paper's method ignores ``b2``, ``beta_deg`` and ``baseline``)."""
+    if Method(method) is Method.PAPER:
+        return paper_distance(a, b, alpha_deg, a2)
+    return exact_distance(a, b, alpha_deg, a2, b2, beta_deg, baseline)
+
+
+# --- which elements, which pairs -------------------------------------------------------------
+
+#: An element's label for correspondence: its kind and nominal description.
+Label = tuple[str, tuple[str, ...]]
+
+
+@dataclass(frozen=True, slots=True)
+class Elements:
+    """The elements of one r-state used for triangulation, in canonical order.
+
+    Attributes:
+        labels: ``(kind, nominal description)`` of each element.
+        values: ``(k, 2)`` array of ``(distance m, bearing degrees)``.
+    """
+
+    labels: tuple[Label, ...]
+    values: np.ndarray
+
+
+def element_values(rstate: RState, kinds: Sequence[str]) -> Elements:
+    """The elements of ``kinds`` (names of r-state lists, e.g. ``("doors", "corners")``) of
+    ``rstate``, in canonical order (kinds in the order given)."""
+    canonical = rstate.canonical()
+    labels: list[Label] = []
+    values: list[tuple[float, float]] = []
+    for kind in kinds:
+        if kind not in ELEMENT_KINDS:
+            raise ValueError(f"element kind {kind!r}: expected one of {', '.join(ELEMENT_KINDS)}")
+        for element in getattr(canonical, kind):
+            labels.append((kind, element.nominal))
+            values.append((element.distance_m, element.angle_deg))
+    array = np.array(values, dtype=float).reshape(len(values), 2)
+    return Elements(tuple(labels), array)
+
+
+def element_slots(labels: Sequence[Label]) -> list[tuple[Label, int]]:
+    """Each element's slot: its label and its rank among the elements with that label.
+
+    Two r-states' elements correspond when their slots are equal: the n-th element with a
+    label in one is the n-th with that label in the other (canonical order), as far as both
+    have one. Registers of one r-state share the labels of the kinds in the key, so those
+    always correspond one to one.
+    """
+    seen: dict[Label, int] = {}
+    slots = []
+    for label in labels:
+        rank = seen.get(label, 0)
+        seen[label] = rank + 1
+        slots.append((label, rank))
+    return slots
+
+
+def correspondence(
+    robot: Sequence[Label], register: Sequence[Label]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Index arrays ``(i, j)``: element ``robot[i[k]]`` corresponds to ``register[j[k]]``
+    (equal slots, see :func:`element_slots`), in the order of ``robot``."""
+    where = {slot: j for j, slot in enumerate(element_slots(register))}
+    pairs = [(i, where[slot]) for i, slot in enumerate(element_slots(robot)) if slot in where]
+    i = np.array([p[0] for p in pairs], dtype=int)
+    j = np.array([p[1] for p in pairs], dtype=int)
+    return i, j
+
+
+def candidate_pairs(values: np.ndarray, min_baseline: float, max_elements: int) -> np.ndarray:
+    """The pairs (E, E') this robot could triangulate with, nearest first.
+
+    Args:
+        values: ``(k, 2)`` distance (m) and bearing (deg) of this robot's elements.
+        min_baseline: pairs whose EE' (equation 1, as this robot sees it) is shorter than this
+            (m) are left out: their bearings say little about the direction of EE'.
+        max_elements: only the ``max_elements`` nearest elements take part.
+
+    Returns:
+        ``(p, 2)`` indices into ``values``, ordered by the nearer element of the pair, then
+        the other (so the first pair is the two nearest elements that qualify).
+    """
+    order = np.argsort(values[:, 0], kind="stable")[:max_elements]
+    pairs = np.array(list(combinations(order.tolist(), 2)), dtype=int).reshape(-1, 2)
+    if pairs.size == 0:
+        return pairs
+    i, j = pairs[:, 0], pairs[:, 1]
+    ee = baseline_length(values[i, 0], values[j, 0], values[j, 1] - values[i, 1])
+    return pairs[np.isfinite(ee) & (ee >= min_baseline)]
+
+
+@dataclass(frozen=True, slots=True)
+class TriangulationOptions:
+    """How the distance of a register's robot is estimated (``docs/continuous-actions.md``).
+
+    Attributes:
+        method: the exact circle intersection (default) or the paper's equations 1-4.
+        baseline: for the exact method, the mean EE' of both robots (default) or each its own.
+        kinds: r-state lists whose elements triangulate. Doors and corners are points fixed
+            in the world; a wall's numbers are its nearest point, which slides along the wall
+            as the robot moves; sonar obstacles lie on the sonars' fixed bearings, so their
+            bearing difference says nothing about where the robot is.
+        pairing: the median of ``d`` over every usable pair (default), or the nearest pair.
+        min_baseline: smallest EE' (m), as this robot sees it, of a usable pair.
+        max_baseline_mismatch: a pair is usable only if both robots' EE' (equation 1) differ by
+            at most this (m): the same two points are the same distance apart from anywhere, so
+            a larger difference means the elements do not correspond (``inf`` disables).
+        max_elements: the nearest elements of this robot that take part.
+    """
+
+    method: Method = Method.EXACT
+    baseline: Baseline = Baseline.MEAN
+    kinds: tuple[str, ...] = ("doors", "corners", "walls")
+    pairing: Pairing = Pairing.MEDIAN
+    min_baseline: float = 0.3
+    max_baseline_mismatch: float = 0.3
+    max_elements: int = 8
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "method", Method(self.method))
+        object.__setattr__(self, "baseline", Baseline(self.baseline))
+        object.__setattr__(self, "pairing", Pairing(self.pairing))
+        kinds = tuple(self.kinds)
+        if not kinds or any(kind not in ELEMENT_KINDS for kind in kinds):
+            raise ValueError(
+                f"TriangulationOptions.kinds: expected some of {', '.join(ELEMENT_KINDS)}, "
+                f"got {kinds!r}"
+            )
+        object.__setattr__(self, "kinds", kinds)
+        for name in ("min_baseline", "max_baseline_mismatch"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and value >= 0.0):  # NaN fails too
+                raise ValueError(
+                    f"TriangulationOptions.{name}: expected a number >= 0 m, got {value!r}"
+                )
+        if not isinstance(self.max_elements, int) or self.max_elements < 2:
+            raise ValueError(
+                f"TriangulationOptions.max_elements: expected an integer >= 2, "
+                f"got {self.max_elements!r}"
+            )
+
+
+def _median_of_valid(d: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Row-wise median of ``d`` (n, p) over the entries where ``valid``; ``inf`` if none."""
+    ordered = np.sort(np.where(valid, d, np.inf), axis=1)
+    k = valid.sum(axis=1)
+    lo = np.maximum((k - 1) // 2, 0)[:, None]
+    hi = np.maximum(k // 2, 0)[:, None]
+    hi = np.minimum(hi, d.shape[1] - 1)
+    median = (
+        0.5
+        * (np.take_along_axis(ordered, lo, axis=1) + np.take_along_axis(ordered, hi, axis=1))[:, 0]
+    )
+    return np.where(k > 0, median, np.inf)
+
+
+def _first_valid(d: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Row-wise first entry of ``d`` (n, p) where ``valid``; ``inf`` if none."""
+    first = np.argmax(valid, axis=1)
+    picked = d[np.arange(d.shape[0]), first]
+    return np.where(valid.any(axis=1), picked, np.inf)
+
+
+def stacked_distances(
+    robot: np.ndarray, registers: np.ndarray, options: TriangulationOptions
+) -> np.ndarray:
+    """``d`` (m) of each of ``n`` registers from corresponding elements.
+
+    Args:
+        robot: ``(k, 2)`` this robot's elements (distance m, bearing deg).
+        registers: ``(n, k, 2)`` the corresponding element of each register, NaN where a
+            register has none.
+        options: method, baseline, pairing and the conditions on a usable pair.
+
+    Returns:
+        ``(n,)`` distances; ``+inf`` for a register without a usable pair.
+    """
+    n = registers.shape[0]
+    pairs = candidate_pairs(robot, options.min_baseline, options.max_elements)
+    if pairs.shape[0] == 0 or n == 0:
+        return np.full(n, np.inf)
+    i, j = pairs[:, 0], pairs[:, 1]
+    a, b, alpha = robot[i, 0], robot[j, 0], robot[j, 1] - robot[i, 1]
+    a2, b2 = registers[:, i, 0], registers[:, j, 0]
+    beta = registers[:, j, 1] - registers[:, i, 1]
+    d = pair_distance(options.method, a, b, alpha, a2, b2, beta, options.baseline)
+    with np.errstate(invalid="ignore"):
+        mismatch = np.abs(baseline_length(a2, b2, beta) - baseline_length(a, b, alpha))
+    valid = np.isfinite(d) & (mismatch <= options.max_baseline_mismatch)
+    if options.pairing is Pairing.NEAREST:
+        return _first_valid(d, valid)
+    return _median_of_valid(d, valid)
+
+
+class ElementTable:
+    """The elements of ``n`` r-states (a DB's registers) laid out for vectorised look-up.
+
+    Each slot (label and rank, :func:`element_slots`) that occurs in any of the r-states is a
+    column of :attr:`values`, ``(n, slots, 2)`` distance (m) and bearing (deg), NaN where an
+    r-state has no element in that slot. Building the table is plain Python (about 10 us per
+    r-state); :meth:`distances` is numpy throughout.
+    """
+
+    def __init__(self, rstates: Sequence[RState], kinds: Sequence[str]) -> None:
+        self.kinds = tuple(kinds)
+        columns: dict[tuple[Label, int], int] = {}
+        entries: list[tuple[int, int, float, float]] = []
+        for row, rstate in enumerate(rstates):
+            elements = element_values(rstate, self.kinds)
+            for slot, (dist, bearing) in zip(
+                element_slots(elements.labels), elements.values.tolist(), strict=True
+            ):
+                column = columns.setdefault(slot, len(columns))
+                entries.append((row, column, dist, bearing))
+        self.columns = columns
+        self.values = np.full((len(rstates), len(columns), 2), np.nan)
+        if entries:
+            rows, cols, dists, bearings = (np.array(x) for x in zip(*entries, strict=True))
+            self.values[rows, cols, 0] = dists
+            self.values[rows, cols, 1] = bearings
+
+    def __len__(self) -> int:
+        return self.values.shape[0]
+
+    def distances(self, rstate: RState, options: TriangulationOptions) -> np.ndarray:
+        """``(n,)`` distance (m) from the robot in ``rstate`` to each r-state's robot
+        (``+inf`` where no usable pair of corresponding elements exists)."""
+        elements = element_values(rstate, self.kinds)
+        mine, cols = [], []
+        for index, slot in enumerate(element_slots(elements.labels)):
+            column = self.columns.get(slot)
+            if column is not None:
+                mine.append(index)
+                cols.append(column)
+        return stacked_distances(elements.values[mine], self.values[:, cols, :], options)
+
+
+def rstate_distance(
+    rstate: RState, other: RState, options: TriangulationOptions | None = None
+) -> float:
+    """``d`` (m) between the robot in ``rstate`` and the robot of a register in ``other``
+    (``+inf`` when they share no usable pair of corresponding elements)."""
+    options = options or TriangulationOptions()
+    return float(ElementTable([other], options.kinds).distances(rstate, options)[0])
