@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "tsrrlca.relational.commands",
     "tsrrlca.traces.commands",
     "tsrrlca.learning.commands",
+    "tsrrlca.learning.learn_commands",
     "tsrrlca.demo",
 )
 
