@@ -200,9 +200,12 @@ def test_interrupted_trace_is_removed_and_cloned_again(nav_dir, nav_traces, tmp_
     assert CloneRecord.read(db_dir).state == {trace_id(t): "done" for t in nav_traces}
 
 
-def test_killed_clone_leaves_whole_traces_and_rerun_completes(nav_dir, nav_traces, tmp_path):
-    db_dir = tmp_path / "db"
-    command = [sys.executable, "-m", "tsrrlca.cli", "clone", str(nav_dir), "-o", str(db_dir)]
+def test_killed_clone_leaves_whole_traces_and_rerun_completes(nav_dir, follow_dir, tmp_path):
+    db_dir, traces = tmp_path / "db", tmp_path / "traces"
+    traces.mkdir()
+    for source in [*nav_dir.glob("*.npz"), *follow_dir.glob("*.npz")]:
+        shutil.copy(source, traces / source.name)
+    command = [sys.executable, "-m", "tsrrlca.cli", "clone", str(traces), "-o", str(db_dir)]
     child = subprocess.Popen([*command, "--quiet"], stdout=subprocess.DEVNULL)
     record = db_dir / RECORD_NAME
     deadline = time.monotonic() + 60.0
@@ -212,10 +215,10 @@ def test_killed_clone_leaves_whole_traces_and_rerun_completes(nav_dir, nav_trace
         time.sleep(0.001)
     child.send_signal(signal.SIGKILL)
     assert child.wait() == -signal.SIGKILL
-    lengths = {trace_id(t): len(t) for t in nav_traces}
+    lengths = {trace_id(t): len(t) for t in read_traces(traces)}
     with TraceDB(db_dir) as db:
         per_trace = Counter(r.trace for r in all_registers(db))
-    assert 1 <= len(per_trace) < len(nav_traces)
+    assert 1 <= len(per_trace) < len(lengths) == 4
     assert all(per_trace[t] == lengths[t] for t in per_trace)
 
     rerun = subprocess.run([*command, "--json"], capture_output=True, text=True, timeout=120)
