@@ -189,13 +189,14 @@ def combine(
     """Equations 6-7: the discrete ``(speed, turn)`` combined with ``(n, 2)`` register
     ``values`` weighted by ``(n,)`` ``weights``; returns ``(2,)`` (same units, unclamped)."""
     base = np.asarray(discrete, dtype=float)
-    weighted = weights @ values if weights.size else np.zeros(2)
     if Combination(combination) is Combination.PAPER:
-        return base + weighted
+        return base + (weights @ values if weights.size else 0.0)
     total = prior_weight + float(weights.sum())
     if total <= 0.0:
         return base
-    return (prior_weight * base + weighted) / total
+    # Normalise the weights first: tiny (subnormal) weights then keep their proportions.
+    shares = weights / total
+    return (prior_weight / total) * base + (shares @ values if weights.size else 0.0)
 
 
 def clamp(speed: float, turn_deg: float, limits: Limits) -> tuple[float, float, bool]:

@@ -60,12 +60,14 @@ from itertools import combinations
 
 import numpy as np
 
-from tsrrlca.relational.rstate import RState
+from tsrrlca.relational.rstate import Element, RState, WallElement
 
 #: Element lists of an r-state that can hold landmarks for triangulation.
 ELEMENT_KINDS = ("doors", "corners", "walls", "obstacles")
 #: A baseline EE' shorter than this fraction of the largest distance is "E and E' coincide".
 DEGENERATE_BASELINE = 1e-9
+#: Elements farther than this (m) are not used (an r-state's are at most the laser's 8 m).
+MAX_ELEMENT_DISTANCE = 1e6
 
 
 class Method(StrEnum):
@@ -124,7 +126,7 @@ def _law_of_cosines(a: np.ndarray, b: np.ndarray, angle: np.ndarray) -> np.ndarr
     """Third side of a triangle with sides ``a``, ``b`` (>= 0) enclosing ``angle`` (rad).
 
     Written ``(a - b)^2 + 4 a b sin^2(angle / 2)``, equal to ``a^2 + b^2 - 2 a b cos(angle)``
-    but without its cancellation when the side is short."""
+    but without its cancellation when the side is short; even and periodic in ``angle``."""
     half = np.sin(0.5 * angle)
     return np.sqrt((a - b) ** 2 + 4.0 * a * b * half * half)
 
@@ -132,6 +134,65 @@ def _law_of_cosines(a: np.ndarray, b: np.ndarray, angle: np.ndarray) -> np.ndarr
 def _finish(d: np.ndarray, scale: np.ndarray, invalid: np.ndarray) -> np.ndarray:
     with np.errstate(over="ignore"):
         return np.where(invalid, np.inf, d * scale)
+
+
+def _paper_core(
+    a: np.ndarray, b: np.ndarray, alpha: np.ndarray, a2: np.ndarray, eps: float
+) -> np.ndarray:
+    """Equations 1-4 on distances ``>= 0`` and ``alpha`` in radians (NaN propagates)."""
+    ee = _law_of_cosines(a, b, alpha)  # (1)
+    degenerate = ee <= eps
+    safe_ee = np.where(degenerate, 1.0, ee)
+    ratio_a = np.where(degenerate, 1.0, np.clip(a / safe_ee, -1.0, 1.0))
+    ratio_a2 = np.where(degenerate, 1.0, np.clip(a2 / safe_ee, -1.0, 1.0))
+    omega = np.arcsin(ratio_a)  # (3)
+    theta = np.arcsin(ratio_a2) - omega  # (2)
+    return _law_of_cosines(a, a2, theta)  # (4)
+
+
+def robot_position(
+    a: np.ndarray, b: np.ndarray, side: np.ndarray, ee: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where a robot at distances ``a``, ``b`` from E = (0, 0) and E' = (``ee``, 0) is.
+
+    ``side`` > 0 puts the robot left of EE' (``y > 0``), < 0 right, 0 on the line: it has the
+    sign of ``sin(alpha)``, alpha the bearing of E' minus the bearing of E as the robot sees
+    them. ``ee`` must be > 0. Circles that do not meet put the robot on the x axis at the
+    midpoint of their closest points. Returns ``(x, y)``, in the units of the inputs.
+    """
+    x = (a * a - b * b + ee * ee) / (2.0 * ee)
+    apart = a + b < ee
+    a_around_b = a > b + ee
+    b_around_a = b > a + ee
+    x = np.where(apart, 0.5 * (a + ee - b), x)
+    x = np.where(a_around_b, 0.5 * (a + ee + b), x)
+    x = np.where(b_around_a, 0.5 * (ee - a - b), x)
+    meet = ~(apart | a_around_b | b_around_a)
+    y = np.where(meet, np.sign(side) * np.sqrt(np.maximum(a * a - x * x, 0.0)), 0.0)
+    return x, y
+
+
+def _exact_core(
+    a: np.ndarray,
+    b: np.ndarray,
+    side_r: np.ndarray,
+    ee_r: np.ndarray,
+    a2: np.ndarray,
+    b2: np.ndarray,
+    side_r2: np.ndarray,
+    ee_r2: np.ndarray,
+    baseline: Baseline,
+    eps: float,
+) -> np.ndarray:
+    """The circle intersection from each robot's distances (>= 0), side of EE' and EE'
+    (NaN propagates)."""
+    if baseline is Baseline.MEAN:
+        ee_r = ee_r2 = 0.5 * (ee_r + ee_r2)
+    degenerate = (ee_r <= eps) | (ee_r2 <= eps)
+    x1, y1 = robot_position(a, b, side_r, np.where(degenerate, 1.0, ee_r))
+    x2, y2 = robot_position(a2, b2, side_r2, np.where(degenerate, 1.0, ee_r2))
+    dx, dy = x1 - x2, y1 - y2
+    return np.where(degenerate, np.abs(a - a2), np.sqrt(dx * dx + dy * dy))
 
 
 def baseline_length(
@@ -154,7 +215,7 @@ def paper_distance(
     Args:
         a, b: distances (m) from R to E and E'.
         alpha_deg: bearing difference (degrees) of E' and E seen from R (its absolute value
-            is used).
+            is what counts).
         a2: distance (m) from R' to E (the paper's a'). Equations 1-4 use neither the
             distance b' from R' to E' nor the angle beta.
 
@@ -163,38 +224,7 @@ def paper_distance(
         for the clamping of equations 2-3 and the degenerate case EE' = 0.
     """
     (a, b, a2), (alpha,), scale, invalid = _prepare((a, b, a2), (alpha_deg,))
-    ee = _law_of_cosines(a, b, np.abs(alpha))
-    degenerate = ee <= DEGENERATE_BASELINE
-    safe_ee = np.where(degenerate, 1.0, ee)
-    ratio_a = np.where(degenerate, 1.0, np.clip(a / safe_ee, -1.0, 1.0))
-    ratio_a2 = np.where(degenerate, 1.0, np.clip(a2 / safe_ee, -1.0, 1.0))
-    omega = np.arcsin(ratio_a)  # (3)
-    theta = np.arcsin(ratio_a2) - omega  # (2)
-    return _finish(_law_of_cosines(a, a2, theta), scale, invalid)  # (4)
-
-
-def robot_position(
-    a: np.ndarray, b: np.ndarray, alpha: np.ndarray, ee: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Where a robot at distances ``a``, ``b`` from E = (0, 0) and E' = (``ee``, 0) is.
-
-    ``alpha`` (rad, signed) is the bearing of E' minus the bearing of E as the robot sees them:
-    the robot is on the side ``y > 0`` of EE' when ``sin(alpha) > 0``. ``ee`` must be > 0.
-    Circles that do not meet put the robot on the x axis at the midpoint of their closest
-    points. Returns ``(x, y)``, in the units of the inputs.
-    """
-    apart = a + b < ee
-    a_around_b = a > b + ee
-    b_around_a = b > a + ee
-    x_meet = (a * a - b * b + ee * ee) / (2.0 * ee)
-    x = np.select(
-        [apart, a_around_b, b_around_a],
-        [(a + ee - b) / 2.0, (a + ee + b) / 2.0, (ee - a - b) / 2.0],
-        default=x_meet,
-    )
-    meet = ~(apart | a_around_b | b_around_a)
-    y = np.where(meet, np.sign(np.sin(alpha)) * np.sqrt(np.maximum(a * a - x * x, 0.0)), 0.0)
-    return x, y
+    return _finish(_paper_core(a, b, alpha, a2, DEGENERATE_BASELINE), scale, invalid)
 
 
 def exact_distance(
@@ -221,14 +251,18 @@ def exact_distance(
         coincide (see the module docstring).
     """
     (a, b, a2, b2), (alpha, beta), scale, invalid = _prepare((a, b, a2, b2), (alpha_deg, beta_deg))
-    ee_r = _law_of_cosines(a, b, alpha)
-    ee_r2 = _law_of_cosines(a2, b2, beta)
-    if Baseline(baseline) is Baseline.MEAN:
-        ee_r = ee_r2 = 0.5 * (ee_r + ee_r2)
-    degenerate = (ee_r <= DEGENERATE_BASELINE) | (ee_r2 <= DEGENERATE_BASELINE)
-    x1, y1 = robot_position(a, b, alpha, np.where(degenerate, 1.0, ee_r))
-    x2, y2 = robot_position(a2, b2, beta, np.where(degenerate, 1.0, ee_r2))
-    d = np.where(degenerate, np.abs(a - a2), np.hypot(x1 - x2, y1 - y2))
+    d = _exact_core(
+        a,
+        b,
+        np.sin(alpha),
+        _law_of_cosines(a, b, alpha),
+        a2,
+        b2,
+        np.sin(beta),
+        _law_of_cosines(a2, b2, beta),
+        Baseline(baseline),
+        DEGENERATE_BASELINE,
+    )
     return _finish(d, scale, invalid)
 
 
@@ -268,20 +302,38 @@ class Elements:
     values: np.ndarray
 
 
+def _element_order(e: Element) -> tuple:
+    return (e.orientation, e.distance, e.angle_deg, e.distance_m)
+
+
+def _wall_order(e: WallElement) -> tuple:
+    return (e.orientation, e.distance, e.length, e.angle_deg, e.distance_m)
+
+
 def element_values(rstate: RState, kinds: Sequence[str]) -> Elements:
     """The elements of ``kinds`` (names of r-state lists, e.g. ``("doors", "corners")``) of
-    ``rstate``, in canonical order (kinds in the order given)."""
-    canonical = rstate.canonical()
+    ``rstate``, in canonical order (as :meth:`RState.canonical`; kinds in the order given)."""
+    labels, values = _element_lists(rstate, kinds)
+    return Elements(tuple(labels), np.array(values, dtype=float).reshape(len(values), 2))
+
+
+def _element_lists(
+    rstate: RState, kinds: Sequence[str]
+) -> tuple[list[Label], list[tuple[float, float]]]:
     labels: list[Label] = []
     values: list[tuple[float, float]] = []
     for kind in kinds:
         if kind not in ELEMENT_KINDS:
             raise ValueError(f"element kind {kind!r}: expected one of {', '.join(ELEMENT_KINDS)}")
-        for element in getattr(canonical, kind):
-            labels.append((kind, element.nominal))
-            values.append((element.distance_m, element.angle_deg))
-    array = np.array(values, dtype=float).reshape(len(values), 2)
-    return Elements(tuple(labels), array)
+        if kind == "walls":
+            for w in sorted(rstate.walls, key=_wall_order):
+                labels.append((kind, (w.orientation, w.distance, w.length)))
+                values.append((w.distance_m, w.angle_deg))
+        else:
+            for e in sorted(getattr(rstate, kind), key=_element_order):
+                labels.append((kind, (e.orientation, e.distance)))
+                values.append((e.distance_m, e.angle_deg))
+    return labels, values
 
 
 def element_slots(labels: Sequence[Label]) -> list[tuple[Label, int]]:
@@ -360,7 +412,7 @@ class TriangulationOptions:
     pairing: Pairing = Pairing.MEDIAN
     min_baseline: float = 0.3
     max_baseline_mismatch: float = 0.3
-    max_elements: int = 8
+    max_elements: int = 5
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "method", Method(self.method))
@@ -407,35 +459,83 @@ def _first_valid(d: np.ndarray, valid: np.ndarray) -> np.ndarray:
     return np.where(valid.any(axis=1), picked, np.inf)
 
 
+def _cartesian(polar: np.ndarray) -> np.ndarray:
+    """``(..., 2)`` distance (m) and bearing (deg) as ``(..., 2)`` x, y (m) in the robot frame."""
+    bearing = np.radians(polar[..., 1])
+    return np.stack([polar[..., 0] * np.cos(bearing), polar[..., 0] * np.sin(bearing)], axis=-1)
+
+
 def stacked_distances(
     robot: np.ndarray, registers: np.ndarray, options: TriangulationOptions
 ) -> np.ndarray:
     """``d`` (m) of each of ``n`` registers from corresponding elements.
 
     Args:
-        robot: ``(k, 2)`` this robot's elements (distance m, bearing deg).
-        registers: ``(n, k, 2)`` the corresponding element of each register, NaN where a
-            register has none.
+        robot: ``(k, 2)`` this robot's elements (distance m, bearing deg), finite, distances
+            >= 0 and at most :data:`MAX_ELEMENT_DISTANCE`.
+        registers: ``(n, k, 2)`` the corresponding element of each register as its robot saw
+            it, the same conditions or NaN where a register has none.
         options: method, baseline, pairing and the conditions on a usable pair.
 
     Returns:
         ``(n,)`` distances; ``+inf`` for a register without a usable pair.
     """
+    return _stacked(robot, registers, _cartesian(registers), options)
+
+
+def _stacked(
+    robot: np.ndarray,
+    registers: np.ndarray,
+    registers_xy: np.ndarray,
+    options: TriangulationOptions,
+) -> np.ndarray:
+    """:func:`stacked_distances` with the registers' elements also given as x, y (m)."""
     n = registers.shape[0]
     pairs = candidate_pairs(robot, options.min_baseline, options.max_elements)
     if pairs.shape[0] == 0 or n == 0:
         return np.full(n, np.inf)
     i, j = pairs[:, 0], pairs[:, 1]
-    a, b, alpha = robot[i, 0], robot[j, 0], robot[j, 1] - robot[i, 1]
+    # This robot's side of the pairs: small arrays, the accurate formulas.
+    bearings = np.radians(robot[:, 1])
+    a, b, alpha = robot[i, 0], robot[j, 0], bearings[j] - bearings[i]
+    ee_r = _law_of_cosines(a, b, alpha)
+    # The registers' side, (n, p): arithmetic on x, y only (transcendentals are slow in bulk).
     a2, b2 = registers[:, i, 0], registers[:, j, 0]
-    beta = registers[:, j, 1] - registers[:, i, 1]
-    d = pair_distance(options.method, a, b, alpha, a2, b2, beta, options.baseline)
-    with np.errstate(invalid="ignore"):
-        mismatch = np.abs(baseline_length(a2, b2, beta) - baseline_length(a, b, alpha))
-    valid = np.isfinite(d) & (mismatch <= options.max_baseline_mismatch)
+    xi, yi = registers_xy[:, i, 0], registers_xy[:, i, 1]
+    xj, yj = registers_xy[:, j, 0], registers_xy[:, j, 1]
+    dx, dy = xj - xi, yj - yi
+    ee_r2 = np.sqrt(dx * dx + dy * dy)
+    if options.method is Method.PAPER:
+        d = _paper_core(a, b, alpha, a2, DEGENERATE_BASELINE)
+    else:
+        side_r2 = xi * yj - yi * xj  # the sign of sin(beta)
+        d = _exact_core(
+            a,
+            b,
+            np.sin(alpha),
+            ee_r,
+            a2,
+            b2,
+            side_r2,
+            ee_r2,
+            options.baseline,
+            DEGENERATE_BASELINE,
+        )
+    valid = np.abs(ee_r2 - ee_r) <= options.max_baseline_mismatch  # False where NaN
+    valid &= ~np.isnan(d)
     if options.pairing is Pairing.NEAREST:
         return _first_valid(d, valid)
     return _median_of_valid(d, valid)
+
+
+def _usable(values: np.ndarray) -> np.ndarray:
+    """``values`` (..., 2) with unusable elements (non-finite numbers, distances beyond
+    :data:`MAX_ELEMENT_DISTANCE`) set to NaN and negative distances clamped to 0."""
+    values = np.array(values, dtype=float)
+    bad = ~np.isfinite(values).all(axis=-1) | (values[..., 0] > MAX_ELEMENT_DISTANCE)
+    values[bad] = np.nan
+    values[..., 0] = np.maximum(values[..., 0], 0.0)
+    return values
 
 
 class ElementTable:
@@ -443,34 +543,39 @@ class ElementTable:
 
     Each slot (label and rank, :func:`element_slots`) that occurs in any of the r-states is a
     column of :attr:`values`, ``(n, slots, 2)`` distance (m) and bearing (deg), NaN where an
-    r-state has no element in that slot. Building the table is plain Python (about 10 us per
-    r-state); :meth:`distances` is numpy throughout.
+    r-state has no element in that slot (or an unusable one: not finite, or farther than
+    :data:`MAX_ELEMENT_DISTANCE`; negative distances count as 0). Building the table is plain
+    Python, once per set of registers; :meth:`distances` is numpy throughout.
     """
 
     def __init__(self, rstates: Sequence[RState], kinds: Sequence[str]) -> None:
         self.kinds = tuple(kinds)
         columns: dict[tuple[Label, int], int] = {}
-        entries: list[tuple[int, int, float, float]] = []
+        rows: list[int] = []
+        cols: list[int] = []
+        numbers: list[tuple[float, float]] = []
         for row, rstate in enumerate(rstates):
-            elements = element_values(rstate, self.kinds)
-            for slot, (dist, bearing) in zip(
-                element_slots(elements.labels), elements.values.tolist(), strict=True
-            ):
-                column = columns.setdefault(slot, len(columns))
-                entries.append((row, column, dist, bearing))
+            labels, values = _element_lists(rstate, self.kinds)
+            for slot in element_slots(labels):
+                rows.append(row)
+                cols.append(columns.setdefault(slot, len(columns)))
+            numbers += values
         self.columns = columns
         self.values = np.full((len(rstates), len(columns), 2), np.nan)
-        if entries:
-            rows, cols, dists, bearings = (np.array(x) for x in zip(*entries, strict=True))
-            self.values[rows, cols, 0] = dists
-            self.values[rows, cols, 1] = bearings
+        if numbers:
+            self.values[rows, cols] = _usable(np.array(numbers))
+        #: The same elements as x, y (m) in each robot's frame.
+        self.xy = _cartesian(self.values)
 
     def __len__(self) -> int:
         return self.values.shape[0]
 
-    def distances(self, rstate: RState, options: TriangulationOptions) -> np.ndarray:
-        """``(n,)`` distance (m) from the robot in ``rstate`` to each r-state's robot
-        (``+inf`` where no usable pair of corresponding elements exists)."""
+    def distances(
+        self, rstate: RState, options: TriangulationOptions, rows: np.ndarray | None = None
+    ) -> np.ndarray:
+        """``(n,)`` distance (m) from the robot in ``rstate`` to each r-state's robot: ``+inf``
+        where no usable pair of corresponding elements exists; with a boolean mask ``rows``,
+        NaN for the r-states left out (not computed)."""
         elements = element_values(rstate, self.kinds)
         mine, cols = [], []
         for index, slot in enumerate(element_slots(elements.labels)):
@@ -478,7 +583,14 @@ class ElementTable:
             if column is not None:
                 mine.append(index)
                 cols.append(column)
-        return stacked_distances(elements.values[mine], self.values[:, cols, :], options)
+        robot = _usable(elements.values[mine])
+        keep = ~np.isnan(robot[:, 0])
+        robot, cols = robot[keep], np.array(cols, dtype=int)[keep]
+        if rows is None:
+            return _stacked(robot, self.values[:, cols], self.xy[:, cols], options)
+        out = np.full(len(self), np.nan)
+        out[rows] = _stacked(robot, self.values[rows][:, cols], self.xy[rows][:, cols], options)
+        return out
 
 
 def rstate_distance(

@@ -1,0 +1,155 @@
+"""Stage 2 per decision: triangulate a DB's registers and compute the continuous action.
+
+Rows (fastest block of repeated calls, microseconds per decision):
+
+- ``continuous_action`` with a prepared :class:`RegisterSet` of 10, 100 and 1,000 registers
+  (what an executor that keeps one set per r-state pays at each decision), default options;
+- the same from a plain list of registers (the set is built inside the call);
+- the prepared case with the paper's options (equations 1-4, all registers, the sum).
+
+The registers are synthetic but shaped like Map 1's r-states: 1 door, 3 corners, 5 walls and
+4 sonar obstacles each, seen from robots within 2 m of the deciding robot, a third of them with
+one corner described differently (so correspondence is partial), half with the chosen r-action.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from functools import partial
+
+import numpy as np
+
+from tsrrlca.control import LWROptions, RegisterSet, continuous_action
+from tsrrlca.relational.rstate import (
+    Distance,
+    Element,
+    Go,
+    Orientation,
+    RAction,
+    RActionKey,
+    RState,
+    Turn,
+    WallElement,
+    WallLength,
+)
+from tsrrlca.relational.trace_db import Register
+from tsrrlca.vocabulary import Place
+
+SIZES = (10, 100, 1000)
+CHOSEN = RActionKey("front", "slight-left")
+DOOR = (3.0, 1.5)
+CORNERS = [(2.5, -1.0), (4.0, 2.5), (-1.0, 3.0)]
+WALL_POINTS = [(3.5, 0.0), (0.0, 3.2), (-2.0, 0.5), (1.0, -2.0), (5.0, 1.0)]
+ORIENTATIONS = list(Orientation)
+
+
+def best_seconds(block: Callable[[], object], calls: int, repeats: int) -> float:
+    """The fastest of ``repeats`` blocks of ``calls`` calls, in seconds per call."""
+    block()
+    times = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        for _ in range(calls):
+            block()
+        times.append((time.perf_counter() - started) / calls)
+    return min(times)
+
+
+def _polar(x: float, y: float, heading: float, point: tuple[float, float]) -> tuple[float, float]:
+    bearing = math.degrees(math.atan2(point[1] - y, point[0] - x) - heading)
+    return (bearing + 180.0) % 360.0 - 180.0, math.hypot(point[0] - x, point[1] - y)
+
+
+def rstate_at(
+    x: float, y: float, heading: float, relabel: bool, rng: np.random.Generator
+) -> RState:
+    """A robot's r-state among the fixed elements (numbers exact, labels by element)."""
+    door = Element(Orientation.FRONT, Distance.NEAR, *_polar(x, y, heading, DOOR))
+    corners = tuple(
+        Element(
+            ORIENTATIONS[(k + relabel * (k == 0)) % 8], Distance.NEAR, *_polar(x, y, heading, p)
+        )
+        for k, p in enumerate(CORNERS)
+    )
+    walls = tuple(
+        WallElement(
+            ORIENTATIONS[k % 8], Distance.NEAR, WallLength.MEDIUM, *_polar(x, y, heading, p)
+        )
+        for k, p in enumerate(WALL_POINTS)
+    )
+    obstacles = tuple(
+        Element(o, Distance.CLOSE, angle, float(rng.uniform(0.3, 2.0)))
+        for o, angle in zip(
+            (Orientation.BACK, Orientation.RIGHT_BACK, Orientation.LEFT_BACK, Orientation.BACK),
+            (-170.0, -150.0, 150.0, 170.0),
+            strict=True,
+        )
+    )
+    return RState(
+        Place.ROOM, (door,), walls, corners, obstacles, (Orientation.FRONT, Distance.FAR), False
+    )
+
+
+def registers(n: int, rng: np.random.Generator) -> list[Register]:
+    out = []
+    for k in range(n):
+        radius, phi = 2.0 * math.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * math.pi)
+        state = rstate_at(
+            radius * math.cos(phi),
+            radius * math.sin(phi),
+            rng.uniform(-0.5, 0.5),
+            relabel=k % 3 == 0,
+            rng=rng,
+        )
+        turn = Turn.SLIGHT_LEFT if k % 2 == 0 else Turn.NIL
+        action = RAction(Go.FRONT, float(rng.uniform(0.3, 0.6)), turn, float(rng.uniform(0, 40)))
+        out.append(Register(state, action, "bench", k))
+    return out
+
+
+def run(quick: bool) -> list[dict]:
+    rng = np.random.default_rng(0)
+    robot = rstate_at(0.0, 0.0, 0.0, relabel=False, rng=rng)
+    repeats = 3 if quick else 7
+    rows = []
+    for n in SIZES:
+        regs = registers(n, rng)
+        prepared = RegisterSet.from_registers(regs)
+        calls = max(2, (200 if quick else 2000) // n)
+        paper = LWROptions.paper()
+        prepared_paper = RegisterSet.from_registers(regs, paper)
+        decision = best_seconds(partial(continuous_action, robot, CHOSEN, prepared), calls, repeats)
+        from_list = best_seconds(partial(continuous_action, robot, CHOSEN, regs), calls, repeats)
+        paper_s = best_seconds(
+            partial(continuous_action, robot, CHOSEN, prepared_paper, paper), calls, repeats
+        )
+        used = continuous_action(robot, CHOSEN, prepared).n_used
+        rows += [
+            _row(
+                f"continuous action, {n} registers (RegisterSet)",
+                decision * 1e6,
+                f"default options (exact, median over pairs, prior); {used} of {n} used",
+            ),
+            _row(
+                f"continuous action, {n} registers (list)",
+                from_list * 1e6,
+                "the RegisterSet built inside the call",
+            ),
+            _row(
+                f"continuous action, {n} registers, paper's options",
+                paper_s * 1e6,
+                "equations 1-4, all registers, the sum of equations 6-7 (RegisterSet)",
+            ),
+        ]
+    return rows
+
+
+def _row(benchmark: str, value: float, note: str) -> dict:
+    return {
+        "benchmark": benchmark,
+        "value": round(value, 1),
+        "unit": "us",
+        "note": note + "; fastest block",
+    }
