@@ -44,6 +44,9 @@ ALL_RACTIONS: tuple[RActionKey, ...] = (
     RActionKey(Go.NIL.value, Turn.FAR_LEFT.value),
 )
 
+#: Standing still: ``go nil, turn nil``, executed as doing nothing for a control step.
+STANDSTILL = RActionKey(Go.NIL.value, Turn.NIL.value)
+
 #: The paper's names of the 8 r-actions, in the order of :data:`ALL_RACTIONS`.
 RACTION_NAMES: dict[RActionKey, str] = dict(
     zip(
@@ -119,9 +122,16 @@ class DemonstratedActions:
         }
 
     @classmethod
-    def from_db(cls, db: TraceDB) -> DemonstratedActions:
-        """The r-actions of every r-state in ``db`` (one DB look-up per r-state)."""
-        return cls({key: demonstrated_order(db.ractions(key)) for key in db.rstate_keys()})
+    def from_db(cls, db: TraceDB, exclude: Iterable[RActionKey] = ()) -> DemonstratedActions:
+        """The r-actions of every r-state in ``db`` (one DB look-up per r-state), without
+        those in ``exclude``; an r-state left with none is not offered at all."""
+        left_out = set(exclude)
+        offered = {}
+        for key in db.rstate_keys():
+            counts = {a: n for a, n in db.ractions(key).items() if a not in left_out}
+            if counts:
+                offered[key] = demonstrated_order(counts)
+        return cls(offered)
 
     def offered(self, key: RStateKey) -> tuple[RActionKey, ...] | None:
         """The r-actions demonstrated in the r-state ``key``, or None for an r-state the DB

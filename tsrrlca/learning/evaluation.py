@@ -80,10 +80,12 @@ def heldout_tasks(
     *,
     goal: tuple[float, float] | None = None,
     sim_config: SimConfig | None = None,
+    demonstrator: Demonstrator | None = None,
     attempts: int = 200,
 ) -> list[HeldOutTask]:
     """``count`` tasks of ``kind`` that the demonstrator completes without a hit, with their
     step limits; ``goal`` fixes the navigation goal (the grid baseline's single destination).
+    Pass ``demonstrator`` to reuse its planners.
 
     Raises:
         TsrrlcaError: fewer than ``count`` such tasks in ``attempts`` draws.
@@ -91,7 +93,7 @@ def heldout_tasks(
     if count < 1:
         raise TsrrlcaError(f"--eval-tasks: expected at least 1, got {count}")
     config = sim_config or SimConfig()
-    demonstrator = Demonstrator(map, sim_config=config)
+    demonstrator = demonstrator or Demonstrator(map, sim_config=config)
     sampler = TaskSampler(map, demonstrator.planner())
     rng, noise = heldout_generators(seed, kind)
     style = HumanStyle.nominal()

@@ -73,6 +73,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="tsrrlca, an r-state the DB does not hold: ask the teacher (default) or offer all 8",
     )
     learn.add_argument(
+        "--standstill",
+        action="store_true",
+        help="tsrrlca: also offer the demonstrated (nil, nil) r-action (standing still)",
+    )
+    learn.add_argument(
         "--goal",
         help="rl: the single destination, a goal name of the map or X,Y (default: "
         "the map's first goal by name)",
@@ -129,7 +134,7 @@ def _command_line(args: argparse.Namespace) -> list[str]:
         argv += ["--eval-seed", str(args.eval_seed)]
     argv += ["--checkpoint-every", str(args.checkpoint_every)]
     if args.method == "tsrrlca":
-        argv += ["--unknown", args.unknown]
+        argv += ["--unknown", args.unknown] + (["--standstill"] if args.standstill else [])
     if args.method == "rl":
         if args.goal is not None:
             argv += ["--goal", args.goal]
@@ -201,7 +206,13 @@ def _learn(args: argparse.Namespace) -> int:
         else:
             from tsrrlca.learning.rq_learning import RQConfig, learn
 
-            config = RQConfig(method=args.method, task=args.task, unknown=args.unknown, **common)
+            config = RQConfig(
+                method=args.method,
+                task=args.task,
+                unknown=args.unknown,
+                standstill=args.standstill,
+                **common,
+            )
             result = learn(
                 config,
                 args.output,

@@ -35,7 +35,7 @@ import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import ALL_RACTIONS
-from tsrrlca.learning.curves import RunDir, check_resumable, read_curves, write_curves
+from tsrrlca.learning.curves import CURVE_FIELDS, RunDir, check_resumable, read_curves, write_curves
 from tsrrlca.learning.episodes import Rewards, TaskWorld, step_limit
 from tsrrlca.learning.evaluation import HELDOUT_SEED, HeldOutTask, evaluate, heldout_tasks
 from tsrrlca.learning.policy import POLICY_NAME, Policy, policy_from_json, save_policy
@@ -250,7 +250,8 @@ def learn_grid(
     }
 
     # ------------------------------------------------------------------ set-up
-    sampler = TaskSampler(building, Demonstrator(building).planner())
+    demonstrator = Demonstrator(building)
+    sampler = TaskSampler(building, demonstrator.planner())
     counters = Counters()
     if resume:
         saved = files.read_json(files.checkpoint)
@@ -266,7 +267,12 @@ def learn_grid(
         qtable = QTable(config.q_init)
         rows = []
         heldout = heldout_tasks(
-            building, "navigate", config.eval_tasks, config.eval_seed, goal=goal
+            building,
+            "navigate",
+            config.eval_tasks,
+            config.eval_seed,
+            goal=goal,
+            demonstrator=demonstrator,
         )
         files.write_json(files.heldout, {"tasks": [h.to_json() for h in heldout]})
         manifest = {
@@ -304,14 +310,17 @@ def learn_grid(
 
     def checkpoint(started: float) -> None:
         counters.simulation_time = base_sim + env.simulation_time
-        row: dict[str, Any] = {
-            "iteration": counters.iteration,
-            "episodes": counters.episodes,
-            "accumulated_q": qtable.accumulated(),
-            "mean_q": qtable.accumulated() / max(qtable.pairs(), 1),
-            "pairs": qtable.pairs(),
-            "states": len(qtable),
-        }
+        row: dict[str, Any] = dict.fromkeys(CURVE_FIELDS)
+        row.update(
+            {
+                "iteration": counters.iteration,
+                "episodes": counters.episodes,
+                "accumulated_q": qtable.accumulated(),
+                "mean_q": qtable.accumulated() / max(qtable.pairs(), 1),
+                "pairs": qtable.pairs(),
+                "states": len(qtable),
+            }
+        )
         if counters.iteration % config.eval_every == 0 or counters.iteration >= config.iterations:
             t0 = time.perf_counter()
             noise, draws = np.random.default_rng(config.eval_seed).spawn(2)

@@ -42,8 +42,14 @@ from typing import Any
 import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
-from tsrrlca.learning.actions import ALL_RACTIONS, AllActions, DemonstratedActions
+from tsrrlca.learning.actions import (
+    ALL_RACTIONS,
+    STANDSTILL,
+    AllActions,
+    DemonstratedActions,
+)
 from tsrrlca.learning.curves import (
+    CURVE_FIELDS,
     RunDir,
     check_resumable,
     final_success,
@@ -114,6 +120,8 @@ class RQConfig:
     """navigate: within this distance of the goal (m); follow: gap to the target (m)"""
     unknown: str = "teacher"
     """tsrrlca, an r-state the DB does not hold: teacher (ask, store) or all (8 r-actions)"""
+    standstill: bool = False
+    """tsrrlca: also offer the demonstrated (nil, nil) r-action, standing still"""
     episode_factor: float = 2.0
     """a learning episode lasts at most this many times the steps of going straight"""
     checkpoint_every: int = 1000
@@ -174,6 +182,7 @@ class Counters:
     unknown_rstates: int = 0
     guidance: int = 0
     guidance_failed: int = 0
+    teacher_standstill: int = 0
     all_offered: int = 0
     wall_time: float = 0.0
     simulation_time: float = 0.0
@@ -213,6 +222,7 @@ class LearnResult:
             "unknown_rstates": c.unknown_rstates,
             "guidance": c.guidance,
             "guidance_failed": c.guidance_failed,
+            "teacher_standstill": c.teacher_standstill,
             "all_offered": c.all_offered,
             "wall_time": c.wall_time,
             "iterations_per_second": c.iteration / c.wall_time if c.wall_time else None,
@@ -303,7 +313,9 @@ def learn(
     else:
         qtable = QTable(config.q_init)
         rows = []
-        heldout = heldout_tasks(building, config.task, config.eval_tasks, config.eval_seed)
+        heldout = heldout_tasks(
+            building, config.task, config.eval_tasks, config.eval_seed, demonstrator=demonstrator
+        )
         files.write_json(files.heldout, {"tasks": [h.to_json() for h in heldout]})
         db_info = {"path": None if db is None else str(Path(db).resolve())}
         if config.method == "tsrrlca":
@@ -326,9 +338,16 @@ def learn(
     trace_db = TraceDB(files.db, prolog) if config.method == "tsrrlca" else None
     try:
         if trace_db is not None:
-            actions = DemonstratedActions.from_db(trace_db)
             if not resume:
-                db_info.update(registers=len(trace_db), rstates=len(actions), pairs=actions.pairs())
+                everything = DemonstratedActions.from_db(trace_db)
+                db_info.update(
+                    registers=len(trace_db), rstates=len(everything), pairs=everything.pairs()
+                )
+            actions = DemonstratedActions.from_db(
+                trace_db, exclude=() if config.standstill else (STANDSTILL,)
+            )
+            if not resume:
+                db_info.update(offered_rstates=len(actions), offered_pairs=actions.pairs())
             for key in actions:  # the DB's pairs, each at q_init (kept when resuming)
                 qtable.add(key, actions.offered(key) or ())
         else:
@@ -367,6 +386,9 @@ def learn(
                 return None
             rstate, raction = pair
             assert rstate.key == key, "the teacher's frame is the current frame"
+            if raction.key == STANDSTILL and not config.standstill:
+                counters.teacher_standstill += 1
+                return None
             assert trace_db is not None
             trace_db.add([Register(rstate, raction, guidance_trace, counters.guidance)])
             counters.guidance += 1
@@ -399,16 +421,19 @@ def learn(
             """A curve row (with an evaluation when due); policy and checkpoint, atomically."""
             counters.simulation_time = base_sim + env.simulation_time
             counters.relational_time = base_rel + env.relational_time
-            row: dict[str, Any] = {
-                "iteration": counters.iteration,
-                "episodes": counters.episodes,
-                "accumulated_q": qtable.accumulated(),
-                "mean_q": qtable.accumulated() / max(qtable.pairs(), 1),
-                "pairs": qtable.pairs(),
-                "states": len(qtable),
-                "guidance": counters.guidance,
-                "unknown_rstates": counters.unknown_rstates,
-            }
+            row: dict[str, Any] = dict.fromkeys(CURVE_FIELDS)
+            row.update(
+                {
+                    "iteration": counters.iteration,
+                    "episodes": counters.episodes,
+                    "accumulated_q": qtable.accumulated(),
+                    "mean_q": qtable.accumulated() / max(qtable.pairs(), 1),
+                    "pairs": qtable.pairs(),
+                    "states": len(qtable),
+                    "guidance": counters.guidance,
+                    "unknown_rstates": counters.unknown_rstates,
+                }
+            )
             final = counters.iteration >= config.iterations
             if counters.iteration % config.eval_every == 0 or final:
                 t0 = time.perf_counter()
