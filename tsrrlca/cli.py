@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "tsrrlca.traces.commands",
     "tsrrlca.learning.commands",
     "tsrrlca.learning.learn_commands",
+    "tsrrlca.control.run_commands",
     "tsrrlca.demo",
 )
 

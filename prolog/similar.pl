@@ -1,0 +1,187 @@
+:- module(similar,
+          [ rstate_descriptions/2,      % +RState, -Descriptions
+            shared_descriptions/3,      % +Descriptions1, +Descriptions2, -Shared
+            rstate_similarity/4,        % +RState, +Other, -Shared, -Unshared
+            most_similar_rstate/4       % +RState, +MinShared, -Key, -Shared
+          ]).
+:- use_module(library(error), [must_be/2, domain_error/2]).
+:- use_module(library(apply), [maplist/3]).
+:- use_module(library(lists), [append/2]).
+:- use_module(library(aggregate), [aggregate_all/3]).
+:- use_module(trace_db, [trace_db_register/5]).
+
+/** <module> The known r-state most similar to an unknown one
+
+A robot moved to a new building meets r-states that the trace DB does not hold: nobody
+demonstrated anything there.  Before asking its user for guidance it can act as in the
+*most similar* r-state the DB does hold, if there is one close enough.
+
+Similarity is a relational match over the nominal descriptions of the r-state predicates
+(Section 4 of the paper).  Two r-states can only be similar when they agree on what the
+policy is about: the same place/1, the same goal_position/1 and the same goal_reached/1.
+Among the r-states that agree, the one sharing the most landmark descriptions is the most
+similar: every door, wall, corner and obstacle is described by its nominal values
+(`door(Orientation, Distance)`, `wall(Orientation, Distance, Length)`,
+`corner(Orientation, Distance)`, `obstacle(Orientation, Distance)`), and two r-states share
+as many descriptions as the multiset intersection of theirs holds (two doors
+`[front, close]` match two, not one).  Ties go to the r-state whose descriptions differ
+least, then to the register first added to the DB.
+
+The r-state key (rstate_key/2) leaves walls, corners and obstacles out by default, but every
+register of the DB keeps the full r-state, so the match compares full descriptions and
+answers with the register's key, which is what the policy and the DB are indexed on.
+
+```
+?- most_similar_rstate(( place('in-room'),
+                         doors_detected([[front, close, 2.0, 1.2]]),
+                         walls_detected([[left, close, large, 88.0, 0.9]]),
+                         corners_detected([]),
+                         obstacles_detected([]),
+                         goal_position([front, far]),
+                         goal_reached(false)
+                       ), 1, Key, Shared).
+Key = (place('in-room'), doors_detected([[front, close]]), ...),
+Shared = 2.
+```
+*/
+
+%!  rstate_descriptions(+RState, -Descriptions) is det.
+%
+%   Descriptions is the sorted multiset (msort/2) of the nominal descriptions of every
+%   door, wall, corner and obstacle of RState (an r-state as rstate/1 gives it, with its
+%   numeric values), each tagged with its kind: `door(O, D)`, `wall(O, D, L)`,
+%   `corner(O, D)`, `obstacle(O, D)`.
+%
+%   @error domain_error(rstate, RState) if RState is not an r-state term.
+
+rstate_descriptions(RState, Descriptions) :-
+    rstate_parts(RState, _Context, Doors, Walls, Corners, Obstacles),
+    (   element_descriptions(Doors, Walls, Corners, Obstacles, All)
+    ->  msort(All, Descriptions)
+    ;   domain_error(rstate, RState)
+    ).
+
+element_descriptions(Doors, Walls, Corners, Obstacles, All) :-
+    maplist(point_description(door), Doors, DoorDescriptions),
+    maplist(wall_description, Walls, WallDescriptions),
+    maplist(point_description(corner), Corners, CornerDescriptions),
+    maplist(point_description(obstacle), Obstacles, ObstacleDescriptions),
+    append([DoorDescriptions, WallDescriptions, CornerDescriptions, ObstacleDescriptions],
+           All).
+
+point_description(Kind, [Orientation, Distance|_], Description) :-
+    Description =.. [Kind, Orientation, Distance].
+
+wall_description([Orientation, Distance, Length|_], wall(Orientation, Distance, Length)).
+
+%!  shared_descriptions(+Descriptions1, +Descriptions2, -Shared) is det.
+%
+%   Shared is the size of the multiset intersection of two sorted lists (msort/2 order):
+%   how many descriptions the two have in common, duplicates counted.
+%
+%   @error type_error(list, Descriptions1) or type_error(list, Descriptions2)
+
+shared_descriptions(Descriptions1, Descriptions2, Shared) :-
+    must_be(list, Descriptions1),
+    must_be(list, Descriptions2),
+    shared_count(Descriptions1, Descriptions2, 0, Shared).
+
+shared_count([], _, Shared, Shared) :-
+    !.
+shared_count(_, [], Shared, Shared) :-
+    !.
+shared_count([X|Xs], [Y|Ys], Shared0, Shared) :-
+    compare(Order, X, Y),
+    shared_step(Order, X, Xs, Y, Ys, Shared0, Shared).
+
+shared_step(=, _, Xs, _, Ys, Shared0, Shared) :-
+    Shared1 is Shared0 + 1,
+    shared_count(Xs, Ys, Shared1, Shared).
+shared_step(<, _, Xs, Y, Ys, Shared0, Shared) :-
+    shared_count(Xs, [Y|Ys], Shared0, Shared).
+shared_step(>, X, Xs, _, Ys, Shared0, Shared) :-
+    shared_count([X|Xs], Ys, Shared0, Shared).
+
+%!  rstate_similarity(+RState, +Other, -Shared, -Unshared) is semidet.
+%
+%   RState and Other have the same place, goal position and goal_reached; Shared is the
+%   number of landmark descriptions they share (shared_descriptions/3) and Unshared the
+%   number of those of either that the other lacks.  Fails when place or goal differ.
+%
+%   @error domain_error(rstate, R) if RState or Other is not an r-state term.
+
+rstate_similarity(RState, Other, Shared, Unshared) :-
+    rstate_parts(RState, Context, _, _, _, _),
+    rstate_parts(Other, OtherContext, _, _, _, _),
+    Context == OtherContext,
+    rstate_descriptions(RState, Descriptions),
+    rstate_descriptions(Other, OtherDescriptions),
+    match(Descriptions, OtherDescriptions, Shared, Unshared).
+
+match(Descriptions, OtherDescriptions, Shared, Unshared) :-
+    shared_descriptions(Descriptions, OtherDescriptions, Shared),
+    length(Descriptions, N),
+    length(OtherDescriptions, M),
+    Unshared is N + M - 2 * Shared.
+
+%!  most_similar_rstate(+RState, +MinShared, -Key, -Shared) is semidet.
+%
+%   Key is the key of the r-state of the open trace DB most similar to RState (see the
+%   module header): among the registers with the same place, goal position and
+%   goal_reached, the one sharing the most descriptions with RState (at least MinShared),
+%   ties to the fewest unshared descriptions, then to the register added first.  Shared is
+%   the number of descriptions they share.  Fails when no register qualifies (or no DB is
+%   open).
+%
+%   @error type_error(nonneg, MinShared)
+%   @error domain_error(rstate, RState) if RState is not an r-state term.
+
+most_similar_rstate(RState, MinShared, Key, Shared) :-
+    must_be(nonneg, MinShared),
+    rstate_parts(RState, Context, _, _, _, _),
+    rstate_descriptions(RState, Descriptions),
+    context_key(Context, Pattern),
+    aggregate_all(max(Score, Key0-Shared0),
+                  candidate(Pattern, Descriptions, MinShared, Key0, Shared0, Score),
+                  max(_, Key-Shared)).
+
+%   candidate(+Pattern, +Descriptions, +MinShared, -Key, -Shared, -Score) is nondet: a DB
+%   register whose key unifies with Pattern shares Shared >= MinShared descriptions.  Score
+%   orders candidates by Shared, then by fewer Unshared: descriptions are per frame (tens),
+%   so Shared * 10000 - Unshared keeps the two apart.
+candidate(Pattern, Descriptions, MinShared, Key, Shared, Score) :-
+    copy_term(Pattern, Key),
+    trace_db_register(Key, Other, _RAction, _Trace, _Frame),
+    rstate_descriptions(Other, OtherDescriptions),
+    match(Descriptions, OtherDescriptions, Shared, Unshared),
+    Shared >= MinShared,
+    Score is Shared * 10000 - Unshared.
+
+%   A key with the given context and any element lists.
+context_key(context(Place, Goal, Reached),
+            ( place(Place),
+              doors_detected(_),
+              walls_detected(_),
+              corners_detected(_),
+              obstacles_detected(_),
+              goal_position(Goal),
+              goal_reached(Reached)
+            )).
+
+rstate_parts(RState, context(Place, Goal, Reached), Doors, Walls, Corners, Obstacles) :-
+    (   ground(RState),
+        RState = ( place(Place),
+                   doors_detected(Doors),
+                   walls_detected(Walls),
+                   corners_detected(Corners),
+                   obstacles_detected(Obstacles),
+                   goal_position(Goal),
+                   goal_reached(Reached)
+                 ),
+        is_list(Doors),
+        is_list(Walls),
+        is_list(Corners),
+        is_list(Obstacles)
+    ->  true
+    ;   domain_error(rstate, RState)
+    ).

@@ -1,0 +1,691 @@
+"""Sub-commands that run learned policies: ``run`` (one task) and ``transfer`` (a series).
+
+``tsrrlca run --map FILE --task navigate|follow --policy RUN`` runs one task with a policy
+saved by ``tsrrlca learn`` and the trace DB (by default ``RUN/db``, the learner's copy with
+the pairs its teacher added), discrete (stage 1) or ``--continuous`` (stage 2), and prints the
+outcome (``--json``: ``{"success", "time_s", "path_length_m", "penalty", "hits",
+"guidance", ...}``). ``--compare`` runs the discrete policy, the continuous policy and the
+demonstrator on the same task with the same sensor noise. ``-o run.png`` draws the paths,
+``--save run.json`` writes every step.
+
+``tsrrlca transfer --map FILE --task ... --policy RUN --tasks 10 -o DIR`` runs a series of
+tasks drawn from ``--seed``, each with the discrete and then the continuous policy (the
+paper's Section 7.2) and the demonstrator for reference, in a copy of the DB (``DIR/db``)
+that keeps what the teacher taught from one run to the next; it writes each run and a summary
+with the guidance counts of the paper's Table 3. ``docs/transfer.md`` describes both.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from tsrrlca.errors import TsrrlcaError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from tsrrlca.control.executor import ExecutorOptions, RunResult
+    from tsrrlca.control.guidance import Teacher
+    from tsrrlca.learning.episodes import Task
+    from tsrrlca.learning.policy import Policy
+    from tsrrlca.relational.prolog import PrologBridge
+    from tsrrlca.sim.maps import Map
+    from tsrrlca.traces.demonstrator import Demonstrator
+    from tsrrlca.traces.recording import TaskSampler
+
+#: Colours of the runs in a picture, by mode.
+RUN_COLOURS = {"discrete": "#1f5fbf", "continuous": "#e07b00", "demonstrator": "#2a9d3f"}
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
+def _common_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--map", required=True, help="map file or bundled map name (map1..3)")
+    parser.add_argument("--task", required=True, choices=("navigate", "follow"))
+    parser.add_argument(
+        "--policy", required=True, type=Path, metavar="RUN", help="run directory or policy.json"
+    )
+    parser.add_argument(
+        "--db",
+        type=Path,
+        help="trace DB directory (default: RUN/db, the learner's copy); taught pairs go into it",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the task draws and noise")
+    parser.add_argument(
+        "--teacher",
+        choices=("auto", "prompt", "none"),
+        default="auto",
+        help="who answers in r-states the DB does not hold: the demonstrator (auto, default), "
+        "you at the terminal (prompt), nobody (none: a random r-action)",
+    )
+    parser.add_argument(
+        "--similar",
+        action="store_true",
+        help="in an unknown r-state, first act as the most similar known r-state",
+    )
+    parser.add_argument(
+        "--min-shared",
+        type=_nonneg_int,
+        default=1,
+        help="landmark descriptions a similar r-state must share (default 1)",
+    )
+    parser.add_argument(
+        "--recompute",
+        choices=("step", "rstate"),
+        default="step",
+        help="continuous: recompute the action every step (default) or on a new r-state only",
+    )
+    parser.add_argument(
+        "--max-steps", type=_positive_int, help="step limit (default: 3x going straight + 40)"
+    )
+    parser.add_argument("--json", action="store_true", help="print the outcome as JSON")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``run`` and ``transfer`` to the ``tsrrlca`` command line."""
+    run = subparsers.add_parser(
+        "run",
+        help="run a learned policy on one task (discrete or continuous), with guidance",
+        description=(
+            "Run a policy saved by tsrrlca learn on one navigation or following task in any "
+            "map. In an r-state the trace DB does not hold, the robot asks the teacher and "
+            "stores the taught pair in the DB at once. Without --start/--goal the task is "
+            "drawn from --seed."
+        ),
+    )
+    _common_arguments(run)
+    run.add_argument("--continuous", action="store_true", help="stage 2: LWR continuous actions")
+    run.add_argument(
+        "--compare",
+        action="store_true",
+        help="run the discrete policy, the continuous policy and the demonstrator",
+    )
+    run.add_argument("--start", help="a start name of the map or X,Y[,THETA_DEG] (default: drawn)")
+    run.add_argument("--goal", help="navigate: a goal name of the map or X,Y (default: drawn)")
+    run.add_argument("-o", "--output", type=Path, help="draw the path(s) to this PNG")
+    run.add_argument("--save", type=Path, help="write the run(s), every step, to this JSON")
+    run.set_defaults(func=_run)
+
+    transfer = subparsers.add_parser(
+        "transfer",
+        help="run a policy on a series of tasks of a map, counting guidance (Table 3)",
+        description=(
+            "Draw --tasks tasks of the map from --seed and run each with the discrete and then "
+            "the continuous policy, and the demonstrator for reference, in a copy of the DB "
+            "(DIR/db) that keeps what the teacher taught. Writes DIR/runs/*.json and "
+            "DIR/summary.json."
+        ),
+    )
+    _common_arguments(transfer)
+    transfer.add_argument("--tasks", type=_positive_int, default=10, help="tasks (default 10)")
+    transfer.add_argument(
+        "--modes",
+        default="discrete,continuous",
+        help="policies to run on each task, in order (default discrete,continuous)",
+    )
+    transfer.add_argument("-o", "--output", required=True, type=Path, metavar="DIR")
+    transfer.add_argument("--plot", action="store_true", help="also draw DIR/paths-MODE.png")
+    transfer.set_defaults(func=_transfer)
+
+
+# ------------------------------------------------------------------------------ parsing
+
+
+def load_map_arg(spec: str) -> Map:
+    """The map of ``--map`` (a file or a bundled name)."""
+    from tsrrlca.sim.mapfile import load_map, resolve_map_path
+
+    return load_map(resolve_map_path(spec))
+
+
+def _numbers(option: str, text: str, parts: Sequence[str]) -> list[float]:
+    values = []
+    for part in parts:
+        try:
+            value = float(part)
+        except ValueError:
+            raise TsrrlcaError(f"{option} {text}: {part.strip()!r} is not a number") from None
+        if not math.isfinite(value):
+            raise TsrrlcaError(f"{option} {text}: expected finite numbers")
+        values.append(value)
+    return values
+
+
+def check_free(map: Map, x: float, y: float, clearance: float, option: str, text: str) -> None:
+    """Raise TsrrlcaError unless the robot fits at ``(x, y)`` in ``map`` (``clearance`` m
+    from every wall and obstacle, inside a labelled region), saying what is wrong."""
+    import numpy as np
+
+    where = f"{option} {text}: point ({x:.2f}, {y:.2f}) in map {map.name!r}"
+    if not (0.0 <= x <= map.width and 0.0 <= y <= map.height):
+        raise TsrrlcaError(f"{where} is outside the map (0..{map.width:g} x 0..{map.height:g} m)")
+    point = np.array([[x, y]])
+    for obstacle in map.obstacles:
+        if obstacle.contains(point)[0]:
+            raise TsrrlcaError(f"{where} is inside obstacle {obstacle.name!r}")
+    if map.place_at(x, y) is None:
+        raise TsrrlcaError(f"{where} is outside every region of the map (not free space)")
+    gap = float(map.clearance(point)[0])
+    if gap < clearance:
+        raise TsrrlcaError(
+            f"{where} is not free: {gap:.2f} m from the nearest wall or obstacle, "
+            f"expected at least {clearance:.2f} m"
+        )
+
+
+def parse_start(text: str, map: Map, clearance: float) -> tuple[float, float, float | None]:
+    """``--start``: a start name of the map or ``X,Y[,THETA_DEG]``; ``(x, y, theta rad or
+    None)``, checked free."""
+    if text in map.starts:
+        pose = map.starts[text]
+        return pose.x, pose.y, pose.theta
+    parts = text.split(",")
+    if len(parts) not in (2, 3):
+        names = ", ".join(sorted(map.starts)) or "none"
+        raise TsrrlcaError(
+            f"--start {text}: not a start of map {map.name!r} (starts: {names}) and not "
+            "X,Y[,THETA_DEG]"
+        )
+    values = _numbers("--start", text, parts)
+    check_free(map, values[0], values[1], clearance, "--start", text)
+    theta = math.radians(values[2]) if len(values) == 3 else None
+    return values[0], values[1], theta
+
+
+def parse_goal(text: str, map: Map, clearance: float) -> tuple[float, float]:
+    """``--goal``: a goal name of the map or ``X,Y`` (m), checked free."""
+    if text in map.goals:
+        x, y = map.goals[text]
+        return float(x), float(y)
+    parts = text.split(",")
+    if len(parts) != 2:
+        names = ", ".join(sorted(map.goals)) or "none"
+        raise TsrrlcaError(
+            f"--goal {text}: not a goal of map {map.name!r} (goals: {names}) and not X,Y"
+        )
+    x, y = _numbers("--goal", text, parts)
+    check_free(map, x, y, clearance, "--goal", text)
+    return x, y
+
+
+def make_task(
+    sampler: TaskSampler,
+    kind: str,
+    rng: np.random.Generator,
+    start: tuple[float, float, float | None] | None = None,
+    goal: tuple[float, float] | None = None,
+) -> Task:
+    """The task to run: the given ends, the rest drawn with the map's ``sampler`` from
+    ``rng``. A start without a heading faces the goal (or the target's first waypoint)."""
+    from tsrrlca.learning.episodes import Task
+    from tsrrlca.sim.geometry import Pose
+
+    def start_pose(towards: tuple[float, float]) -> Pose:
+        assert start is not None
+        x, y, theta = start
+        if theta is None:
+            theta = math.atan2(towards[1] - y, towards[0] - x)
+        return Pose(x, y, theta)
+
+    if kind == "navigate":
+        if start is not None and goal is not None:
+            return Task("navigate", start_pose(goal), goal=goal)
+        if start is not None:
+            nav = sampler.navigation(rng, start=Pose(start[0], start[1], start[2] or 0.0))
+            goal_xy = (float(nav.goal[0]), float(nav.goal[1]))
+            return Task("navigate", start_pose(goal_xy), goal=goal_xy)
+        nav = sampler.navigation(rng, goal=goal)
+        return Task("navigate", nav.start, goal=(float(nav.goal[0]), float(nav.goal[1])))
+    if goal is not None:
+        raise TsrrlcaError(
+            "--goal: a following task has no goal point (the target's path is drawn)"
+        )
+    fol = sampler.following(
+        rng, start=None if start is None else Pose(start[0], start[1], start[2] or 0.0)
+    )
+    pose = fol.start
+    if start is not None:
+        first = fol.target_path[0]
+        pose = start_pose((float(first[0]), float(first[1])))
+    return Task("follow", pose, target_path=fol.target_path, target_speed=fol.target_speed)
+
+
+def open_policy_and_db(policy_arg: Path, db_arg: Path | None, task: str) -> tuple[Policy, Path]:
+    """The policy of ``--policy`` and the DB directory (``--db`` or ``RUN/db``).
+
+    Raises:
+        TsrrlcaError: no such policy or DB, or a policy for another task.
+    """
+    from tsrrlca.learning.policy import load_policy
+
+    policy = load_policy(policy_arg)
+    if policy.task != task:
+        raise TsrrlcaError(f"--policy {policy_arg}: learned for the {policy.task} task, not {task}")
+    if db_arg is None:
+        run_dir = policy_arg if policy_arg.is_dir() else policy_arg.parent
+        db_arg = run_dir / "db"
+        if not (db_arg / "trace_db.journal").is_file():
+            raise TsrrlcaError(
+                f"--db: not given, and {db_arg} holds no trace DB; pass the DB the policy "
+                "was learned with"
+            )
+    elif not (db_arg / "trace_db.journal").is_file():
+        raise TsrrlcaError(f"--db {db_arg}: no trace DB there (no trace_db.journal)")
+    return policy, db_arg
+
+
+def make_teacher(name: str, demonstrator: Demonstrator, prolog: PrologBridge) -> Teacher | None:
+    """The teacher of ``--teacher`` (the automatic one plans with ``demonstrator``)."""
+    from tsrrlca.control.guidance import AutomaticTeacher, PromptTeacher
+
+    if name == "auto":
+        return AutomaticTeacher(demonstrator, prolog)
+    if name == "prompt":
+        return PromptTeacher()
+    return None
+
+
+def executor_options(args: argparse.Namespace, continuous: bool) -> ExecutorOptions:
+    from tsrrlca.control.executor import ExecutorOptions
+
+    return ExecutorOptions(
+        continuous=continuous,
+        recompute=args.recompute,
+        similar=args.similar,
+        min_shared=args.min_shared,
+    )
+
+
+def run_seeds(seed: int) -> tuple[np.random.Generator, np.random.SeedSequence]:
+    """The generator of task draws and the seed sequence of every run's noise, from ``seed``."""
+    import numpy as np
+
+    tasks, runs = np.random.SeedSequence(seed).spawn(2)
+    return np.random.default_rng(tasks), runs
+
+
+def run_modes(
+    demonstrator: Demonstrator,
+    task: Task,
+    policy: Policy,
+    db_path: Path,
+    modes: Sequence[str],
+    args: argparse.Namespace,
+    noise: np.random.SeedSequence,
+    info: dict[str, Any],
+) -> list[RunResult]:
+    """Run ``task`` in each of ``modes`` (``discrete``, ``continuous``, ``demonstrator``), in
+    order, each with a generator made afresh from ``noise`` (the same sensor noise), all
+    sharing the DB at ``db_path`` (opened here); ``demonstrator`` plans on the map."""
+    import numpy as np
+
+    from tsrrlca.control.executor import PolicyExecutor, demonstrator_run
+    from tsrrlca.relational.prolog import bridge
+    from tsrrlca.relational.trace_db import TraceDB
+
+    map = demonstrator.map
+    prolog = bridge()
+    results = []
+    with TraceDB(db_path, prolog) as db:
+        teacher = make_teacher(args.teacher, demonstrator, prolog)
+        for mode in modes:
+            rng = np.random.default_rng(noise)
+            if mode == "demonstrator":
+                options = executor_options(args, False)
+                results.append(
+                    demonstrator_run(map, task, rng, options=options, demonstrator=demonstrator)
+                )
+                continue
+            executor = PolicyExecutor(
+                map,
+                policy,
+                db,
+                prolog=prolog,
+                teacher=teacher,
+                options=executor_options(args, mode == "continuous"),
+            )
+            results.append(executor.run(task, rng, max_steps=args.max_steps, info=info))
+    return results
+
+
+# ------------------------------------------------------------------------------ run
+
+
+def _run(args: argparse.Namespace) -> int:
+    from tsrrlca.control.executor import save_run
+    from tsrrlca.learning.policy import atomic_write_json
+    from tsrrlca.sim.world import SimConfig
+    from tsrrlca.traces.demonstrator import Demonstrator
+    from tsrrlca.traces.recording import TaskSampler
+
+    map = load_map_arg(args.map)
+    policy, db_path = open_policy_and_db(args.policy, args.db, args.task)
+    config = SimConfig()
+    start = goal = None
+    if args.start is not None:
+        start = parse_start(args.start, map, config.robot_radius + config.wall_radius)
+    if args.goal is not None:
+        goal = parse_goal(args.goal, map, config.robot_radius)
+    demonstrator = Demonstrator(map, sim_config=config)
+    sampler = TaskSampler(map, demonstrator.planner())
+    task_rng, noise = run_seeds(args.seed)
+    task = make_task(sampler, args.task, task_rng, start, goal)
+    if args.compare:
+        modes = ["discrete", "continuous", "demonstrator"]
+    else:
+        modes = ["continuous" if args.continuous else "discrete"]
+    info = {
+        "policy_file": str(args.policy),
+        "db": str(db_path),
+        "seed": args.seed,
+        "command": ["tsrrlca", *sys.argv[1:]],
+    }
+    results = run_modes(demonstrator, task, policy, db_path, modes, args, noise, info)
+    if args.save is not None:
+        if len(results) == 1:
+            save_run(results[0], args.save)
+        else:
+            atomic_write_json(args.save, {r.mode: r.to_json() for r in results}, indent=None)
+    if args.output is not None:
+        draw_runs(map, results, args.output)
+    if args.json:
+        summaries = [r.summary() for r in results]
+        print(
+            json.dumps(
+                summaries[0]
+                if len(summaries) == 1
+                else {r.mode: s for r, s in zip(results, summaries, strict=True)},
+                indent=1,
+            )
+        )
+    else:
+        print(task_text(map, task))
+        for r in results:
+            print(result_text(r))
+        if args.output is not None:
+            print(f"picture: {args.output}")
+    return 0
+
+
+def task_text(map: Map, task: Task) -> str:
+    """One line naming the task."""
+    start = (
+        f"({task.start.x:.2f}, {task.start.y:.2f}) heading {math.degrees(task.start.theta):.0f} deg"
+    )
+    if task.kind == "navigate":
+        assert task.goal is not None
+        return f"{map.name}: navigate from {start} to ({task.goal[0]:.2f}, {task.goal[1]:.2f})"
+    end = task.end
+    return (
+        f"{map.name}: follow from {start} a target driving {task.path_length():.1f} m at "
+        f"{task.target_speed:.2f} m/s to ({end[0]:.2f}, {end[1]:.2f})"
+    )
+
+
+def result_text(result: RunResult) -> str:
+    """One line with a run's outcome."""
+    s = result.summary()
+    outcome = "reached" if s["success"] else "failed (step limit)"
+    text = (
+        f"  {result.mode:<12} {outcome:<20} {s['time_s']:6.1f} s {s['path_length_m']:6.2f} m  "
+        f"penalty {s['penalty']:7.0f}  hits {s['hits']:3d}"
+    )
+    if result.mode != "demonstrator":
+        text += f"  guidance {s['guidance']:2d}"
+        if s["similar_steps"]:
+            text += f"  similar steps {s['similar_steps']}"
+        if s["unknown_steps"]:
+            text += f"  unknown steps {s['unknown_steps']}"
+    return text
+
+
+# ------------------------------------------------------------------------------ pictures
+
+
+def draw_runs(
+    map: Map, results: Sequence[RunResult], output: str | Path, *, title: str | None = None
+) -> Path:
+    """Draw the true paths of ``results`` over ``map`` into the PNG ``output``: one colour per
+    mode, the start, the goal (or the target's path), hits (x) and guidance requests (o)."""
+    from dataclasses import replace
+
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    from tsrrlca.sim.draw import draw_map
+
+    output = Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    width_in = min(14.0, 0.55 * map.width + 3.0)
+    height_in = width_in * (map.height + 0.6) / (map.width + 0.6) + 1.4
+    fig = Figure(figsize=(width_in, height_in))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    draw_map(ax, replace(map, goals={}, starts={}), names=False)
+    handles = []
+    palette = ["#1f5fbf", "#e07b00", "#2a9d3f", "#8e3fbf", "#bf1f4a", "#5a5a5a"]
+    for i, r in enumerate(results):
+        colour = RUN_COLOURS.get(r.mode, palette[i % len(palette)])
+        if len(results) > 3:
+            colour = palette[i % len(palette)]
+        xy = r.poses[:, :2]
+        ax.plot(xy[:, 0], xy[:, 1], color=colour, linewidth=1.6, zorder=6)
+        hit_steps = [k + 1 for k, h in enumerate(r.hits) if h]
+        if hit_steps:
+            ax.plot(xy[hit_steps, 0], xy[hit_steps, 1], "x", color="black", markersize=4,
+                    zorder=7)  # fmt: skip
+        asked = [g.step for g in r.guidance if g.action is not None]
+        if asked:
+            ax.plot(xy[asked, 0], xy[asked, 1], "o", markerfacecolor="none", color=colour,
+                    markersize=5, zorder=7)  # fmt: skip
+        if r.target is not None and i == 0:
+            ax.plot(r.target[:, 0], r.target[:, 1], color="#555555", linestyle="--",
+                    linewidth=1.0, zorder=5)  # fmt: skip
+        s = r.summary()
+        label = (
+            f"{r.mode}: {'reached' if s['success'] else 'failed'}, {s['path_length_m']:.1f} m, "
+            f"{s['time_s']:.0f} s, penalty {s['penalty']:.0f}"
+        )
+        if r.mode != "demonstrator":
+            label += f", guidance {s['guidance']}"
+        handles.append(Line2D([], [], color=colour, linewidth=1.6, label=label))
+    task = results[0].task
+    ax.plot(task.start.x, task.start.y, "o", color="black", markersize=5, zorder=8)
+    if task.kind == "navigate":
+        assert task.goal is not None
+        ax.plot(task.goal[0], task.goal[1], "*", color="#c0127a", markersize=12,
+                markeredgecolor="white", zorder=8)  # fmt: skip
+        handles.append(Line2D([], [], color="#c0127a", marker="*", linestyle="none",
+                              markersize=10, label="goal"))  # fmt: skip
+    else:
+        handles.append(Line2D([], [], color="#555555", linestyle="--", label="target's path"))
+    handles += [
+        Line2D([], [], color="black", marker="o", linestyle="none", markersize=5, label="start"),
+        Line2D([], [], color="black", marker="x", linestyle="none", markersize=5, label="hit"),
+        Line2D([], [], color="#444444", marker="o", markerfacecolor="none", linestyle="none",
+               markersize=5, label="guidance asked"),
+    ]  # fmt: skip
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.07),
+        ncol=2,
+        fontsize=7,
+        frameon=False,
+    )
+    ax.set_title(title or f"{map.name}: {task.kind}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(output, dpi=110)
+    return output
+
+
+# ------------------------------------------------------------------------------ transfer
+
+
+def _transfer(args: argparse.Namespace) -> int:
+    from tsrrlca.control.executor import save_run
+    from tsrrlca.learning.policy import atomic_write_json
+    from tsrrlca.traces.demonstrator import Demonstrator
+    from tsrrlca.traces.recording import TaskSampler
+
+    map = load_map_arg(args.map)
+    policy, db_path = open_policy_and_db(args.policy, args.db, args.task)
+    modes = [m.strip() for m in args.modes.split(",") if m.strip()]
+    for mode in modes:
+        if mode not in ("discrete", "continuous"):
+            raise TsrrlcaError(f"--modes {args.modes}: expected discrete and/or continuous")
+    out: Path = args.output
+    if (out / "summary.json").exists() or (out / "db").exists():
+        raise TsrrlcaError(f"-o {out}: holds a transfer already; choose a new directory")
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    copy_db(db_path, out / "db")
+    demonstrator = Demonstrator(map)
+    sampler = TaskSampler(map, demonstrator.planner())
+    task_rng, noise = run_seeds(args.seed)
+    tasks = [make_task(sampler, args.task, task_rng) for _ in range(args.tasks)]
+    noises = noise.spawn(len(tasks))
+    info = {
+        "policy_file": str(args.policy),
+        "db_source": str(db_path),
+        "db": str(out / "db"),
+        "seed": args.seed,
+        "command": ["tsrrlca", *sys.argv[1:]],
+    }
+    all_results: list[list[RunResult]] = []
+    for i, (task, task_noise) in enumerate(zip(tasks, noises, strict=True)):
+        results = run_modes(
+            demonstrator,
+            task,
+            policy,
+            out / "db",
+            [*modes, "demonstrator"],
+            args,
+            task_noise,
+            {**info, "task_index": i},
+        )
+        for r in results:
+            save_run(r, out / "runs" / f"{i:02d}-{r.mode}.json")
+        all_results.append(results)
+        if not args.json:
+            print(f"task {i}: {task_text(map, task)}")
+            for r in results:
+                print(result_text(r))
+    summary = transfer_summary(all_results, [*modes, "demonstrator"])
+    summary.update(
+        map=map.name,
+        task=args.task,
+        tasks=len(tasks),
+        policy=str(args.policy),
+        db_source=str(db_path),
+        teacher=args.teacher,
+        similar=args.similar,
+        min_shared=args.min_shared,
+        recompute=args.recompute,
+        seed=args.seed,
+        command=info["command"],
+    )
+    atomic_write_json(out / "summary.json", summary)
+    if args.plot:
+        for k, mode in enumerate([*modes, "demonstrator"]):
+            draw_runs(map, [rs[k] for rs in all_results], out / f"paths-{mode}.png",
+                      title=f"{map.name}: {args.task}, {mode}, {len(tasks)} tasks")  # fmt: skip
+    if args.json:
+        print(json.dumps(summary, indent=1))
+    else:
+        print(summary_text(summary))
+    return 0
+
+
+def copy_db(source: Path, target: Path) -> None:
+    """Copy the trace DB directory ``source`` (every file but its lock) to ``target``."""
+    target.mkdir(parents=True, exist_ok=True)
+    for item in source.iterdir():
+        if item.is_file() and item.name != "lock":
+            shutil.copy2(item, target / item.name)
+
+
+def transfer_summary(
+    results: Sequence[Sequence[RunResult]], modes: Sequence[str]
+) -> dict[str, Any]:
+    """Per mode: success rate, means of time, path length, penalty and hits, guidance and
+    similar steps; and the guidance of all policy runs together (the paper's Table 3)."""
+    import numpy as np
+
+    per_mode: dict[str, Any] = {}
+    for k, mode in enumerate(modes):
+        runs = [rs[k] for rs in results]
+        done = [r for r in runs if r.success]
+
+        def mean(values: list[float]) -> float | None:
+            return float(np.mean(values)) if values else None
+
+        per_mode[mode] = {
+            "runs": len(runs),
+            "success": sum(r.success for r in runs),
+            "success_rate": sum(r.success for r in runs) / len(runs) if runs else 0.0,
+            "guidance": sum(r.guidance_count for r in runs),
+            "guidance_per_task": [r.guidance_count for r in runs],
+            "similar_steps": sum(r.similar_steps for r in runs),
+            "unknown_steps": sum(r.unknown_steps for r in runs),
+            "steps": sum(r.steps for r in runs),
+            "hits": sum(r.metrics.hits for r in runs),
+            "penalty_mean": mean([r.metrics.penalty for r in runs]),
+            "penalty_per_step_mean": mean([r.metrics.penalty_per_step for r in runs]),
+            "time_s_mean_successful": mean([r.metrics.time_s for r in done]),
+            "path_length_m_mean_successful": mean([r.metrics.path_length_m for r in done]),
+            "turn_change_deg_mean": mean([r.metrics.smoothness.turn_change_deg for r in runs]),
+        }
+    policy_modes = [m for m in modes if m != "demonstrator"]
+    return {
+        "guidance": sum(per_mode[m]["guidance"] for m in policy_modes),
+        "modes": per_mode,
+    }
+
+
+def summary_text(summary: dict[str, Any]) -> str:
+    """The summary as ``tsrrlca transfer`` prints it."""
+    lines = [
+        f"{summary['map']}, {summary['task']}: {summary['tasks']} tasks; guidance asked "
+        f"{summary['guidance']} times in all (teacher {summary['teacher']}, similar "
+        f"{'on' if summary['similar'] else 'off'})",
+        f"  {'mode':<12} {'success':>8} {'guidance':>9} {'similar':>8} {'time s':>7} "
+        f"{'length m':>9} {'penalty':>8} {'hits':>5}",
+    ]
+    for mode, m in summary["modes"].items():
+
+        def num(value: float | None, digits: int) -> str:
+            return "-" if value is None else f"{value:.{digits}f}"
+
+        lines.append(
+            f"  {mode:<12} {m['success']:>4}/{m['runs']:<3} {m['guidance']:>9} "
+            f"{m['similar_steps']:>8} {num(m['time_s_mean_successful'], 1):>7} "
+            f"{num(m['path_length_m_mean_successful'], 2):>9} {num(m['penalty_mean'], 0):>8} "
+            f"{m['hits']:>5}"
+        )
+    return "\n".join(lines)
