@@ -187,21 +187,29 @@ def _random_figure(
     )
     left.legend(loc="upper left", markerscale=4)
     for name, colour in zip(names, ("tab:red", "tab:blue", "tab:green"), strict=True):
-        for bearing_noise, style in ((0.0, "-"), (BEARING_NOISE, "--")):
-            medians = [np.median(results[(True, bearing_noise, x)][name]) for x in NOISE_LEVELS]
-            right.plot(
-                NOISE_LEVELS,
-                medians,
-                style,
-                c=colour,
-                marker="o",
-                label=f"{name}, bearing noise {bearing_noise:g} deg",
-            )
+        errors = [results[(True, BEARING_NOISE, x)][name] for x in NOISE_LEVELS]
+        right.plot(
+            NOISE_LEVELS,
+            [np.median(e) for e in errors],
+            "-",
+            c=colour,
+            marker="o",
+            label=f"{name}, median",
+        )
+        right.plot(
+            NOISE_LEVELS,
+            [np.percentile(e, 90) for e in errors],
+            ":",
+            c=colour,
+            marker=".",
+            label=f"{name}, 90th percentile",
+        )
     right.set(
         xlabel="range noise (m)",
-        ylabel="median |d - |R - R'|| (m)",
+        ylabel="|d - |R - R'|| (m)",
         yscale="log",
-        title=f"R' within {NEAR_RADIUS:g} m of R",
+        ylim=(1e-3, 5.0),
+        title=f"R' within {NEAR_RADIUS:g} m of R, bearing noise {BEARING_NOISE:g} deg",
     )
     right.legend(fontsize=7)
     fig.savefig(path, dpi=110)
@@ -266,18 +274,20 @@ def map_study(rng: np.random.Generator, pairs: int, figure: Path) -> None:
     true_weight = np.exp(-(truth**2))
     print(f"\nMap 1, {len(found)} pose pairs with the same r-state key, |R - R'| <= 1.5 m")
     print(
-        "| variant | triangulated | median error (m) | 90th pct error (m) | mean abs weight error |"
+        "| variant | triangulated | median error (m) | 90th pct error (m) | "
+        "weight too high | weight too low |"
     )
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|")
     scatter: dict[str, np.ndarray] = {}
     for name, options in MAP_VARIANTS.items():
         d = np.array([rstate_distance(s1, s2, options) for s1, s2, _ in found])
         ok = np.isfinite(d)
         error = np.abs(d[ok] - truth[ok])
-        weight_error = np.abs(np.exp(-(np.where(ok, d, np.inf) ** 2)) - true_weight)
+        weight_error = np.exp(-(np.where(ok, d, np.inf) ** 2)) - true_weight
         print(
             f"| {name} | {ok.mean():.0%} | {np.median(error):.3f} | "
-            f"{np.percentile(error, 90):.3f} | {weight_error.mean():.3f} |"
+            f"{np.percentile(error, 90):.3f} | {np.maximum(weight_error, 0).mean():.3f} | "
+            f"{np.maximum(-weight_error, 0).mean():.3f} |"
         )
         scatter[name] = d
     _map_figure(truth, scatter, figure)

@@ -64,7 +64,7 @@ WEIGHTS = np.array([1.0, math.exp(-1.0)])  # registers at d = 0 and d = 1 m
 def test_prior_combination_hand_values() -> None:
     # (w0 * 0.5 + 1 * 0.4 + e^-1 * 0.6) / (w0 + 1 + e^-1) with w0 = 1:
     # (0.9 + 0.22072766) / 2.36787944 = 0.47330436; turns (75 + 3.67879441) / 2.36787944.
-    speed, turn = combine(DISCRETE, VALUES, WEIGHTS)
+    speed, turn = combine(DISCRETE, VALUES, WEIGHTS, Combination.PRIOR, prior_weight=1.0)
     assert speed == pytest.approx(0.47330436, abs=1e-8)
     assert turn == pytest.approx(33.22753390, abs=1e-8)
     # w0 = 3: (1.5 + 0.62072766) / 4.36787944.
@@ -169,17 +169,24 @@ REGISTERS = [
     register(0.1, 0.0, 0.0, Go.FRONT, 0.30, Turn.SLIGHT_LEFT, 40.0, Place.CORRIDOR),  # other key
 ]
 W1, W2, W3 = math.exp(-0.36), math.exp(-1.0), math.exp(-0.25)
+W0 = 0.25  # the default prior weight of the discrete action
+
+
+def test_default_prior_weight() -> None:
+    assert LWROptions().prior_weight == W0
 
 
 def test_default_uses_registers_of_the_chosen_raction() -> None:
     action = continuous_action(ROBOT, CHOSEN, REGISTERS)
     assert isinstance(action, ContinuousAction)
-    assert action.distances[:3] == pytest.approx([0.6, 1.0, 0.5], abs=1e-9)
+    assert action.distances[:2] == pytest.approx([0.6, 1.0], abs=1e-9)
+    # Another r-action and another r-state key: left out, not triangulated.
+    assert np.isnan(action.distances[2:]).all()
     assert action.weights == pytest.approx([W1, W2, 0.0, 0.0])
     assert action.n_used == 2
-    total = 1.0 + W1 + W2
-    assert action.speed == pytest.approx((0.5 + W1 * 0.45 + W2 * 0.55) / total)
-    turn = (45.0 + W1 * 20.0 + W2 * 30.0) / total
+    total = W0 + W1 + W2
+    assert action.speed == pytest.approx((W0 * 0.5 + W1 * 0.45 + W2 * 0.55) / total)
+    turn = (W0 * 45.0 + W1 * 20.0 + W2 * 30.0) / total
     assert action.turn_deg == pytest.approx(turn)
     assert action.turn_rad == pytest.approx(math.radians(turn))
     assert action.discrete == (0.5, 45.0)
@@ -188,11 +195,14 @@ def test_default_uses_registers_of_the_chosen_raction() -> None:
 
 def test_all_registers_of_the_rstate() -> None:
     action = continuous_action(ROBOT, CHOSEN, REGISTERS, LWROptions(registers=Registers.ALL))
+    assert action.distances[:3] == pytest.approx([0.6, 1.0, 0.5], abs=1e-9)
+    assert np.isnan(action.distances[3])
     assert action.weights == pytest.approx([W1, W2, W3, 0.0])
     assert action.n_used == 3
-    total = 1.0 + W1 + W2 + W3
-    assert action.speed == pytest.approx((0.5 + W1 * 0.45 + W2 * 0.55 + W3 * 0.5) / total)
-    assert action.turn_deg == pytest.approx((45.0 + W1 * 20.0 + W2 * 30.0) / total)
+    total = W0 + W1 + W2 + W3
+    speed = (W0 * 0.5 + W1 * 0.45 + W2 * 0.55 + W3 * 0.5) / total
+    assert action.speed == pytest.approx(speed)
+    assert action.turn_deg == pytest.approx((W0 * 45.0 + W1 * 20.0 + W2 * 30.0) / total)
 
 
 def test_paper_sum_with_all_registers_is_clamped() -> None:
@@ -219,7 +229,7 @@ def test_tricube_kernel_end_to_end() -> None:
     action = continuous_action(ROBOT, CHOSEN, REGISTERS, LWROptions(kernel=Kernel.TRICUBE))
     w1 = (1.0 - 0.6**3) ** 3  # the register at 1 m is on the kernel's edge: weight 0
     assert action.weights == pytest.approx([w1, 0.0, 0.0, 0.0])
-    assert action.speed == pytest.approx((0.5 + w1 * 0.45) / (1.0 + w1))
+    assert action.speed == pytest.approx((W0 * 0.5 + w1 * 0.45) / (W0 + w1))
 
 
 def test_many_registers_sum_beyond_the_limits_average_within() -> None:
@@ -231,7 +241,7 @@ def test_many_registers_sum_beyond_the_limits_average_within() -> None:
     assert paper.clamped
     prior = continuous_action(ROBOT, chosen, same_place)
     assert prior.speed == pytest.approx(0.5)
-    assert prior.turn_deg == pytest.approx((90.0 + 20 * 100.0) / 21.0)
+    assert prior.turn_deg == pytest.approx((W0 * 90.0 + 20 * 100.0) / (W0 + 20))
     assert not prior.clamped
 
 
@@ -268,6 +278,15 @@ def test_register_set_gives_the_same_result() -> None:
     # A set prepared for other element kinds is rebuilt for the options given.
     walls_only = RegisterSet(REGISTERS, ("walls",))
     assert continuous_action(ROBOT, CHOSEN, walls_only).n_used == 2
+
+
+def test_registers_of_another_key() -> None:
+    # Regressing over the corridor register's key: only it counts (d = 0.1 m).
+    corridor = REGISTERS[3].rstate.key
+    action = continuous_action(ROBOT, CHOSEN, REGISTERS, key=corridor)
+    w = math.exp(-0.01)
+    assert action.weights == pytest.approx([0.0, 0.0, 0.0, w])
+    assert action.speed == pytest.approx((W0 * 0.5 + w * 0.30) / (W0 + w))
 
 
 def test_discrete_raction_as_an_raction() -> None:

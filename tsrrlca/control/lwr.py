@@ -13,7 +13,7 @@ combine the speed and turn the demonstrations executed with the discrete action'
 
       continuous = (w0 * discrete + sum_i w_i * value_i) / (w0 + sum_i w_i)
 
-  (``w0 = 1``: the discrete action counts as much as one demonstration made exactly here), or
+  (``w0 = 0.25``: the discrete action counts as much as one demonstration 1.2 m away), or
   ``Combination.PAPER``, equations 6-7 literally: ``continuous = discrete + sum_i w_i *
   value_i``, which grows with the number of registers (``docs/continuous-actions.md``).
 * which registers: those of the same r-state key whose r-action is the chosen discrete one
@@ -104,7 +104,7 @@ class LWROptions:
     kernel: Kernel = Kernel.GAUSSIAN
     bandwidth: float = 1.0
     combination: Combination = Combination.PRIOR
-    prior_weight: float = 1.0
+    prior_weight: float = 0.25
     registers: Registers = Registers.SAME_RACTION
     triangulation: TriangulationOptions = field(default_factory=TriangulationOptions)
     limits: Limits = field(default_factory=Limits.from_sim)
@@ -142,8 +142,9 @@ class ContinuousAction:
         turn_rad: heading change over the control step (rad, counter-clockwise positive).
         weights: ``(n,)`` kernel weight of each register, in the order given (0 for registers
             left out or not triangulated).
-        distances: ``(n,)`` estimated distance ``d`` (m) to each register's robot (``inf``
-            where it could not be triangulated).
+        distances: ``(n,)`` estimated distance ``d`` (m) to each register's robot: ``inf``
+            where it could not be triangulated, NaN for registers left out (another r-state
+            or, by default, another r-action), which are not triangulated at all.
         n_used: registers with a weight above 0.
         discrete: the discrete r-action's executed ``(speed m/s, turn deg)``.
         clamped: whether the limits cut the result.
@@ -184,7 +185,7 @@ def combine(
     values: np.ndarray,
     weights: np.ndarray,
     combination: Combination = Combination.PRIOR,
-    prior_weight: float = 1.0,
+    prior_weight: float = 0.25,
 ) -> np.ndarray:
     """Equations 6-7: the discrete ``(speed, turn)`` combined with ``(n, 2)`` register
     ``values`` weighted by ``(n,)`` ``weights``; returns ``(2,)`` (same units, unclamped)."""
@@ -268,6 +269,7 @@ def continuous_action(
     discrete_raction: RAction | RActionKey,
     registers: Sequence[Register] | RegisterSet,
     options: LWROptions | None = None,
+    key: RStateKey | None = None,
 ) -> ContinuousAction:
     """The continuous action for ``rstate`` when the policy chose ``discrete_raction``.
 
@@ -278,6 +280,9 @@ def continuous_action(
         registers: the DB's registers of this r-state (``TraceDB.registers(rstate)``), or a
             :class:`RegisterSet` of them. Registers of another r-state key weigh 0.
         options: kernel, combination, which registers, triangulation, limits.
+        key: regress over the registers of this r-state key instead of ``rstate.key`` (e.g. a
+            similar r-state's when this one has no registers); the triangulation still uses
+            ``rstate``'s elements.
 
     Returns:
         The clamped command and, per register in the order given, its distance and weight.
@@ -288,15 +293,15 @@ def continuous_action(
             registers.registers if isinstance(registers, RegisterSet) else registers,
             options.triangulation.kinds,
         )
-    key = (
+    action_key = (
         discrete_raction.key
         if isinstance(discrete_raction, RAction)
         else RActionKey(*discrete_raction)
     )
-    discrete = executed(key)
-    same_raction = key if options.registers is Registers.SAME_RACTION else None
-    selected = registers.mask(rstate.key, same_raction)
-    distances = registers.table.distances(rstate, options.triangulation)
+    discrete = executed(action_key)
+    same_raction = action_key if options.registers is Registers.SAME_RACTION else None
+    selected = registers.mask(rstate.key if key is None else key, same_raction)
+    distances = registers.table.distances(rstate, options.triangulation, selected)
     weights = np.where(selected, kernel_weights(distances, options.kernel, options.bandwidth), 0.0)
     speed, turn_deg = combine(
         discrete, registers.values, weights, options.combination, options.prior_weight
