@@ -108,7 +108,7 @@ def test_a_short_run_learns_on_the_grid(runs) -> None:
     updates = sum(sum(qtable.updates(s).values()) for s in qtable.states())
     assert updates == result.counters.iteration == 300
     rows = read_curves(result.run / "curves.csv")
-    assert [r["iteration"] for r in rows] == [100, 200, 300]
+    assert [r["iteration"] for r in rows] == [0, 100, 200, 300]
     assert rows[-1]["success"] is not None
     manifest = json.loads((result.run / "manifest.json").read_text())
     assert manifest["grid"]["states"] == 17_280 and manifest["goal"]["name"] == "crossing"
@@ -127,6 +127,6 @@ def test_a_resumed_grid_run_goes_on(runs, tmp_path: Path) -> None:
     run = tmp_path / "run"
     shutil.copytree(runs[0].run, run)
     more = learn_grid(RLConfig(seed=4, **{**SHORT, "iterations": 400}), run, resume=True)
-    assert [r["iteration"] for r in read_curves(run / "curves.csv")] == [100, 200, 300, 400]
+    assert [r["iteration"] for r in read_curves(run / "curves.csv")] == [0, 100, 200, 300, 400]
     assert more.counters.sessions == 2
     assert np.isfinite(more.counters.wall_time)

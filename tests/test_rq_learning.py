@@ -66,8 +66,9 @@ def run_b(tmp_path_factory: pytest.TempPathFactory, tiny_db: Path) -> LearnResul
 def test_a_run_writes_its_policy_curves_checkpoint_and_manifest(run_a, tiny_db) -> None:
     run = run_a.run
     rows = read_curves(run / "curves.csv")
-    assert [r["iteration"] for r in rows] == [50, 100]
-    assert rows[0]["success"] is None and rows[-1]["success"] is not None
+    assert [r["iteration"] for r in rows] == [0, 50, 100]
+    assert rows[0]["success"] is not None  # iteration 0: the DB's own choices, evaluated
+    assert rows[1]["success"] is None and rows[-1]["success"] is not None
     assert all(r["pairs"] >= r["states"] >= 1 for r in rows)
     manifest = json.loads((run / "manifest.json").read_text())
     assert manifest["config"]["seed"] == 3 and manifest["config"]["method"] == "tsrrlca"
@@ -125,8 +126,8 @@ def test_a_resumed_run_goes_on_from_its_checkpoint(run_a, tmp_path: Path) -> Non
     shutil.copytree(run_a.run, run)
     more = learn(replace(RQConfig(seed=3, **SHORT), iterations=150), run, resume=True)
     rows = read_curves(run / "curves.csv")
-    assert [r["iteration"] for r in rows] == [50, 100, 150]
-    assert rows[:2] == run_a.rows
+    assert [r["iteration"] for r in rows] == [0, 50, 100, 150]
+    assert rows[:3] == run_a.rows
     assert more.counters.iteration == 150 and more.counters.sessions == 2
     assert more.counters.episodes > run_a.counters.episodes
     for state in run_a.policy.qtable.states():  # nothing learnt is lost
@@ -145,6 +146,19 @@ def test_tsrrlca_needs_a_db(tmp_path: Path) -> None:
         learn(RQConfig(**SHORT), tmp_path / "run")
     with pytest.raises(TsrrlcaError, match="no trace DB"):
         learn(RQConfig(**SHORT), tmp_path / "run2", tmp_path)
+
+
+def test_a_db_cloned_with_other_settings_is_refused(tiny_db: Path, tmp_path: Path) -> None:
+    """Walls in the key as well: every r-state that saw a wall now has another key."""
+    prolog = bridge()
+    settings = prolog.settings()
+    kinds = ("doors", "walls") if "walls" not in settings.key_elements else ("doors",)
+    prolog.configure(replace(settings, key_elements=kinds))
+    try:
+        with pytest.raises(TsrrlcaError, match="r-state keys"):
+            learn(RQConfig(**SHORT), tmp_path / "run", tiny_db)
+    finally:
+        prolog.configure(settings)
 
 
 @pytest.mark.parametrize(
@@ -248,7 +262,7 @@ def test_learn_on_the_command_line_prints_json(tiny_db: Path, tmp_path: Path, ca
     assert code == 0
     printed = json.loads(capsys.readouterr().out)
     assert printed["iterations"] == 100 and "iterations_to_90" in printed
-    assert printed["iterations_to_90"] in (None, 100)
+    assert printed["iterations_to_90"] in (None, 0, 100)
     assert 0.0 <= printed["final_success"] <= 1.0
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["created"]["command"][:2] == ["tsrrlca", "learn"]

@@ -49,6 +49,7 @@ from tsrrlca.learning.rq_learning import (
     generator_states,
     progress_status,
     restore_generators,
+    run_creation,
     timings,
 )
 from tsrrlca.relational.rstate import RActionKey
@@ -278,7 +279,7 @@ def learn_grid(
         manifest = {
             "kind": "grid-q-learning",
             "config": asdict(config),
-            "created": creation_info(command),
+            "created": run_creation(command),
             "map": {"name": building.name, "file": str(map_path), "sha256": file_sha256(map_path)},
             "db": {"path": None},
             "grid": {**grid.to_json(), "states": grid.states, "pairs": grid.states * 8},
@@ -352,6 +353,8 @@ def learn_grid(
     # ------------------------------------------------------------------ Q-learning
     base_wall, base_sim = counters.wall_time, counters.simulation_time
     started = time.perf_counter()
+    if not rows:  # iteration 0: the policy before any learning (TS-RRLCA: the DB's)
+        checkpoint(started)
     while counters.iteration < config.iterations:
         task = draw_training_task(sampler, "navigate", generators["tasks"], heldout, goal=goal)
         counters.episodes += 1

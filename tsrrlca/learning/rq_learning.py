@@ -32,6 +32,7 @@ bit-identical to a run that was never interrupted). Deterministic given the seed
 
 from __future__ import annotations
 
+import hashlib
 import shutil
 import time
 from collections.abc import Callable
@@ -41,6 +42,7 @@ from typing import Any
 
 import numpy as np
 
+from tsrrlca import PROLOG_DIR
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import (
     ALL_RACTIONS,
@@ -325,7 +327,7 @@ def learn(
         manifest = {
             "kind": "rq-learning",
             "config": asdict(config),
-            "created": creation_info(command),
+            "created": run_creation(command),
             "map": {"name": building.name, "file": str(map_path), "sha256": file_sha256(map_path)},
             "db": db_info,
             "heldout": {
@@ -338,6 +340,7 @@ def learn(
     trace_db = TraceDB(files.db, prolog) if config.method == "tsrrlca" else None
     try:
         if trace_db is not None:
+            check_db_keys(trace_db, prolog, Path(db) if db is not None else files.db)
             if not resume:
                 everything = DemonstratedActions.from_db(trace_db)
                 db_info.update(
@@ -469,6 +472,8 @@ def learn(
             counters.relational_time,
         )
         started = time.perf_counter()
+        if not rows:  # iteration 0: the policy before any learning (TS-RRLCA: the DB's)
+            checkpoint(started)
         while counters.iteration < config.iterations:
             task = draw_training_task(sampler, config.task, generators["tasks"], heldout)
             counters.episodes += 1
@@ -506,6 +511,41 @@ def learn(
     manifest["timings"] = timings(counters)
     files.write_json(files.manifest, manifest)
     return LearnResult(files.path, policy, rows, counters)
+
+
+def source_digest() -> str:
+    """SHA-256 over the package's Python and Prolog sources (paths and contents): tells
+    whether two runs ran the same code even when the checkout had uncommitted changes."""
+    from tsrrlca import PROJECT_ROOT
+
+    digest = hashlib.sha256()
+    files = sorted((PROJECT_ROOT / "tsrrlca").rglob("*.py")) + sorted(PROLOG_DIR.glob("*.pl"))
+    for path in files:
+        digest.update(str(path.relative_to(PROJECT_ROOT)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def run_creation(command: list[str] | None) -> dict[str, Any]:
+    """The manifest's ``created``: time, version, git revision, command, source digest."""
+    return {**creation_info(command), "source_sha256": source_digest()}
+
+
+def check_db_keys(db: TraceDB, prolog: PrologBridge, where: Path, sample: int = 20) -> None:
+    """Raise TsrrlcaError unless the DB's r-state keys are the keys the r-state predicates
+    give now (checked on the first register of up to ``sample`` r-states): a DB cloned with
+    other relational settings (e.g. ``key_elements``) would never match an r-state met.
+    """
+    for key in db.rstate_keys()[:sample]:
+        register = db.registers(key)[0]
+        now = prolog.rstate_key(register.rstate)
+        if now != key:
+            raise TsrrlcaError(
+                f"--db {where}: its r-state keys were made with other settings of the r-state "
+                f"predicates than the current ones ({prolog.settings()}); clone the traces "
+                f"again (register {register.trace}/{register.frame}: stored key {key}, "
+                f"now {now})"
+            )
 
 
 def draw_training_task(
