@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import os
 import re
-import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -172,15 +171,25 @@ def _place_heading(policy: Policy, place: str, keys: list[RStateKey]) -> str:
         label = action_label(policy.qtable.best(key)[0])
         chosen[label] = chosen.get(label, 0) + 1
     ranked = sorted(chosen.items(), key=lambda kv: (-kv[1], kv[0]))
-    summary = textwrap.wrap(
-        "chosen: " + ", ".join(f"{label} in {n}" for label, n in ranked),
-        width=92,
-        subsequent_indent="    ",
-    )
+    summary = _wrapped("chosen: ", [f"{label} in {n}" for label, n in ranked], width=92)
     rule = "% " + "-" * 76
     plural = "s" if len(keys) != 1 else ""
     lines = [rule, f"% {place}: {len(keys)} r-state{plural}", *(f"%   {s}" for s in summary), rule]
     return "\n".join(lines) + "\n"
+
+
+def _wrapped(first: str, items: list[str], width: int) -> list[str]:
+    """``first`` and the comma-separated items in lines of at most ``width`` characters,
+    never breaking an item; lines after the first indented by four spaces."""
+    lines, line = [], first
+    for i, item in enumerate(items):
+        text = item + ("," if i < len(items) - 1 else "")
+        if line.strip() and len(line) + len(text) + 1 > width and line != first:
+            lines.append(line.rstrip())
+            line = "    "
+        line += ("" if line in (first, "    ") else " ") + text
+    lines.append(line.rstrip())
+    return lines
 
 
 def _header(

@@ -9,6 +9,9 @@ offered in an r-state:
   predicates as a demonstration) and stores the new pair in the run's copy of the DB, as the
   paper's robot asks its user (Section 7.2); ``all`` offers the 8 r-actions there. Both are
   counted (``unknown_rstates``, ``guidance``).
+  The demonstrated ``(nil, nil)`` (standing still, executed as doing nothing) is not offered
+  unless ``standstill`` is set: it cannot change the r-state, so once its Q-value is the
+  highest the greedy policy stands still for good (``docs/learning.md`` shows it happening).
 * ``rrl``: the 8 r-actions (:data:`~tsrrlca.learning.actions.ALL_RACTIONS`) in every r-state.
 
 One iteration is one Q update, i.e. one control step of 0.5 s::

@@ -1,0 +1,168 @@
+"""Stage 1 speed on Map 1: rQ-learning iterations per second and where an iteration's time goes.
+
+Rows:
+
+- ``tsrrlca.learning.rq_learning.learn`` (TS-RRLCA, navigation) end to end, iterations per
+  second without the held-out evaluations, on a DB cloned from 5 demonstrations (so the
+  teacher is asked in r-states the DB lacks, as in a real run), and the shares of the run that
+  went to the simulator, perception + Prolog, and the rest (teacher, learning, bookkeeping);
+- one iteration taken apart, the learner's operations done by hand on the same world: physics
+  (one control step), the laser and sonar scan, perception, the Prolog predicates (what
+  ``tsrrlca.pipeline.observe`` does after perception), and the learning itself (the r-actions
+  offered, the epsilon-greedy choice, the Q update), each as a share of the sum; the fastest
+  of repeated blocks;
+- the grid baseline (RL) end to end: iterations per second without the evaluations.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tsrrlca.learning.actions import ALL_RACTIONS, command_of
+from tsrrlca.learning.cloning import clone_traces
+from tsrrlca.learning.episodes import RelationalEnv, draw_task
+from tsrrlca.learning.qtable import QTable
+from tsrrlca.learning.rl_grid import RLConfig, learn_grid
+from tsrrlca.learning.rq_learning import RQConfig, learn
+from tsrrlca.perception import perceive
+from tsrrlca.pipeline import frame_facts
+from tsrrlca.relational.prolog import bridge
+from tsrrlca.sim.mapfile import bundled_map
+from tsrrlca.traces.demonstrator import Demonstrator
+from tsrrlca.traces.recording import TaskSampler, record_traces
+
+MAP = "map1"
+
+
+def _learn_rows(db: Path, root: Path, iterations: int) -> list[dict]:
+    config = RQConfig(
+        iterations=iterations, checkpoint_every=iterations, eval_every=iterations, eval_tasks=1
+    )
+    learn(config, root / "tsrrlca", db)
+    timings = json.loads((root / "tsrrlca" / "manifest.json").read_text())["timings"]
+    learning = timings["wall"] - timings["evaluation"]
+    note = f"{iterations} iterations, DB of 5 demonstrations, evaluations left out"
+    return [
+        _row(
+            "TS-RRLCA rQ-learning iterations per second (navigation)",
+            iterations / learning,
+            "iterations/s",
+            note,
+        ),
+        _row(
+            "  share: simulator (physics and scans)",
+            100 * timings["simulation"] / learning,
+            "%",
+            "of learn() without evaluations",
+        ),
+        _row(
+            "  share: perception and Prolog",
+            100 * timings["perception_and_prolog"] / learning,
+            "%",
+            "observe(): landmarks, place, r-state predicates",
+        ),
+        _row(
+            "  share: teacher, learning and bookkeeping",
+            100 * timings["learning_and_bookkeeping"] / learning,
+            "%",
+            "teacher in unknown r-states, choice, update, checkpoints",
+        ),
+    ]
+
+
+def _parts(steps: int, repeats: int) -> dict[str, float]:
+    """Seconds per iteration of each part, from the fastest of ``repeats`` blocks."""
+    building = bundled_map(MAP)
+    prolog = bridge()
+    sampler = TaskSampler(building, Demonstrator(building).planner())
+    rng = np.random.default_rng(0)
+    env = RelationalEnv(building, np.random.default_rng(1), prolog)
+    qtable = QTable(-1.0)
+    best: dict[str, float] | None = None
+    for _ in range(repeats):
+        totals = dict.fromkeys(("physics", "scan", "perception", "prolog", "learning"), 0.0)
+        key = env.reset(draw_task(sampler, "navigate", rng))
+        qtable.add(key, ALL_RACTIONS)
+        for _ in range(steps):
+            t0 = time.perf_counter()
+            action = qtable.epsilon_greedy(key, 0.1, rng)
+            t1 = time.perf_counter()
+            result = env.world.step(*command_of(action))
+            t2 = time.perf_counter()
+            scan = env.world.scan()
+            t3 = time.perf_counter()
+            percept = perceive(scan)
+            t4 = time.perf_counter()
+            distance, bearing = env.goal_polar()
+            rstate, _raction = prolog.rstate_raction(frame_facts(percept, distance, bearing))
+            t5 = time.perf_counter()
+            next_key = rstate.key
+            qtable.add(next_key, ALL_RACTIONS)
+            reward = -20.0 if result.hit else 0.0
+            qtable.update(key, action, reward + 0.9 * qtable.max_value(next_key), 0.1)
+            key = next_key
+            t6 = time.perf_counter()
+            totals["learning"] += (t1 - t0) + (t6 - t5)
+            totals["physics"] += t2 - t1
+            totals["scan"] += t3 - t2
+            totals["perception"] += t4 - t3
+            totals["prolog"] += t5 - t4
+        if best is None or sum(totals.values()) < sum(best.values()):
+            best = totals
+    assert best is not None
+    return {k: v / steps for k, v in best.items()}
+
+
+def run(quick: bool) -> list[dict]:
+    iterations, steps, repeats, rl_iterations = (
+        (200, 50, 2, 1000) if quick else (3000, 300, 3, 20_000)
+    )
+    rows: list[dict] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        record_traces(bundled_map(MAP), "navigate", 5, 2010, root / "traces")
+        clone_traces(root / "traces", root / "db")
+        rows += _learn_rows(root / "db", root, iterations)
+        parts = _parts(steps, repeats)
+        total = sum(parts.values())
+        note = f"sum of the parts below, fastest of {repeats} blocks of {steps}"
+        rows.append(_row("one rQ-learning iteration taken apart", 1e3 * total, "ms", note))
+        notes = {
+            "physics": "one 0.5 s control step, 50 pymunk substeps",
+            "scan": "181 laser beams + 4 sonars",
+            "perception": "landmarks and place (tsrrlca.perception.perceive)",
+            "prolog": "r-state predicates and key through janus",
+            "learning": "epsilon-greedy choice, r-actions offered, Q update",
+        }
+        for name, seconds in parts.items():
+            rows.append(_row(f"  share: {name}", 100 * seconds / total, "%", notes[name]))
+        learn_grid(
+            RLConfig(
+                iterations=rl_iterations,
+                checkpoint_every=rl_iterations,
+                eval_every=rl_iterations,
+                eval_tasks=1,
+            ),
+            root / "rl",
+        )
+        timings = json.loads((root / "rl" / "manifest.json").read_text())["timings"]
+        rows.append(
+            _row(
+                "RL grid Q-learning iterations per second",
+                rl_iterations / (timings["wall"] - timings["evaluation"]),
+                "iterations/s",
+                f"{rl_iterations} iterations, physics only (no sensors), evaluations left out",
+            )
+        )
+    return rows
+
+
+def _row(benchmark: str, value: float, unit: str, note: str) -> dict:
+    assert math.isfinite(value), f"{benchmark}: measured {value}"
+    return {"benchmark": benchmark, "value": float(value), "unit": unit, "note": note}
