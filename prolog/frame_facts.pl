@@ -7,6 +7,7 @@
             frame_robot_pose/3,         % ?X, ?Y, ?Theta
             frame_goal/2,               % ?X, ?Y
             frame_odometry/2,           % ?Speed, ?TurnDeg
+            frame_wall_segment/5,       % ?Index, ?X1, ?Y1, ?X2, ?Y2
             place_name/1,               % ?Place
             landmark_kind/1             % ?Kind
           ]).
@@ -17,7 +18,8 @@
 /** <module> The facts of the current frame
 
 One frame of a trace, after perception (Section 3 of the paper), is a set of natural
-landmarks, the robot's place, the robot's pose, the goal and the odometer reading.
+landmarks, the robot's place, the robot's pose, the goal and the odometer reading, and
+optionally the wall segments perception fitted.
 set_frame/1 replaces the facts of the current frame by those of a new one; the r-state
 predicates (module `rstate`) are relations over these facts.
 
@@ -25,6 +27,7 @@ A frame is the term
 
 ```
 frame(Landmarks, Place, robot(X, Y, Theta), goal(GX, GY), odometry(Speed, TurnDeg))
+frame(Landmarks, Place, robot(X, Y, Theta), goal(GX, GY), odometry(Speed, TurnDeg), Walls)
 ```
 
   - Landmarks: a list of `landmark(Distance, AngleDeg, Attribute, Kind)`, the paper's
@@ -36,6 +39,11 @@ frame(Landmarks, Place, robot(X, Y, Theta), goal(GX, GY), odometry(Speed, TurnDe
   - GX, GY (m): the goal point in the same map frame.
   - Speed (m/s) and TurnDeg (degrees, counter-clockwise positive): the odometer's mean
     forward speed and heading change over the last control step.
+  - Walls (optional, `[]` in a frame/5): a list of `wall_segment(X1, Y1, X2, Y2)`, the end
+    points (m) of the wall segments perception fitted, in the robot frame (x ahead, y to
+    the left).  The `w` landmarks give a wall's nearest point and length but not its
+    direction; the door relation (module `rstate`) uses these to check that a door's jambs
+    are in line with the walls that end at them.
 
 The facts are thread-local: each Prolog thread (and each janus engine) has its own current
 frame.
@@ -50,6 +58,7 @@ Kind = r, I = 1, D = 0.92, A = -17.6, Att = 4.8.
 
 :- thread_local
     landmark/5,                         % Kind, Index, Distance, AngleDeg, Attribute
+    wall_segment/5,                     % Index, X1, Y1, X2, Y2
     place/1,
     robot_pose/3,
     goal/2,
@@ -64,12 +73,14 @@ Kind = r, I = 1, D = 0.92, A = -17.6, Att = 4.8.
 
 set_frame(Frame) :-
     must_be(compound, Frame),
-    (   Frame = frame(Landmarks, Place, Robot, Goal, Odometry)
+    (   frame_parts(Frame, Landmarks, Place, Robot, Goal, Odometry, Walls)
     ->  true
     ;   domain_error(frame, Frame)
     ),
     must_be(list, Landmarks),
     maplist(check_landmark, Landmarks),
+    must_be(list, Walls),
+    maplist(check_wall_segment, Walls),
     check_place(Place),
     check_robot(Robot),
     check_goal(Goal),
@@ -82,7 +93,13 @@ set_frame(Frame) :-
     Goal = goal(GX, GY),
     assertz(goal(GX, GY)),
     Odometry = odometry(Speed, TurnDeg),
-    assertz(odometry(Speed, TurnDeg)).
+    assertz(odometry(Speed, TurnDeg)),
+    assert_wall_segments(Walls).
+
+frame_parts(frame(Landmarks, Place, Robot, Goal, Odometry),
+            Landmarks, Place, Robot, Goal, Odometry, []).
+frame_parts(frame(Landmarks, Place, Robot, Goal, Odometry, Walls),
+            Landmarks, Place, Robot, Goal, Odometry, Walls).
 
 check_landmark(Landmark) :-
     (   Landmark = landmark(Distance, AngleDeg, Attribute, Kind)
@@ -91,6 +108,12 @@ check_landmark(Landmark) :-
         must_be(number, Attribute),
         check_kind(Kind)
     ;   domain_error(landmark, Landmark)
+    ).
+
+check_wall_segment(Wall) :-
+    (   Wall = wall_segment(X1, Y1, X2, Y2)
+    ->  maplist(must_be(number), [X1, Y1, X2, Y2])
+    ;   domain_error(wall_segment, Wall)
     ).
 
 check_distance(Distance) :-
@@ -136,12 +159,17 @@ assert_landmarks(Landmarks) :-
     forall(nth1(Index, Landmarks, landmark(Distance, AngleDeg, Attribute, Kind)),
            assertz(landmark(Kind, Index, Distance, AngleDeg, Attribute))).
 
+assert_wall_segments(Walls) :-
+    forall(nth1(Index, Walls, wall_segment(X1, Y1, X2, Y2)),
+           assertz(wall_segment(Index, X1, Y1, X2, Y2))).
+
 %!  clear_frame is det.
 %
 %   Remove the facts of the current frame.
 
 clear_frame :-
     retractall(landmark(_, _, _, _, _)),
+    retractall(wall_segment(_, _, _, _, _)),
     retractall(place(_)),
     retractall(robot_pose(_, _, _)),
     retractall(goal(_, _)),
@@ -191,6 +219,14 @@ frame_goal(X, Y) :-
 
 frame_odometry(Speed, TurnDeg) :-
     odometry(Speed, TurnDeg).
+
+%!  frame_wall_segment(?Index, ?X1, ?Y1, ?X2, ?Y2) is nondet.
+%
+%   The Index-th wall segment of the current frame (1-based) runs from (X1, Y1) to
+%   (X2, Y2), metres in the robot frame.  A frame set without wall segments has none.
+
+frame_wall_segment(Index, X1, Y1, X2, Y2) :-
+    wall_segment(Index, X1, Y1, X2, Y2).
 
 %!  place_name(?Place) is nondet.
 %

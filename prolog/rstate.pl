@@ -1,6 +1,8 @@
 :- module(rstate,
           [ place/1,                    % ?Place
             door/2,                     % ?Right, ?Left
+            discontinuity_sweep/1,      % -Discontinuities
+            plausible_door/2,           % +Right, +Left
             doors_detected/1,           % -Doors
             walls_detected/1,           % -Walls
             corners_detected/1,         % -Corners
@@ -19,9 +21,9 @@
             same_rstate/2               % +RState1, +RState2
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
-:- use_module(library(lists), [nextto/3, memberchk/2]).
-:- use_module(library(apply), [maplist/3]).
-:- use_module(library(pairs), [pairs_values/2]).
+:- use_module(library(lists), [append/3, memberchk/2]).
+:- use_module(library(apply), [maplist/3, foldl/4]).
+:- use_module(library(sort), [predsort/3]).
 :- use_module(library(settings), [setting/4, setting/2]).
 :- use_module(frame_facts,
               [ frame_loaded/0,
@@ -30,6 +32,7 @@
                 frame_robot_pose/3,
                 frame_goal/2,
                 frame_odometry/2,
+                frame_wall_segment/5,
                 place_name/1
               ]).
 :- use_module(discretization,
@@ -93,9 +96,13 @@ possible; `docs/relational.md` gives the measurements behind the default.
 :- setting(key_elements, list(oneof([doors, walls, corners, obstacles])), [doors],
            'The element predicates whose nominal descriptions make the r-state key').
 :- setting(door_min_width, between(0.0, 100.0), 0.5,
-           'Narrowest gap (m) between the discontinuities of a door').
-:- setting(door_max_width, between(0.0, 100.0), 1.6,
-           'Widest gap (m) between the discontinuities of a door').
+           'Narrowest gap (m) between the jambs of a door').
+:- setting(door_max_width, between(0.0, 100.0), 1.4,
+           'Widest gap (m) between the jambs of a door').
+:- setting(door_jamb_reach, between(0.0, 100.0), 0.15,
+           'A wall segment with an end this close (m) to a jamb ends at that jamb').
+:- setting(door_wall_angle, between(0.0, 90.0), 25.0,
+           'A wall segment ending at a jamb runs within this angle (degrees) of the door line').
 :- setting(goal_reached_radius, between(0.0, 100.0), 0.5,
            'The goal is reached within this distance (m)').
 
@@ -110,59 +117,164 @@ place(Place) :-
 %!  door(?Right, ?Left) is nondet.
 %
 %   Right and Left, both `discontinuity(Kind, Index, Metres, AngleDeg)` of the current
-%   frame, make a door: Right is a right discontinuity (`r`), Left a left one (`l`),
-%   Left *follows* Right, i.e. it is the next discontinuity by increasing bearing (the
-%   next one the laser meets sweeping from right to left; equal bearings are ordered by
-%   kind, `l` before `r`, then by distance, so that the order in which the landmarks were
-%   found never matters), and the gap between their points (law of cosines) is between the
-%   settings `door_min_width` (0.5 m, the robot's diameter) and `door_max_width` (1.6 m),
-%   bounds included.  Without the width check every gap between two pieces of furniture
-%   and every corridor mouth would be a door.
+%   frame, make a door: a right discontinuity (`r`) followed by a left one (`l`).  The
+%   laser meets the discontinuities from right to left (discontinuity_sweep/1); every `r`
+%   opens a candidate door, and an `l` closes the most recently opened candidate that is
+%   still open and makes a plausible door with it (plausible_door/2: jambs 0.5 to 1.4 m
+%   apart, in line with the walls that end at them).  Closing a door drops the
+%   candidates opened inside it, whose other side the door's jamb hides.
+%
+%   So every `r` and every `l` belongs to one door at most, the `r l l` of Table 1 is one
+%   door, and a door seen through another door (`r r l l`) gives both.  Equivalently:
+%   Left closes Right when they make a plausible door, no door closes between them whose
+%   `r` is Right or one met before it, and no `r` met between them that is still open
+%   makes a plausible door with Left.
 
 door(Right, Left) :-
-    followed_by(Right, Left),
-    Right = discontinuity(r, _, _, _),
+    discontinuity_sweep(Discontinuities),
+    append(Swept, [Left|_], Discontinuities),
     Left = discontinuity(l, _, _, _),
-    door_width(Right, Left, Width),
-    setting(door_min_width, MinWidth),
-    setting(door_max_width, MaxWidth),
-    Width >= MinWidth,
-    Width =< MaxWidth.
+    open_candidates(Swept, Open),
+    closes(Open, Left, Right, _).
 
-followed_by(First, Next) :-
-    discontinuities_by_bearing(Discontinuities),
-    nextto(First, Next, Discontinuities).
+%!  discontinuity_sweep(-Discontinuities) is det.
+%
+%   Discontinuities are the `r` and `l` landmarks of the current frame, as
+%   `discontinuity(Kind, Index, Metres, AngleDeg)`, in the order the laser meets them:
+%   by increasing bearing; equal bearings `l` first, then by distance, then by position
+%   in the frame, so that the order in which perception listed them never matters.
 
-discontinuities_by_bearing(Discontinuities) :-
-    findall(by(AngleDeg, Kind, Metres, Index)-discontinuity(Kind, Index, Metres, AngleDeg),
-            ( frame_landmark(Kind, Index, Metres, AngleDeg, _),
-              discontinuity_kind(Kind)
+discontinuity_sweep(Discontinuities) :-
+    findall(discontinuity(Kind, Index, Metres, AngleDeg),
+            ( discontinuity_kind(Kind),
+              frame_landmark(Kind, Index, Metres, AngleDeg, _)
             ),
-            Keyed),
-    keysort(Keyed, Sorted),
-    pairs_values(Sorted, Discontinuities).
+            Unordered),
+    predsort(sweep_order, Unordered, Discontinuities).
 
 discontinuity_kind(r).
 discontinuity_kind(l).
 
+% Numbers are compared arithmetically (-0.0 and 0.0 are the same bearing); Order is never
+% `=`, the positions in the frame being distinct.
+sweep_order(Order, discontinuity(Kind1, Index1, Metres1, Angle1),
+            discontinuity(Kind2, Index2, Metres2, Angle2)) :-
+    (   Angle1 =\= Angle2
+    ->  compare_numbers(Order, Angle1, Angle2)
+    ;   Kind1 \== Kind2
+    ->  compare(Order, Kind1, Kind2)
+    ;   Metres1 =\= Metres2
+    ->  compare_numbers(Order, Metres1, Metres2)
+    ;   compare(Order, Index1, Index2)
+    ).
+
+compare_numbers(Order, X, Y) :-
+    (   X < Y
+    ->  Order = (<)
+    ;   Order = (>)
+    ).
+
+%   open_candidates(+Swept, -Open): after the sweep has met the discontinuities Swept (in
+%   order), Open are the right discontinuities still open, the most recent first.
+
+open_candidates(Swept, Open) :-
+    foldl(sweep_step, Swept, [], Open).
+
+sweep_step(Discontinuity, Open0, Open) :-
+    (   Discontinuity = discontinuity(r, _, _, _)
+    ->  Open = [Discontinuity|Open0]
+    ;   closes(Open0, Discontinuity, _, Open1)
+    ->  Open = Open1
+    ;   Open = Open0
+    ).
+
+%   closes(+Open, +Left, -Right, -Rest): Left closes Right, the first of the open
+%   candidates Open that makes a plausible door with it; Rest are the candidates opened
+%   before Right, still open after Left.
+
+closes([Candidate|Open0], Left, Right, Open) :-
+    (   plausible_door(Candidate, Left)
+    ->  Right = Candidate,
+        Open = Open0
+    ;   closes(Open0, Left, Right, Open)
+    ).
+
+%!  plausible_door(+Right, +Left) is semidet.
+%
+%   Right and Left could be the jambs of a door: the gap between their points (law of
+%   cosines) is between the settings `door_min_width` (0.5 m, the robot's diameter) and
+%   `door_max_width` (1.4 m), bounds included, and the door is a gap in a wall: at each
+%   jamb, either no wall segment of the frame ends there (within `door_jamb_reach`,
+%   0.15 m), or one that ends there runs along the line between the jambs (within
+%   `door_wall_angle`, 25 degrees).  Without the width check every gap between two pieces
+%   of furniture and every corridor mouth would be a door; without the wall check, the
+%   gap between a jamb and the corner of a table, whose side meets the door line square.
+%   A frame without wall segments is not checked against walls.
+
+plausible_door(Right, Left) :-
+    door_width(Right, Left, Width),
+    setting(door_min_width, MinWidth),
+    setting(door_max_width, MaxWidth),
+    Width >= MinWidth,
+    Width =< MaxWidth,
+    jamb_point(Right, RightJamb),
+    jamb_point(Left, LeftJamb),
+    Line = line(RightJamb, LeftJamb),
+    jamb_in_wall_line(RightJamb, Line),
+    jamb_in_wall_line(LeftJamb, Line).
+
 door_width(discontinuity(_, _, D1, A1), discontinuity(_, _, D2, A2), Width) :-
     Width is sqrt(max(0.0, D1*D1 + D2*D2 - 2*D1*D2*cos((A2-A1)*pi/180))).
+
+jamb_point(discontinuity(_, _, Metres, AngleDeg), point(X, Y)) :-
+    X is Metres*cos(AngleDeg*pi/180),
+    Y is Metres*sin(AngleDeg*pi/180).
+
+jamb_in_wall_line(Jamb, Line) :-
+    (   wall_ending_at(Jamb, _)
+    ->  once(( wall_ending_at(Jamb, Wall),
+               runs_along(Wall, Line)
+             ))
+    ;   true
+    ).
+
+wall_ending_at(point(X, Y), line(point(X1, Y1), point(X2, Y2))) :-
+    frame_wall_segment(_, X1, Y1, X2, Y2),
+    setting(door_jamb_reach, Reach),
+    Gap is min(sqrt((X1-X)*(X1-X) + (Y1-Y)*(Y1-Y)), sqrt((X2-X)*(X2-X) + (Y2-Y)*(Y2-Y))),
+    Gap =< Reach.
+
+% The acute angle between the two lines is at most `door_wall_angle` degrees.
+runs_along(Wall, Line) :-
+    line_vector(Wall, UX, UY),
+    line_vector(Line, VX, VY),
+    setting(door_wall_angle, MaxAngle),
+    Angle is atan2(abs(UX*VY - UY*VX), abs(UX*VX + UY*VY)) * 180/pi,
+    Angle =< MaxAngle.
+
+line_vector(line(point(X1, Y1), point(X2, Y2)), DX, DY) :-
+    DX is X2 - X1,
+    DY is Y2 - Y1.
 
 %!  doors_detected(-Doors) is semidet.
 %
 %   Doors lists `[Orientation, Distance, AngleDeg, Metres]` for every door/2 of the
-%   current frame: AngleDeg and Metres are the means of its two discontinuities.  Fails
-%   when no frame is set.
+%   current frame, in the order the sweep meets their right discontinuities: AngleDeg and
+%   Metres are the means of its two discontinuities'.  Fails when no frame is set.
 
 doors_detected(Doors) :-
     frame_loaded,
-    findall(Door, door_element(Door), Doors).
+    findall(Right-Left, door(Right, Left), Pairs),
+    predsort(by_right_discontinuity, Pairs, Sorted),
+    maplist(door_element, Sorted, Doors).
 
-door_element([Orientation, Distance, AngleDeg, Metres]) :-
-    door(discontinuity(_, _, D1, A1), discontinuity(_, _, D2, A2)),
+by_right_discontinuity(Order, Right1-_, Right2-_) :-
+    sweep_order(Order, Right1, Right2).
+
+door_element(discontinuity(_, _, D1, A1)-discontinuity(_, _, D2, A2), Element) :-
     Angle is (A1+A2)/2,
     Dist is (D1+D2)/2,
-    point_description(Angle, Dist, [Orientation, Distance, AngleDeg, Metres]).
+    point_description(Angle, Dist, Element).
 
 %!  walls_detected(-Walls) is semidet.
 %

@@ -1,7 +1,7 @@
 :- use_module(rstate).
 :- use_module(frame_facts).
 :- use_module(library(settings), [setting/2, set_setting/2]).
-:- use_module(library(lists), [reverse/2]).
+:- use_module(library(lists), [reverse/2, member/2]).
 
 % The 15 natural landmarks of the paper's Table 1, with the robot at the origin heading
 % along +x and the goal at (5, -3): 5.83 m away at -30.96 degrees, right-front and far.
@@ -84,7 +84,11 @@ test(holds) :-
 test(pair, [nondet, R-L == discontinuity(r, 1, 0.92, -17.6)-discontinuity(l, 2, 1.62, -7.54)]) :-
     table1_frame,
     door(R, L).
-% "Followed by" is the next discontinuity by bearing, not the next in the list.
+% Table 1 is r, l, l: the first l closes the door, the second finds none open.
+test(table1_one_door, Pairs == [1-2]) :-
+    table1_frame,
+    findall(I-J, door(discontinuity(r, I, _, _), discontinuity(l, J, _, _)), Pairs).
+% "Followed by" is by bearing, not by the order of the list.
 test(by_bearing, Doors == [[front, near, 0.0, 2.0]]) :-
     frame_of([ landmark(2.0, 10.0, 2.0, l),
                landmark(2.0, -10.0, 2.0, r)
@@ -96,11 +100,43 @@ test(wrong_order, Doors == []) :-
                landmark(2.0, 10.0, 2.0, r)
              ]),
     doors_detected(Doors).
-% A discontinuity in between breaks the pair: r, r, l gives one door, of the second r.
-test(next_only, Doors == [[front, near, 5.0, 3.0]]) :-
+% r, r, l: the l closes the most recent r (0.52 m from it).
+test(most_recent_r, Doors == [[front, near, 5.0, 3.0]]) :-
     frame_of([ landmark(3.0, -20.0, 2.0, r),
                landmark(3.0, 0.0, 2.0, r),
                landmark(3.0, 10.0, 2.0, l)
+             ]),
+    doors_detected(Doors).
+% r, r, l where the second r is 0.17 m from the l, too narrow: the l closes the first r
+% (1.04 m), a door in front of something seen through it.
+test(past_an_implausible_r, Doors == [[front, near, 0.0, 2.0]]) :-
+    frame_of([ landmark(2.0, -15.0, 2.0, r),
+               landmark(2.0, 10.0, 2.0, r),
+               landmark(2.0, 15.0, 2.0, l)
+             ]),
+    doors_detected(Doors).
+% ... and the r it passed is dropped: the next l (0.52 m from it) closes nothing.
+test(inner_r_dropped, Doors == [[front, near, 0.0, 2.0]]) :-
+    frame_of([ landmark(2.0, -15.0, 2.0, r),
+               landmark(2.0, 10.0, 2.0, r),
+               landmark(2.0, 15.0, 2.0, l),
+               landmark(2.0, 25.0, 2.0, l)
+             ]),
+    doors_detected(Doors).
+% A door seen through a door, r r l l: jambs 2 m away at -15 and 15 degrees (1.04 m
+% apart), and 4 m away at -5 and 5 degrees (0.70 m apart).  Listed by their r's.
+test(nested, Doors == [[front, near, 0.0, 2.0], [front, near, 0.0, 4.0]]) :-
+    frame_of([ landmark(2.0, 15.0, 2.0, l),
+               landmark(4.0, 5.0, 2.0, l),
+               landmark(4.0, -5.0, 2.0, r),
+               landmark(2.0, -15.0, 2.0, r)
+             ]),
+    doors_detected(Doors).
+% An l closes one door at most, an r is closed at most once.
+test(one_l_one_door, Doors == [[front, near, -2.5, 2.0]]) :-
+    frame_of([ landmark(2.0, -15.0, 2.0, r),
+               landmark(2.0, 10.0, 2.0, l),
+               landmark(2.0, 15.0, 2.0, l)
              ]),
     doors_detected(Doors).
 test(two_doors, Doors == [[right, near, -80.0, 2.0], [left, near, 80.0, 2.0]]) :-
@@ -110,9 +146,27 @@ test(two_doors, Doors == [[right, near, -80.0, 2.0], [left, near, 80.0, 2.0]]) :
                landmark(2.0, -70.0, 1.0, l)
              ]),
     doors_detected(Doors).
+% An r and an l at the same bearing: the sweep meets the l first, so the r pairs with the
+% l at 20 degrees (0.69 m), not with the one behind it (1.0 m).  -0.0 is 0.0.
+test(equal_bearing_l_first, Doors == [[front, near, 10.0, 2.0]]) :-
+    frame_of([ landmark(2.0, -0.0, 1.0, r),
+               landmark(3.0, 0.0, 1.0, l),
+               landmark(2.0, 20.0, 1.0, l)
+             ]),
+    doors_detected(Doors).
+% By bearing (-0.0 is 0.0), then l first, then by distance, then by position.
+test(sweep_order, Is == [2, 4, 1, 3]) :-
+    frame_of([ landmark(2.0, 0.0, 1.0, r),
+               landmark(3.0, 0.0, 1.0, l),
+               landmark(2.0, 0.0, 1.0, r),
+               landmark(1.0, -0.0, 1.0, r),
+               landmark(2.0, 5.0, 1.0, w)
+             ]),
+    discontinuity_sweep(Ds),
+    findall(I, member(discontinuity(_, I, _, _), Ds), Is).
 % The gap of a door: 2 m away and 20 degrees apart the jambs are 0.69 m apart; 10 m away
 % they are 3.47 m apart, too wide for a door; 1 m away and 2 degrees apart, 0.03 m, too
-% narrow.
+% narrow; 3 m away and 28 degrees apart, 1.45 m, wider than 1.4 m.
 test(too_wide, Doors == []) :-
     frame_of([ landmark(10.0, -10.0, 2.0, r),
                landmark(10.0, 10.0, 2.0, l)
@@ -121,6 +175,11 @@ test(too_wide, Doors == []) :-
 test(too_narrow, Doors == []) :-
     frame_of([ landmark(1.0, -1.0, 2.0, r),
                landmark(1.0, 1.0, 2.0, l)
+             ]),
+    doors_detected(Doors).
+test(corridor_mouth, Doors == []) :-
+    frame_of([ landmark(3.0, -14.0, 2.0, r),
+               landmark(3.0, 14.0, 2.0, l)
              ]),
     doors_detected(Doors).
 test(width_setting, [ Doors == [[front, far, 0.0, 10.0]],
@@ -132,6 +191,76 @@ test(width_setting, [ Doors == [[front, far, 0.0, 10.0]],
                landmark(10.0, 10.0, 2.0, l)
              ]),
     doors_detected(Doors).
+
+% Wall segments.  The jambs of a door 2 m ahead, at -15 and 15 degrees, are at
+% (1.93, -0.52) and (1.93, 0.52): the door line runs along y.
+door_ahead([ landmark(2.0, -15.0, 2.0, r),
+             landmark(2.0, 15.0, 2.0, l)
+           ]).
+
+frame_with_walls(Walls) :-
+    door_ahead(Landmarks),
+    set_frame(frame(Landmarks, 'in-room', robot(0.0, 0.0, 0.0), goal(5.0, -3.0),
+                    odometry(0.0, 0.0), Walls)).
+
+% The wall the door is in, ending at both jambs: a door.
+test(in_wall_line, Doors == [[front, near, 0.0, 2.0]]) :-
+    frame_with_walls([ wall_segment(1.93, -2.0, 1.93, -0.52),
+                       wall_segment(1.93, 0.52, 1.93, 2.0)
+                     ]),
+    doors_detected(Doors).
+% A wall that ends at the right jamb and runs away from the robot, square to the door
+% line (the side of a table): no door.
+test(across_the_door_line, Doors == []) :-
+    frame_with_walls([wall_segment(1.93, -0.52, 3.0, -0.52)]),
+    doors_detected(Doors).
+% The same at the left jamb.
+test(across_at_the_left_jamb, Doors == []) :-
+    frame_with_walls([ wall_segment(1.93, -2.0, 1.93, -0.52),
+                       wall_segment(3.0, 0.52, 1.93, 0.52)
+                     ]),
+    doors_detected(Doors).
+% One wall ending at the jamb along the door line is enough.
+test(one_wall_along_is_enough, Doors == [[front, near, 0.0, 2.0]]) :-
+    frame_with_walls([ wall_segment(1.93, -0.52, 3.0, -0.52),
+                       wall_segment(1.93, -2.0, 1.93, -0.52)
+                     ]),
+    doors_detected(Doors).
+% A wall that does not end at a jamb (0.2 m away) does not count.
+test(wall_not_at_a_jamb, Doors == [[front, near, 0.0, 2.0]]) :-
+    frame_with_walls([wall_segment(2.13, -0.52, 3.0, -0.52)]),
+    doors_detected(Doors).
+% Within 25 degrees of the door line (here 20) a wall runs along it; at 30 it does not.
+test(wall_at_20_degrees, Doors == [[front, near, 0.0, 2.0]]) :-
+    X is 1.93 - sin(20*pi/180),
+    Y is -0.52 - cos(20*pi/180),
+    frame_with_walls([wall_segment(X, Y, 1.93, -0.52)]),
+    doors_detected(Doors).
+test(wall_at_30_degrees, Doors == []) :-
+    X is 1.93 - sin(30*pi/180),
+    Y is -0.52 - cos(30*pi/180),
+    frame_with_walls([wall_segment(X, Y, 1.93, -0.52)]),
+    doors_detected(Doors).
+% The wall check decides which r an l closes: a wall ends at the inner r's jamb square
+% to the line to the l, so the l closes the outer r.
+test(wall_check_in_the_sweep, Doors == [[front, near, -2.5, 2.0]]) :-
+    set_frame(frame([ landmark(2.0, -15.0, 2.0, r),
+                      landmark(2.0, -5.0, 2.0, r),
+                      landmark(2.0, 10.0, 2.0, l)
+                    ],
+                    'in-room', robot(0.0, 0.0, 0.0), goal(5.0, -3.0), odometry(0.0, 0.0),
+                    [wall_segment(1.99, -0.17, 3.0, -0.17)])),
+    doors_detected(Doors).
+test(wall_segments_listed, Ws == [1-(1.0, 2.0, 3.0, 4.0), 2-(0.0, 0.0, 1.0, 0.0)]) :-
+    frame_with_walls([wall_segment(1.0, 2.0, 3.0, 4.0), wall_segment(0.0, 0.0, 1.0, 0.0)]),
+    findall(I-(X1, Y1, X2, Y2), frame_wall_segment(I, X1, Y1, X2, Y2), Ws).
+test(frame_without_walls, Ws == []) :-
+    table1_frame,
+    findall(I, frame_wall_segment(I, _, _, _, _), Ws).
+test(bad_wall_segment, [error(domain_error(wall_segment, wall(1.0, 2.0)))]) :-
+    frame_with_walls([wall(1.0, 2.0)]).
+test(bad_wall_number, [error(type_error(number, x))]) :-
+    frame_with_walls([wall_segment(1.0, 2.0, x, 4.0)]).
 
 :- end_tests(door).
 

@@ -35,8 +35,9 @@ an atom; on the way back the same.  The predicates here translate between those 
 and the terms of modules `frame_facts`, `rstate` and `trace_db`, so that the Python side
 crosses the boundary once per frame (or once per trace) with plain data:
 
-  - PyFrame: `-(Landmarks, Place, X, Y, Theta, GX, GY, Speed, TurnDeg)`, Landmarks a list
-    of `-(Distance, AngleDeg, Attribute, Kind)`;
+  - PyFrame: `-(Landmarks, Place, X, Y, Theta, GX, GY, Speed, TurnDeg, Walls)`, Landmarks
+    a list of `-(Distance, AngleDeg, Attribute, Kind)`, Walls a list of `-(X1, Y1, X2, Y2)`
+    (the wall segments, frame_facts:set_frame/1); without Walls, a frame has none;
   - PyRState: `-(Place, Doors, Walls, Corners, Obstacles, GoalOrientation, GoalDistance,
     Reached)`, the element lists as in rstate/1;
   - PyRAction: `-(Go, Speed, Turn, AngleDeg)`;
@@ -58,6 +59,14 @@ P = -(-('in-room', [[front, close, -12.57, 1.27]], [], [], [], 'right-front', fa
 %
 %   @error domain_error(py_frame, PyFrame) if PyFrame has the wrong shape.
 
+py_frame(-(Landmarks0, Place, X, Y, Theta, GX, GY, Speed, TurnDeg, Walls0),
+         frame(Landmarks, Place, robot(X, Y, Theta), goal(GX, GY),
+               odometry(Speed, TurnDeg), Walls)) :-
+    is_list(Landmarks0),
+    is_list(Walls0),
+    !,
+    maplist(py_landmark, Landmarks0, Landmarks),
+    maplist(py_wall_segment, Walls0, Walls).
 py_frame(-(Landmarks0, Place, X, Y, Theta, GX, GY, Speed, TurnDeg),
          frame(Landmarks, Place, robot(X, Y, Theta), goal(GX, GY),
                odometry(Speed, TurnDeg))) :-
@@ -72,6 +81,11 @@ py_landmark(-(Distance, AngleDeg, Attribute, Kind),
     !.
 py_landmark(PyLandmark, _) :-
     domain_error(py_landmark, PyLandmark).
+
+py_wall_segment(-(X1, Y1, X2, Y2), wall_segment(X1, Y1, X2, Y2)) :-
+    !.
+py_wall_segment(PyWall, _) :-
+    domain_error(py_wall_segment, PyWall).
 
 %!  py_rstate_raction(+PyFrame, -PyPair) is det.
 %

@@ -4,8 +4,10 @@
 prints its landmarks as Table 1 of the paper (N, DL, thetaL, A, T), the doors and the place;
 ``-o`` draws them over the scan. ``train-place --map FILE -o MODEL.json`` trains the place
 classifier on a map's labelled regions. ``eval-perception --map FILE`` measures landmarks and
-place against the map's ground truth at random free poses. ``FILE`` may also be the name of a
-bundled map (``map1``, ``map2``, ``map3``). Every random draw comes from ``--seed``.
+place against the map's ground truth at random free poses (``--doors prolog``, the default,
+measures the doors of the r-state; ``--doors perception`` those of perception's door finder).
+``FILE`` may also be the name of a bundled map (``map1``, ``map2``, ``map3``). Every random draw
+comes from ``--seed``.
 """
 
 from __future__ import annotations
@@ -77,6 +79,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     evaluate.add_argument("--poses", type=int, default=500, help="random poses (default 500)")
     evaluate.add_argument(
         "--seed", type=int, default=0, help="seed of every random draw (default 0)"
+    )
+    evaluate.add_argument(
+        "--doors",
+        choices=("prolog", "perception"),
+        default="prolog",
+        help=(
+            "doors to measure: the r-state's (the Prolog relation door/2 over the frame's "
+            "landmarks and walls; default) or perception's door finder"
+        ),
     )
     evaluate.add_argument("--json", action="store_true", help="print one JSON object")
     evaluate.add_argument(
@@ -168,7 +179,11 @@ def _eval_perception(args: argparse.Namespace) -> int:
     _positive(args.poses, "--poses")
     world = _load_map(args.map)
     result = evaluate_map(
-        world, poses=args.poses, seed=args.seed, classifier=_classifier(args.model)
+        world,
+        poses=args.poses,
+        seed=args.seed,
+        classifier=_classifier(args.model),
+        door_source=args.doors,
     )
     if args.json:
         print(json.dumps(result.as_dict(), sort_keys=False))

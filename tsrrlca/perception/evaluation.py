@@ -1,7 +1,11 @@
 """Perception measured against a map's ground truth at random free poses.
 
 For each pose a noisy scan is read (the sensors' default noise, drawn from the seeded generator),
-perceived, and compared with :func:`tsrrlca.perception.truth.visible_from`. The matching rules:
+perceived, and compared with :func:`tsrrlca.perception.truth.visible_from`. The doors measured are
+those of ``door_source``: ``"prolog"`` (the default) the doors of the frame's r-state, i.e. the
+Prolog relation ``door/2`` over the frame's landmarks and fitted wall segments
+(:func:`rstate_doors`), which is what the r-states of the method say; ``"perception"`` the doors of
+:func:`tsrrlca.perception.doors.find_doors`. The matching rules:
 
 * **doors** — a detected door (mean distance and angle of its ``r`` and ``l``) matches a map door
   whose centre is within ``MATCH_DISTANCE`` (0.3 m); matching is one-to-one, nearest first.
@@ -22,13 +26,15 @@ there) but are not in the recall's denominator.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
-from tsrrlca.perception.percept import analyse
+from tsrrlca.perception.percept import Analysis, analyse
 from tsrrlca.perception.place import PlaceClassifier, default_classifier
 from tsrrlca.perception.sampling import random_free_poses
 from tsrrlca.perception.truth import (
@@ -43,8 +49,13 @@ from tsrrlca.sim.maps import Map
 from tsrrlca.sim.sensors import read_scan
 from tsrrlca.vocabulary import Place
 
+if TYPE_CHECKING:
+    from tsrrlca.relational.prolog import PrologBridge
+
 MATCH_DISTANCE = 0.30
 MATCH_ANGLE_DEG = 15.0
+#: Where the measured doors come from: the r-state's door relation, or perception's door finder.
+DOOR_SOURCES = ("prolog", "perception")
 
 
 @dataclass
@@ -85,6 +96,7 @@ class Evaluation:
 
     map_name: str
     poses: int = 0
+    door_source: str = "prolog"
     doors: Tally = field(default_factory=Tally)
     corners: Tally = field(default_factory=Tally)
     walls: Tally = field(default_factory=Tally)
@@ -102,6 +114,7 @@ class Evaluation:
         return {
             "map": self.map_name,
             "poses": self.poses,
+            "door_source": self.door_source,
             "doors": self.doors.as_dict(),
             "corners": self.corners.as_dict(),
             "walls": self.walls.as_dict(),
@@ -160,6 +173,35 @@ def _to_map(pose: Pose, points: np.ndarray) -> np.ndarray:
     return pose.to_map_frame(np.asarray(points, dtype=float).reshape(-1, 2))
 
 
+def check_door_source(door_source: str) -> str:
+    """``door_source`` if it is one of :data:`DOOR_SOURCES`, else ValueError naming it."""
+    if door_source not in DOOR_SOURCES:
+        raise ValueError(f"door_source: expected one of {DOOR_SOURCES}, got {door_source!r}")
+    return door_source
+
+
+def rstate_doors(analysis: Analysis, bridge: PrologBridge) -> list[tuple[float, float]]:
+    """``(distance m, angle deg)`` of the doors of the frame's r-state (robot frame).
+
+    The frame's facts are built as :func:`tsrrlca.pipeline.frame_facts` builds them, with the
+    wall segments perception fitted (their end points, m); the goal plays no part in the doors.
+    """
+    from tsrrlca.pipeline import frame_facts
+
+    facts = frame_facts(analysis.percept, goal_distance=0.0, goal_bearing=0.0)
+    wall_segments = tuple(
+        (float(s.start[0]), float(s.start[1]), float(s.end[0]), float(s.end[1]))
+        for s in analysis.segments
+    )
+    rstate = bridge.rstate(dataclasses.replace(facts, wall_segments=wall_segments))
+    return [(door.distance_m, door.angle_deg) for door in rstate.doors]
+
+
+def perceived_doors(analysis: Analysis) -> list[tuple[float, float]]:
+    """``(distance m, angle deg)`` of the doors of perception's door finder (robot frame)."""
+    return [(door.distance, door.angle_deg) for door in analysis.percept.doors]
+
+
 def evaluate_pose(
     world: Map,
     truth: MapTruth,
@@ -168,26 +210,32 @@ def evaluate_pose(
     classifier: PlaceClassifier,
     result: Evaluation,
     config: PerceptionConfig = DEFAULT_CONFIG,
+    bridge: PrologBridge | None = None,
 ) -> None:
-    """Perceive one noisy scan at ``pose`` and add its counts to ``result``."""
+    """Perceive one noisy scan at ``pose`` and add its counts to ``result``.
+
+    The doors are those of ``result.door_source``; ``"prolog"`` needs ``bridge``.
+    """
     scan = read_scan(pose, world.segments, rng=rng)
     analysis = analyse(scan, classifier=classifier, config=config)
     seen = visible_from(truth, pose)
     result.poses += 1
 
-    doors = analysis.percept.doors
+    if check_door_source(result.door_source) == "prolog":
+        if bridge is None:
+            raise ValueError("evaluate_pose: door_source 'prolog' needs a Prolog bridge")
+        doors = rstate_doors(analysis, bridge)
+    else:
+        doors = perceived_doors(analysis)
     local = np.array(
         [
-            [
-                d.distance * math.cos(math.radians(d.angle_deg)),
-                d.distance * math.sin(math.radians(d.angle_deg)),
-            ]
-            for d in doors
+            [distance * math.cos(math.radians(angle)), distance * math.sin(math.radians(angle))]
+            for distance, angle in doors
         ]
     )
     door_points = _to_map(pose, local)
     matched = match_points(door_points, truth.door_centres, MATCH_DISTANCE)
-    counted = [i for i, d in enumerate(doors) if d.distance <= DOOR_VISIBLE_RANGE]
+    counted = [i for i, (distance, _) in enumerate(doors) if distance <= DOOR_VISIBLE_RANGE]
     result.doors.detected += len(counted)
     result.doors.correct += sum(i in matched for i in counted)
     result.doors.visible += len(seen.doors)
@@ -238,14 +286,23 @@ def evaluate_map(
     seed: int = 0,
     classifier: PlaceClassifier | None = None,
     config: PerceptionConfig = DEFAULT_CONFIG,
+    door_source: str = "prolog",
 ) -> Evaluation:
-    """Perception on ``world`` at ``poses`` random free poses, all draws from ``seed``."""
+    """Perception on ``world`` at ``poses`` random free poses, all draws from ``seed``.
+
+    ``door_source``: ``"prolog"`` measures the r-state's doors, ``"perception"`` perception's.
+    """
     rng = np.random.default_rng(seed)
     classifier = classifier or default_classifier()
     truth = map_truth(world)
-    result = Evaluation(world.name)
+    result = Evaluation(world.name, door_source=check_door_source(door_source))
+    prolog = None
+    if door_source == "prolog":
+        from tsrrlca.relational.prolog import bridge
+
+        prolog = bridge()
     for pose in random_free_poses(world, poses, rng):
-        evaluate_pose(world, truth, pose, rng, classifier, result, config)
+        evaluate_pose(world, truth, pose, rng, classifier, result, config, prolog)
     return result
 
 
@@ -256,8 +313,10 @@ def _number(value: float | None) -> str:
 def format_evaluation(result: Evaluation, seed: int | None = None) -> str:
     """A readable table of ``result``: precision/recall per landmark, place confusion."""
     seeded = f", seed {seed}" if seed is not None else ""
+    source = {"prolog": "the r-state's (Prolog door/2)", "perception": "perception's find_doors"}
     lines = [
-        f"{result.map_name}: {result.poses} random free poses{seeded}, sensor noise on",
+        f"{result.map_name}: {result.poses} random free poses{seeded}, sensor noise on; "
+        f"doors: {source[result.door_source]}",
         f"{'':9}{'precision':>10}{'recall':>8}{'correct/detected':>18}{'found/visible':>15}",
     ]
     for name, tally in (

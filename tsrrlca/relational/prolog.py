@@ -322,6 +322,7 @@ def frame_to_prolog(facts: FrameFacts) -> tuple[Any, ...]:
         float(facts.goal[1]),
         float(facts.speed),
         float(facts.turn_deg),
+        [tuple(float(v) for v in wall) for wall in facts.wall_segments],
     )
 
 

@@ -10,7 +10,6 @@ method.
 
 from __future__ import annotations
 
-import itertools
 import math
 
 from tsrrlca.relational.rstate import (
@@ -121,31 +120,133 @@ def _point(angle_deg: float, metres: float) -> Element:
     )
 
 
-def doors(
-    landmarks: tuple[Landmark, ...], settings: RelationalSettings = DEFAULT_SETTINGS
-) -> tuple[Element, ...]:
-    """Each right discontinuity followed by a left one (the next by bearing; ties by kind, ``l``
-    first, then distance), their gap within the door widths."""
-    edges = sorted(
-        (
-            (m.angle_deg, m.kind.value, m.distance, index, m)
+#: Prolog's ``rstate:door_jamb_reach`` (m): a wall segment with an end this close to a jamb ends
+#: at that jamb.
+DOOR_JAMB_REACH = 0.15
+#: Prolog's ``rstate:door_wall_angle`` (degrees): a wall segment ending at a jamb runs within this
+#: angle of the line between the jambs.
+DOOR_WALL_ANGLE_DEG = 25.0
+
+Point = tuple[float, float]
+Segment = tuple[float, float, float, float]  # x1, y1, x2, y2 (m), robot frame
+
+
+def _jamb_point(mark: Landmark) -> Point:
+    a = mark.angle_deg * math.pi / 180
+    return mark.distance * math.cos(a), mark.distance * math.sin(a)
+
+
+def _door_width(right: Landmark, left: Landmark) -> float:
+    d1, a1, d2, a2 = right.distance, right.angle_deg, left.distance, left.angle_deg
+    return math.sqrt(
+        max(0.0, d1 * d1 + d2 * d2 - 2 * d1 * d2 * math.cos((a2 - a1) * math.pi / 180))
+    )
+
+
+def _jamb_in_wall_line(
+    jamb: Point, door_line: tuple[Point, Point], wall_segments: tuple[Segment, ...]
+) -> bool:
+    """No wall ends at ``jamb``, or one that ends there runs along ``door_line``."""
+    x, y = jamb
+    ending = [
+        (x1, y1, x2, y2)
+        for x1, y1, x2, y2 in wall_segments
+        if min(
+            math.sqrt((x1 - x) * (x1 - x) + (y1 - y) * (y1 - y)),
+            math.sqrt((x2 - x) * (x2 - x) + (y2 - y) * (y2 - y)),
+        )
+        <= DOOR_JAMB_REACH
+    ]
+    if not ending:
+        return True
+    (xr, yr), (xl, yl) = door_line
+    vx, vy = xl - xr, yl - yr
+    for x1, y1, x2, y2 in ending:
+        ux, uy = x2 - x1, y2 - y1
+        angle = math.atan2(abs(ux * vy - uy * vx), abs(ux * vx + uy * vy)) * 180 / math.pi
+        if angle <= DOOR_WALL_ANGLE_DEG:
+            return True
+    return False
+
+
+def plausible_door(
+    right: Landmark,
+    left: Landmark,
+    wall_segments: tuple[Segment, ...] = (),
+    settings: RelationalSettings = DEFAULT_SETTINGS,
+) -> bool:
+    """The jambs are within the door widths (m) and in line with the walls that end at them."""
+    width = _door_width(right, left)
+    if not settings.door_min_width <= width <= settings.door_max_width:
+        return False
+    line = (_jamb_point(right), _jamb_point(left))
+    return all(_jamb_in_wall_line(jamb, line, wall_segments) for jamb in line)
+
+
+def door_pairs(
+    landmarks: tuple[Landmark, ...],
+    wall_segments: tuple[Segment, ...] = (),
+    settings: RelationalSettings = DEFAULT_SETTINGS,
+) -> list[tuple[int, int]]:
+    """``(right, left)`` 1-based positions in ``landmarks`` of each door, by the right's sweep.
+
+    The sweep meets the discontinuities by bearing, then ``l`` before ``r``, then by distance,
+    then by position. Prolog's ``door/2`` is a fold over the sweep (each ``l`` closes the most
+    recent open ``r`` that makes a plausible door with it, dropping the ``r``'s opened after
+    it); this is its equivalent characterization, so that the tests compare two formulations:
+    ``l`` closes ``r`` when they make a plausible door, ``r`` is open at ``l`` (no door closes
+    between them whose ``r`` is ``r`` or one met before it), and no ``r`` met between them that
+    is open at ``l`` makes a plausible door with ``l``.
+    """
+    sweep = [
+        index
+        for *_, index in sorted(
+            (m.angle_deg, m.kind.value, m.distance, index)
             for index, m in enumerate(landmarks, start=1)
             if m.kind in (LandmarkKind.RIGHT_DISCONTINUITY, LandmarkKind.LEFT_DISCONTINUITY)
-        ),
-        key=lambda item: item[:4],
-    )
-    found = []
-    for (*_, right), (*_, left) in itertools.pairwise(edges):
-        if right.kind != LandmarkKind.RIGHT_DISCONTINUITY:
-            continue
-        if left.kind != LandmarkKind.LEFT_DISCONTINUITY:
-            continue
-        d1, a1, d2, a2 = right.distance, right.angle_deg, left.distance, left.angle_deg
-        width = math.sqrt(
-            max(0.0, d1 * d1 + d2 * d2 - 2 * d1 * d2 * math.cos((a2 - a1) * math.pi / 180))
         )
-        if settings.door_min_width <= width <= settings.door_max_width:
-            found.append(_point((a1 + a2) / 2, (d1 + d2) / 2))
+    ]
+    marks = [landmarks[index - 1] for index in sweep]
+    lefts = [j for j, m in enumerate(marks) if m.kind == LandmarkKind.LEFT_DISCONTINUITY]
+    closed_by: dict[int, int | None] = {}  # sweep rank of an l -> rank of the r it closes
+
+    def is_open(i: int, j: int) -> bool:
+        """The ``r`` at rank ``i`` is still open when the sweep meets rank ``j``."""
+        for k in lefts:
+            if i < k < j:
+                right = closes(k)
+                if right is not None and right <= i:
+                    return False
+        return True
+
+    def closes(j: int) -> int | None:
+        if j not in closed_by:
+            candidates = [
+                i
+                for i in range(j)
+                if marks[i].kind == LandmarkKind.RIGHT_DISCONTINUITY
+                and plausible_door(marks[i], marks[j], wall_segments, settings)
+                and is_open(i, j)
+            ]
+            closed_by[j] = max(candidates, default=None)
+        return closed_by[j]
+
+    pairs = [(right, j) for j in lefts if (right := closes(j)) is not None]
+    return [(sweep[right], sweep[left]) for right, left in sorted(pairs)]
+
+
+def doors(
+    landmarks: tuple[Landmark, ...],
+    settings: RelationalSettings = DEFAULT_SETTINGS,
+    wall_segments: tuple[Segment, ...] = (),
+) -> tuple[Element, ...]:
+    """``doors_detected``: each door's mean bearing and distance, by its right's sweep."""
+    found = []
+    for right_index, left_index in door_pairs(landmarks, wall_segments, settings):
+        right, left = landmarks[right_index - 1], landmarks[left_index - 1]
+        found.append(
+            _point((right.angle_deg + left.angle_deg) / 2, (right.distance + left.distance) / 2)
+        )
     return tuple(found)
 
 
@@ -178,7 +279,7 @@ def rstate(facts: FrameFacts, settings: RelationalSettings = DEFAULT_SETTINGS) -
     bearing, metres = goal_polar(facts)
     return RState(
         place=facts.place,
-        doors=doors(facts.landmarks, settings),
+        doors=doors(facts.landmarks, settings, facts.wall_segments),
         walls=tuple(walls),
         corners=tuple(corners),
         obstacles=tuple(obstacles),

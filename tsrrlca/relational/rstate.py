@@ -319,6 +319,10 @@ class FrameFacts:
         speed: the odometer's mean forward speed over the last control step (m/s).
         turn_deg: the odometer's heading change over the last control step (degrees,
             counter-clockwise positive); see :meth:`from_odometer` for radians.
+        wall_segments: the wall segments perception fitted, each ``(x1, y1, x2, y2)``: its end
+            points in the robot frame (m, x ahead, y to the left). The door relation checks
+            that a door's jambs are in line with the walls that end at them; with none (the
+            default) that check is skipped.
     """
 
     landmarks: tuple[Landmark, ...]
@@ -327,6 +331,7 @@ class FrameFacts:
     goal: tuple[float, float]
     speed: float = 0.0
     turn_deg: float = 0.0
+    wall_segments: tuple[tuple[float, float, float, float], ...] = ()
 
     def __post_init__(self) -> None:
         landmarks = tuple(self.landmarks)
@@ -349,6 +354,8 @@ class FrameFacts:
                 raise ValueError(f"FrameFacts.{name}: expected a finite number, got {value!r}")
         object.__setattr__(self, "speed", float(self.speed))
         object.__setattr__(self, "turn_deg", float(self.turn_deg))
+        ends = tuple(_wall_ends(i, w) for i, w in enumerate(self.wall_segments))
+        object.__setattr__(self, "wall_segments", ends)
 
     @classmethod
     def from_odometer(
@@ -359,9 +366,25 @@ class FrameFacts:
         goal: tuple[float, float],
         speed: float,
         turn_rad: float,
+        wall_segments: tuple[tuple[float, float, float, float], ...] = (),
     ) -> FrameFacts:
         """Facts from an odometer that reports its heading change in radians."""
-        return cls(tuple(landmarks), place, robot, goal, speed, math.degrees(turn_rad))
+        return cls(
+            tuple(landmarks), place, robot, goal, speed, math.degrees(turn_rad), wall_segments
+        )
+
+
+def _wall_ends(i: int, wall: Any) -> tuple[float, float, float, float]:
+    """``FrameFacts.wall_segments[i]`` as four finite floats (m)."""
+    try:
+        ends = tuple(float(v) for v in wall)
+    except (TypeError, ValueError):
+        ends = ()
+    if len(ends) != 4 or not all(math.isfinite(v) for v in ends):
+        raise ValueError(
+            f"FrameFacts.wall_segments[{i}]: expected (x1, y1, x2, y2), finite, in m, got {wall!r}"
+        )
+    return ends  # type: ignore[return-value]
 
 
 @dataclass(frozen=True, slots=True)
@@ -380,7 +403,7 @@ class RelationalSettings:
     turn_nil_band: float = 5.0
     go_nil_band: float = 0.1
     door_min_width: float = 0.5
-    door_max_width: float = 1.6
+    door_max_width: float = 1.4
     goal_reached_radius: float = 0.5
     key_elements: tuple[str, ...] = KEY_ELEMENTS
 
