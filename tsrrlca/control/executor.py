@@ -56,16 +56,7 @@ from typing import Any
 import numpy as np
 
 from tsrrlca.control.guidance import GuidanceRequest, GuidanceStore, Teacher, guidance_trace
-from tsrrlca.control.lwr import (
-    LWROptions,
-    Registers,
-    RegisterSet,
-    clamp,
-    combine,
-    continuous_action,
-    executed,
-    kernel_weights,
-)
+from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
 from tsrrlca.control.metrics import RunMetrics, proximity_penalty, run_metrics, surface_clearance
 from tsrrlca.control.similar import SimilarRState, most_similar
 from tsrrlca.errors import TsrrlcaError
@@ -212,6 +203,8 @@ class RunResult:
         known: ``(N,)`` whether the DB held the step's r-state when it was met.
         decision_seconds: ``(N,)`` wall time of each decision: perception, the r-state in
             Prolog, the DB look-up, triangulation and LWR (guidance time excluded).
+        registers_used: ``(N,)`` DB registers with a weight above 0 in each step's
+            regression (0 for discrete steps).
         guidance: the guidance requests, in order.
         similar_steps: steps that acted as a similar r-state.
         target: ``(N + 1, 2)`` the followed target's position (following only).
@@ -236,6 +229,7 @@ class RunResult:
     sources: list[str]
     known: np.ndarray
     decision_seconds: np.ndarray
+    registers_used: np.ndarray
     guidance: list[GuidanceEvent]
     metrics: RunMetrics
     target: np.ndarray | None = None
@@ -320,6 +314,7 @@ class RunResult:
                 "source": list(self.sources),
                 "known": self.known.tolist(),
                 "decision_seconds": self.decision_seconds.tolist(),
+                "registers_used": self.registers_used.tolist(),
             },
         }
 
@@ -484,10 +479,10 @@ class PolicyExecutor:
             speed, turn = command_of(decision.action)
             return speed, turn, 0
         registers = self.register_set(decision.key)
-        if decision.key == rstate.key:
-            action = continuous_action(rstate, decision.action, registers, self.options.lwr)
-            return action.speed, action.turn_rad, action.n_used
-        return regress_over(rstate, decision.key, decision.action, registers, self.options.lwr)
+        action = continuous_action(
+            rstate, decision.action, registers, self.options.lwr, key=decision.key
+        )
+        return action.speed, action.turn_rad, action.n_used
 
     # ------------------------------------------------------------------ running
     def run(
@@ -628,28 +623,6 @@ class PolicyExecutor:
         return Decision(action, Source.UNKNOWN, key)
 
 
-def regress_over(
-    rstate: RState,
-    key: RStateKey,
-    action: RActionKey,
-    registers: RegisterSet,
-    options: LWROptions,
-) -> tuple[float, float, int]:
-    """The continuous command for ``action`` in ``rstate`` regressed over the registers of
-    another r-state ``key`` (acting as a similar r-state): the same triangulation, kernel,
-    combination and limits as :func:`continuous_action`, with the registers chosen by ``key``
-    instead of ``rstate``'s own key. ``(speed m/s, turn rad, registers used)``."""
-    same_raction = action if options.registers is Registers.SAME_RACTION else None
-    selected = registers.mask(key, same_raction)
-    distances = registers.table.distances(rstate, options.triangulation)
-    weights = np.where(selected, kernel_weights(distances, options.kernel, options.bandwidth), 0.0)
-    speed, turn_deg = combine(
-        executed(action), registers.values, weights, options.combination, options.prior_weight
-    )
-    speed, turn_deg, _ = clamp(float(speed), float(turn_deg), options.limits)
-    return speed, math.radians(turn_deg), int(np.count_nonzero(weights))
-
-
 class _RunLog:
     """What a run records, step by step."""
 
@@ -666,6 +639,7 @@ class _RunLog:
         self.sources: list[str] = []
         self.known: list[bool] = []
         self.decision_seconds: list[float] = []
+        self.registers_used: list[int] = []
         self.guidance: list[GuidanceEvent] = []
 
     def _add_target(self) -> None:
@@ -693,6 +667,7 @@ class _RunLog:
         self.hits.append(bool(hit))
         self.known.append(bool(known))
         self.decision_seconds.append(float(seconds))
+        self.registers_used.append(int(command[2]) if len(command) > 2 else 0)
 
     def result(
         self,
@@ -735,6 +710,7 @@ class _RunLog:
             sources=self.sources,
             known=np.array(self.known, dtype=bool),
             decision_seconds=np.array(self.decision_seconds, dtype=float),
+            registers_used=np.array(self.registers_used, dtype=int),
             guidance=self.guidance,
             metrics=metrics,
             target=None if self.target is None else np.array(self.target, dtype=float),
@@ -820,6 +796,7 @@ def demonstrator_run(
         sources=[Source.DEMONSTRATOR.value] * n,
         known=np.ones(n, dtype=bool),
         decision_seconds=np.zeros(0),
+        registers_used=np.zeros(n, dtype=int),
         guidance=[],
         metrics=run_metrics(
             map,

@@ -289,14 +289,23 @@ def open_policy_and_db(policy_arg: Path, db_arg: Path | None, task: str) -> tupl
     if db_arg is None:
         run_dir = policy_arg if policy_arg.is_dir() else policy_arg.parent
         db_arg = run_dir / "db"
-        if not (db_arg / "trace_db.journal").is_file():
+        if not is_trace_db(db_arg):
             raise TsrrlcaError(
                 f"--db: not given, and {db_arg} holds no trace DB; pass the DB the policy "
                 "was learned with"
             )
-    elif not (db_arg / "trace_db.journal").is_file():
-        raise TsrrlcaError(f"--db {db_arg}: no trace DB there (no trace_db.journal)")
+    elif not is_trace_db(db_arg):
+        raise TsrrlcaError(
+            f"--db {db_arg}: no trace DB there (no trace_db.journal or key_elements.json)"
+        )
     return policy, db_arg
+
+
+def is_trace_db(path: Path) -> bool:
+    """Whether ``path`` is a trace DB directory (made by TraceDB, possibly still empty)."""
+    from tsrrlca.relational.trace_db import JOURNAL_NAME, KEY_NAME
+
+    return path.is_dir() and ((path / JOURNAL_NAME).is_file() or (path / KEY_NAME).is_file())
 
 
 def make_teacher(name: str, demonstrator: Demonstrator, prolog: PrologBridge) -> Teacher | None:

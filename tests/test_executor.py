@@ -1,0 +1,307 @@
+"""Policy executors in the box room: guidance stored and known afterwards, the policy's choice,
+the paper's executed values, the continuous action at a taught r-state worked out by hand,
+similar r-states, recomputation, step limits, following, saved runs."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import shutil
+
+import numpy as np
+import pytest
+
+from tsrrlca.control.executor import (
+    Decision,
+    ExecutorOptions,
+    PolicyExecutor,
+    Recompute,
+    RunResult,
+    Source,
+    demonstrator_run,
+    load_run_json,
+    save_run,
+)
+from tsrrlca.control.guidance import AutomaticTeacher, GuidanceRequest
+from tsrrlca.errors import TsrrlcaError
+from tsrrlca.learning.actions import ALL_RACTIONS
+from tsrrlca.learning.episodes import Task
+from tsrrlca.learning.policy import Policy
+from tsrrlca.learning.qtable import QTable
+from tsrrlca.pipeline import goal_in_robot_frame, observe
+from tsrrlca.relational.prolog import bridge
+from tsrrlca.relational.rstate import Distance, Element, Go, Orientation, RAction, Turn
+from tsrrlca.relational.trace_db import Register, TraceDB
+from tsrrlca.sim.geometry import Pose
+from tsrrlca.sim.world import World
+from tsrrlca.traces.demonstrator import Demonstrator
+
+NAVIGATE = Task("navigate", Pose(1.0, 1.0, 0.0), goal=(5.0, 3.0))
+#: Every command a discrete step can send: the paper's speeds and turns.
+PAPER_SPEEDS = {0.5, 0.0, -0.5}
+PAPER_TURNS = {0.0, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0}
+
+
+def empty_policy(task: str = "navigate") -> Policy:
+    return Policy("tsrrlca", task, QTable())
+
+
+class RecordingTeacher:
+    """The automatic teacher, remembering every answer."""
+
+    name = "auto"
+
+    def __init__(self, map_) -> None:
+        self.inner = AutomaticTeacher(Demonstrator(map_), bridge())
+        self.answers: list[tuple[GuidanceRequest, RAction | None]] = []
+
+    def guide(self, request: GuidanceRequest) -> RAction | None:
+        answer = self.inner.guide(request)
+        self.answers.append((request, answer))
+        return answer
+
+
+class SilentTeacher:
+    """A teacher that must not be asked."""
+
+    name = "silent"
+
+    def guide(self, request: GuidanceRequest) -> RAction | None:
+        raise AssertionError(f"asked for guidance at step {request.step}")
+
+
+@pytest.fixture(scope="module")
+def taught_run(tmp_path_factory, box_map):
+    """A trace DB taught from empty by one discrete run of NAVIGATE (closed), and that run."""
+    path = tmp_path_factory.mktemp("taught") / "db"
+    with TraceDB(path) as db:
+        teacher = RecordingTeacher(box_map)
+        executor = PolicyExecutor(box_map, empty_policy(), db, teacher=teacher)
+        result = executor.run(NAVIGATE, np.random.default_rng(7))
+    return path, result, teacher
+
+
+@pytest.fixture
+def taught(taught_run, tmp_path):
+    """A copy of the taught DB, open (one DB per process: each test opens its own)."""
+    path, result, teacher = taught_run
+    copy = tmp_path / "taught-db"
+    shutil.copytree(path, copy, ignore=shutil.ignore_patterns("lock"))
+    with TraceDB(copy) as db:
+        yield db, result, teacher
+
+
+@pytest.fixture
+def fresh_db(tmp_path):
+    with TraceDB(tmp_path / "db") as db:
+        yield db
+
+
+def test_first_run_asks_once_per_new_rstate_and_stores_each_answer(taught) -> None:
+    db, result, teacher = taught
+    assert result.success
+    asked = [g for g in result.guidance if g.action is not None]
+    assert result.guidance_count == len(asked) == len(teacher.answers) == len(db)
+    assert len({g.key for g in asked}) == len(asked)  # never twice for one r-state
+    assert [g.frame for g in asked] == list(range(len(asked)))
+    assert {g.trace for g in asked} == {"guidance-auto-navigate-box"}
+    assert set(db.rstate_keys()) == {g.key for g in asked}
+
+
+def test_taught_action_is_the_choice_afterwards(taught) -> None:
+    _, result, _ = taught
+    taught_action = {g.key: g.action for g in result.guidance}
+    asked_steps = {g.step for g in result.guidance}
+    for step, source in enumerate(result.sources):
+        assert source in (Source.GUIDANCE, Source.TAUGHT)
+        assert (source == Source.GUIDANCE) == (step in asked_steps)
+        assert result.discrete[step] is not None
+    keys_by_step = {g.step: g.key for g in result.guidance}
+    for step, key in keys_by_step.items():
+        assert result.discrete[step] == taught_action[key]
+
+
+def test_a_later_run_knows_what_was_taught(taught, box_map) -> None:
+    db, first, _ = taught
+    executor = PolicyExecutor(box_map, empty_policy(), db, teacher=SilentTeacher())
+    again = executor.run(NAVIGATE, np.random.default_rng(7))
+    assert again.guidance_count == 0
+    assert set(again.sources) == {Source.DEMONSTRATED}
+    np.testing.assert_array_equal(again.poses, first.poses)
+    assert again.discrete == first.discrete
+
+
+def test_discrete_steps_execute_the_papers_values(taught) -> None:
+    _, result, _ = taught
+    for speed, turn in result.commands:
+        assert speed in PAPER_SPEEDS
+        assert round(math.degrees(turn), 9) in PAPER_TURNS
+    assert np.all(result.registers_used == 0)
+
+
+def test_the_policy_chooses_in_a_known_rstate(taught, box_map) -> None:
+    db, first, _ = taught
+    key = first.guidance[0].key
+    other = next(a for a in ALL_RACTIONS if a != first.guidance[0].action)
+    qtable = QTable()
+    qtable.add(key, [first.guidance[0].action, other])
+    qtable.set(key, other, 5.0)
+    policy = Policy("tsrrlca", "navigate", qtable)
+    executor = PolicyExecutor(box_map, policy, db, teacher=SilentTeacher())
+    decisions: list[Decision] = []
+    result = executor.run(
+        NAVIGATE, np.random.default_rng(7), max_steps=1, on_step=lambda _, d: decisions.append(d)
+    )
+    assert decisions[0].source == Source.POLICY
+    assert result.discrete[0] == other
+
+
+def test_continuous_action_at_a_just_taught_rstate(fresh_db, box_map) -> None:
+    # The taught register is this very frame: triangulation gives d = 0 and the Gaussian
+    # weight exp(0) = 1; with the discrete action as a prior of weight w0 the command is
+    # (w0 * discrete + 1 * taught) / (w0 + 1), the discrete r-action's executed values and the
+    # teacher's own numbers.
+    teacher = RecordingTeacher(box_map)
+    executor = PolicyExecutor(
+        box_map,
+        empty_policy(),
+        fresh_db,
+        teacher=teacher,
+        options=ExecutorOptions(continuous=True),
+    )
+    result = executor.run(NAVIGATE, np.random.default_rng(3), max_steps=12)
+    _, answer = teacher.answers[0]
+    assert answer is not None and result.sources[0] == Source.GUIDANCE
+    assert result.registers_used[0] == 1
+    speed, turn = result.commands[0]
+    w0 = executor.options.lwr.prior_weight
+    assert speed == pytest.approx((w0 * Go(answer.go).speed + answer.speed) / (w0 + 1))
+    assert math.degrees(turn) == pytest.approx(
+        (w0 * Turn(answer.turn).degrees + answer.turn_deg) / (w0 + 1)
+    )
+    assert np.all(np.abs(result.commands[:, 0]) <= 0.7 + 1e-12)
+    assert np.all(np.abs(np.degrees(result.commands[:, 1])) <= 150.0 + 1e-9)
+
+
+def test_recomputing_on_a_new_rstate_only_holds_the_command(taught, box_map) -> None:
+    db, _, _ = taught
+    keys: list = []
+    executor = PolicyExecutor(
+        box_map,
+        empty_policy(),
+        db,
+        teacher=RecordingTeacher(box_map),
+        options=ExecutorOptions(continuous=True, recompute=Recompute.RSTATE),
+    )
+    result = executor.run(
+        NAVIGATE, np.random.default_rng(7), max_steps=25, on_step=lambda _, d: keys.append(d.key)
+    )
+    held = [k for k in range(1, len(keys)) if keys[k] == keys[k - 1] and result.known[k]]
+    assert held, "the run should stay in one known r-state for at least two steps"
+    for k in held:
+        np.testing.assert_array_equal(result.commands[k], result.commands[k - 1])
+    changed = [k for k in range(1, len(keys)) if keys[k] != keys[k - 1]]
+    assert changed, "the run should meet more than one r-state"
+
+
+def test_the_step_limit_ends_a_run_as_a_failure(taught, box_map) -> None:
+    db, _, _ = taught
+    executor = PolicyExecutor(box_map, empty_policy(), db, teacher=SilentTeacher())
+    result = executor.run(NAVIGATE, np.random.default_rng(7), max_steps=2)
+    assert not result.success
+    assert result.steps == 2 and result.poses.shape == (3, 3)
+    assert result.penalty.shape == (3,) and result.hits.shape == (2,)
+
+
+def test_without_a_teacher_unknown_rstates_get_random_ractions(fresh_db, box_map) -> None:
+    def run(seed: int) -> RunResult:
+        executor = PolicyExecutor(box_map, empty_policy(), fresh_db)
+        return executor.run(NAVIGATE, np.random.default_rng(seed), max_steps=10)
+
+    a, b, c = run(5), run(5), run(6)
+    assert set(a.sources) == {Source.UNKNOWN}
+    assert a.guidance_count == 0 and len(fresh_db) == 0
+    assert a.discrete == b.discrete
+    np.testing.assert_array_equal(a.poses, b.poses)
+    assert a.discrete != c.discrete
+
+
+def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map) -> None:
+    # The DB holds one register: the robot's first frame with a door added, i.e. another
+    # r-state (doors are in the key) with the same place and goal and every other
+    # description shared. Met first, the robot's own r-state is unknown and the similar one
+    # answers with its demonstrated r-action; nobody is asked.
+    noise, _ = np.random.default_rng(2).spawn(2)
+    world = World(box_map, rng=noise)
+    world.reset(NAVIGATE.start)
+    distance, bearing = goal_in_robot_frame(NAVIGATE.start, NAVIGATE.goal)
+    first = observe(bridge(), world.scan(), distance, bearing).rstate
+    door = Element(Orientation.LEFT, Distance.NEAR, 90.0, 2.0)
+    with_door = dataclasses.replace(first, doors=(door,))
+    turn_left = RAction(Go.NIL, 0.0, Turn.LEFT, 90.0)
+    fresh_db.add([Register(with_door, turn_left, "made", 0)])
+    decisions: list[Decision] = []
+    executor = PolicyExecutor(
+        box_map,
+        empty_policy(),
+        fresh_db,
+        teacher=RecordingTeacher(box_map),
+        options=ExecutorOptions(similar=True, min_shared=1),
+    )
+    result = executor.run(
+        NAVIGATE, np.random.default_rng(2), max_steps=1, on_step=lambda _, d: decisions.append(d)
+    )
+    (decision,) = decisions
+    assert decision.source == Source.SIMILAR
+    assert decision.key == with_door.key != first.key
+    assert decision.action == turn_left.key
+    assert decision.shared == len(first.description.walls + first.description.corners) + len(
+        first.obstacles
+    )
+    assert result.guidance_count == 0 and result.similar_steps == 1
+    assert result.discrete[0] == turn_left.key
+
+
+def test_following_records_the_target(fresh_db, box_map) -> None:
+    path = np.array([[2.4, 2.0], [3.0, 2.0], [3.6, 2.0], [4.2, 2.0]])
+    task = Task("follow", Pose(1.0, 2.0, 0.0), target_path=path, target_speed=0.3)
+    executor = PolicyExecutor(
+        box_map, empty_policy("follow"), fresh_db, teacher=RecordingTeacher(box_map)
+    )
+    result = executor.run(task, np.random.default_rng(4))
+    assert result.target is not None and result.target.shape == (result.steps + 1, 2)
+    np.testing.assert_allclose(result.target[0], path[0])
+    follow = result.summary()["following"]
+    assert 0.0 <= follow["in_band_fraction"] <= 1.0
+    if result.success:
+        gap = np.hypot(*(result.target[-1] - result.poses[-1, :2])) - 0.5
+        assert gap <= 0.5 + 1e-9
+        np.testing.assert_allclose(result.target[-1], path[-1], atol=1e-6)
+    assert result.success  # the teacher drives wherever the DB knows nothing
+
+
+def test_the_demonstrator_as_reference(box_map) -> None:
+    result = demonstrator_run(box_map, NAVIGATE, np.random.default_rng(7))
+    assert result.success and result.mode == "demonstrator"
+    np.testing.assert_allclose(result.poses[0], [1.0, 1.0, 0.0])
+    assert result.metrics.path_length_m >= math.hypot(4.0, 2.0) - 0.5
+
+
+def test_a_saved_run_reads_back(taught, tmp_path) -> None:
+    _, result, _ = taught
+    path = save_run(result, tmp_path / "runs" / "nav.json")
+    data = load_run_json(path)
+    assert data["summary"] == result.summary()
+    assert len(data["steps"]["pose"]) == result.steps + 1
+    assert len(data["steps"]["penalty"]) == result.steps + 1
+    assert data["steps"]["source"] == list(result.sources)
+    assert data["guidance"][0]["register"] == ["guidance-auto-navigate-box", 0]
+    assert [p.name for p in path.parent.iterdir()] == ["nav.json"]  # nothing half-written
+
+
+def test_bad_policies_and_tasks_are_refused(fresh_db, box_map) -> None:
+    with pytest.raises(TsrrlcaError, match="grid-cell"):
+        PolicyExecutor(box_map, Policy("rl", "navigate", QTable()), fresh_db)
+    executor = PolicyExecutor(box_map, empty_policy("follow"), fresh_db)
+    with pytest.raises(TsrrlcaError, match="learned for 'follow'"):
+        executor.run(NAVIGATE, np.random.default_rng(0))
