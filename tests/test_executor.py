@@ -226,11 +226,14 @@ def test_without_a_teacher_unknown_rstates_get_random_ractions(fresh_db, box_map
     assert a.discrete != c.discrete
 
 
-def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map) -> None:
+@pytest.mark.parametrize("continuous", [False, True])
+def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map, continuous: bool) -> None:
     # The DB holds one register: the robot's first frame with a door added, i.e. another
     # r-state (doors are in the key) with the same place and goal and every other
     # description shared. Met first, the robot's own r-state is unknown and the similar one
-    # answers with its demonstrated r-action; nobody is asked.
+    # answers with its demonstrated r-action; nobody is asked. Continuous, the regression
+    # runs over the similar r-state's register, which is this very frame seen with a door:
+    # d = 0, weight 1, so the command is (w0 * (0, 90) + (0.05, 60)) / (w0 + 1).
     noise, _ = np.random.default_rng(2).spawn(2)
     world = World(box_map, rng=noise)
     world.reset(NAVIGATE.start)
@@ -238,7 +241,7 @@ def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map) -> None:
     first = observe(bridge(), world.scan(), distance, bearing).rstate
     door = Element(Orientation.LEFT, Distance.NEAR, 90.0, 2.0)
     with_door = dataclasses.replace(first, doors=(door,))
-    turn_left = RAction(Go.NIL, 0.0, Turn.LEFT, 90.0)
+    turn_left = RAction(Go.NIL, 0.05, Turn.LEFT, 60.0)
     fresh_db.add([Register(with_door, turn_left, "made", 0)])
     decisions: list[Decision] = []
     executor = PolicyExecutor(
@@ -246,7 +249,7 @@ def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map) -> None:
         empty_policy(),
         fresh_db,
         teacher=RecordingTeacher(box_map),
-        options=ExecutorOptions(similar=True, min_shared=1),
+        options=ExecutorOptions(continuous=continuous, similar=True, min_shared=1),
     )
     result = executor.run(
         NAVIGATE, np.random.default_rng(2), max_steps=1, on_step=lambda _, d: decisions.append(d)
@@ -260,6 +263,14 @@ def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map) -> None:
     )
     assert result.guidance_count == 0 and result.similar_steps == 1
     assert result.discrete[0] == turn_left.key
+    speed, turn = result.commands[0]
+    if continuous:
+        w0 = executor.options.lwr.prior_weight
+        assert result.registers_used[0] == 1
+        assert speed == pytest.approx(0.05 / (w0 + 1))
+        assert math.degrees(turn) == pytest.approx((w0 * 90.0 + 60.0) / (w0 + 1))
+    else:
+        assert (speed, math.degrees(turn)) == (0.0, 90.0)
 
 
 def test_following_records_the_target(fresh_db, box_map) -> None:

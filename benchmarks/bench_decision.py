@@ -1,0 +1,127 @@
+"""One decision of a running policy, from the scan to the command, on real frames of Map 1.
+
+A DB is cloned from navigation traces recorded on Map 1 (seed 2010); every frame of those traces
+is then decided again as a running robot decides it, and each part is timed separately:
+
+- r-state: perception of the frame's laser and sonars, then the r-state predicates in Prolog
+  (:func:`tsrrlca.pipeline.observe`, one janus call);
+- DB look-up: the registers of the r-state from the trace DB (one janus call) and their
+  :class:`~tsrrlca.control.lwr.RegisterSet` (the executor keeps it per r-state, so this is paid
+  on the first visit only);
+- triangulation and LWR: :func:`~tsrrlca.control.lwr.continuous_action` on that set;
+- the whole decision of the continuous policy (the three together, first visit) and of the
+  discrete one (r-state and the policy's look-up).
+
+Each row is the median (or the 95th percentile, or the largest) over the frames, each frame
+decided once: figures per decision, as the robot meets them, on a shared machine. The control
+period is 0.5 s.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
+from tsrrlca.learning.actions import demonstrated_order
+from tsrrlca.learning.cloning import clone_traces, frame_scan
+from tsrrlca.pipeline import observe
+from tsrrlca.relational.prolog import bridge
+from tsrrlca.relational.trace_db import TraceDB
+from tsrrlca.sim.mapfile import load_map, resolve_map_path
+from tsrrlca.traces.format import read_traces
+from tsrrlca.traces.recording import record_traces
+
+SEED = 2010
+CONTROL_PERIOD_MS = 500.0
+
+
+def run(quick: bool) -> list[dict]:
+    traces_count = 2 if quick else 20
+    prolog = bridge()
+    path = resolve_map_path("map1")
+    with tempfile.TemporaryDirectory(prefix="bench-decision-") as tmp:
+        out = Path(tmp)
+        record_traces(load_map(path), "navigate", traces_count, SEED, out / "traces", map_file=path)
+        clone_traces(out / "traces", out / "db", prolog)
+        traces = read_traces(out / "traces")
+        options = LWROptions()
+        parts: dict[str, list[float]] = {k: [] for k in ("rstate", "db", "lwr", "discrete")}
+        registers_seen: list[int] = []
+        with TraceDB(out / "db", prolog) as db:
+            policy = {key: demonstrated_order(db.ractions(key))[0] for key in db.rstate_keys()}
+            for trace in traces:
+                for j in range(len(trace)):
+                    scan = frame_scan(trace, j)
+                    t0 = time.perf_counter()
+                    obs = observe(prolog, scan, trace.goal_distance[j], trace.goal_bearing[j])
+                    t1 = time.perf_counter()
+                    action = policy.get(obs.rstate.key)
+                    t2 = time.perf_counter()
+                    if action is None:
+                        continue
+                    registers = RegisterSet.from_registers(db.registers(obs.rstate.key), options)
+                    t3 = time.perf_counter()
+                    continuous_action(obs.rstate, action, registers, options)
+                    t4 = time.perf_counter()
+                    parts["rstate"].append(t1 - t0)
+                    parts["discrete"].append(t2 - t0)
+                    parts["db"].append(t3 - t2)
+                    parts["lwr"].append(t4 - t3)
+                    registers_seen.append(len(registers))
+        frames = len(parts["rstate"])
+    ms = {k: np.array(v) * 1e3 for k, v in parts.items()}
+    total = ms["rstate"] + ms["db"] + ms["lwr"]
+    where = (
+        f"{frames} frames of {traces_count} Map 1 navigation traces (seed {SEED}) against their "
+        f"own DB; registers per r-state median {np.median(registers_seen):.0f}, "
+        f"max {max(registers_seen)}"
+    )
+    rows = [
+        _row("continuous decision, median", float(np.median(total)), "ms", where),
+        _row(
+            "continuous decision, 95th percentile",
+            float(np.percentile(total, 95)),
+            "ms",
+            "scan to command: r-state + DB look-up + triangulation and LWR",
+        ),
+        _row("continuous decision, largest", float(total.max()), "ms", "over the same frames"),
+        _row(
+            "continuous decision, share of the control period (95th percentile)",
+            float(np.percentile(total, 95) / CONTROL_PERIOD_MS * 100.0),
+            "%",
+            "of 0.5 s",
+        ),
+        _row(
+            "r-state (perception + Prolog), median",
+            float(np.median(ms["rstate"])),
+            "ms",
+            "tsrrlca.pipeline.observe: landmarks, place, one janus call",
+        ),
+        _row(
+            "DB look-up + RegisterSet, median",
+            float(np.median(ms["db"])),
+            "ms",
+            "TraceDB.registers of the r-state and its RegisterSet (first visit)",
+        ),
+        _row(
+            "triangulation + LWR, median",
+            float(np.median(ms["lwr"])),
+            "ms",
+            "continuous_action on the prepared RegisterSet, default options",
+        ),
+        _row(
+            "discrete decision, median",
+            float(np.median(ms["discrete"])),
+            "ms",
+            "r-state + the policy's look-up",
+        ),
+    ]
+    return rows
+
+
+def _row(benchmark: str, value: float, unit: str, note: str) -> dict:
+    return {"benchmark": benchmark, "value": round(value, 3), "unit": unit, "note": note}
