@@ -1,17 +1,17 @@
 """How close do continuous actions come to what the demonstrator did? Leave one trace out.
 
-20 navigation and 20 following demonstrations are recorded on Map 1 (``tsrrlca record``, seed
-0, or read from ``--traces``) and every frame becomes a register (``clone_trace``: perception
-and the Prolog r-state predicates). For each trace in turn, the registers of the other 19
-traces of its task are the DB; at every frame of the held-out trace the discrete r-action is
-the one demonstrated there (what a policy that had learnt the demonstration would choose), and
-each variant of :class:`LWROptions` makes it continuous. The error is the difference from the
-speed (m/s) and turn (deg per step) the demonstrator actually executed in that frame; the
-discrete action's own error is the baseline.
+20 navigation and 20 following demonstrations are recorded on Map 1 (``tsrrlca record``,
+for each of ``--seeds``, or read from ``--traces``) and every frame becomes a register
+(``clone_trace``: perception and the Prolog r-state predicates). For each trace in turn, the
+registers of the other 19 traces of its task are the DB; at every frame of the held-out trace
+the discrete r-action is the one demonstrated there (what a policy that had learnt the
+demonstration would choose), and each variant of :class:`LWROptions` makes it continuous.
+The error is the difference from the speed (m/s) and turn (deg per step) the demonstrator
+actually executed in that frame; the discrete action's own error is the baseline.
 
-Usage::
+Usage (three recordings, seeds 0, 1 and 2, about three minutes)::
 
-    .venv/bin/python benchmarks/compare_lwr.py [--traces DIR] [--seed 0]
+    .venv/bin/python benchmarks/compare_lwr.py [--seeds 0 1 2] [--traces DIR]
 """
 
 from __future__ import annotations
@@ -124,30 +124,55 @@ def evaluate(by_trace: dict[str, list[Register]]) -> dict[str, dict[str, float]]
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--traces", type=Path, help="directory of navigate-*/follow-* traces")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the recording")
+    parser.add_argument(
+        "--traces", type=Path, help="directory of navigate-*/follow-* traces (one set)"
+    )
+    parser.add_argument(
+        "--seeds", type=int, nargs="+", default=[0, 1, 2], help="seeds of the recordings"
+    )
     args = parser.parse_args()
+    results: dict[str, list[dict[str, dict[str, float]]]] = defaultdict(list)
+    frames: dict[str, list[int]] = defaultdict(list)
     with tempfile.TemporaryDirectory(prefix="tsrrlca-lwr-") as tmp:
-        directory = args.traces
-        if directory is None:
-            directory = Path(tmp)
-            world = bundled_map("map1")
+        sets = [args.traces] if args.traces else []
+        for seed in [] if args.traces else args.seeds:
+            directory = Path(tmp) / f"seed-{seed}"
             for task in TASKS:
-                record_traces(world, task, 20, args.seed, directory)
-        for task in TASKS:
-            by_trace = registers_by_trace(directory, task)
-            frames = sum(len(v) for v in by_trace.values())
-            print(f"\n{task}: {len(by_trace)} traces, {frames} frames, leave one trace out")
+                record_traces(bundled_map("map1"), task, 20, seed, directory)
+            sets.append(directory)
+        for directory in sets:
+            for task in TASKS:
+                by_trace = registers_by_trace(directory, task)
+                frames[task].append(sum(len(v) for v in by_trace.values()))
+                results[task].append(evaluate(by_trace))
+    for task in TASKS:
+        runs = results[task]
+        print(
+            f"\n{task}: {len(runs)} recording(s) of 20 traces ({', '.join(map(str, frames[task]))}"
+            " frames), leave one trace out; mean +- standard deviation over the recordings"
+        )
+        print(
+            "| variant | speed error (m/s) | turn error (deg) | "
+            "frames with registers used | clamped |"
+        )
+        print("|---|---|---|---|---|")
+        for name in runs[0]:
             print(
-                "| variant | mean speed error (m/s) | mean turn error (deg) | "
-                "frames with registers used | clamped |"
+                f"| {name} | {_cell(runs, name, 'speed', 3)} | {_cell(runs, name, 'turn', 2)} | "
+                f"{_cell(runs, name, 'used', 0, True)} | {_cell(runs, name, 'clamped', 0, True)} |"
             )
-            print("|---|---|---|---|---|")
-            for name, row in evaluate(by_trace).items():
-                print(
-                    f"| {name} | {row['speed']:.3f} | {row['turn']:.2f} | "
-                    f"{row['used']:.0%} | {row['clamped']:.0%} |"
-                )
+
+
+def _cell(
+    runs: list[dict[str, dict[str, float]]], name: str, field: str, digits: int, percent=False
+) -> str:
+    """Mean (and standard deviation when there are several runs) of one table cell."""
+    values = np.array([run[name][field] for run in runs])
+    scale = 100.0 if percent else 1.0
+    text = f"{values.mean() * scale:.{digits}f}"
+    if len(values) > 1:
+        text += f" +- {values.std(ddof=1) * scale:.{digits}f}"
+    return text + ("%" if percent else "")
 
 
 if __name__ == "__main__":

@@ -37,6 +37,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
+from functools import lru_cache
 
 import numpy as np
 
@@ -237,7 +238,7 @@ class RegisterSet:
         cls, registers: Sequence[Register], options: LWROptions | None = None
     ) -> RegisterSet:
         """The set for ``options`` (default :class:`LWROptions`)."""
-        options = options or LWROptions()
+        options = options or _default_options()
         return cls(registers, options.triangulation.kinds)
 
     def __len__(self) -> int:
@@ -264,6 +265,11 @@ def _masks(keys: Sequence[object]) -> dict[object, np.ndarray]:
     return masks
 
 
+@lru_cache(maxsize=1)
+def _default_options() -> LWROptions:
+    return LWROptions()
+
+
 def continuous_action(
     rstate: RState,
     discrete_raction: RAction | RActionKey,
@@ -287,7 +293,7 @@ def continuous_action(
     Returns:
         The clamped command and, per register in the order given, its distance and weight.
     """
-    options = options or LWROptions()
+    options = options or _default_options()
     if not isinstance(registers, RegisterSet) or registers.kinds != options.triangulation.kinds:
         registers = RegisterSet(
             registers.registers if isinstance(registers, RegisterSet) else registers,

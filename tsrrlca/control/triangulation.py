@@ -56,6 +56,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
+from functools import lru_cache
 from itertools import combinations
 
 import numpy as np
@@ -160,14 +161,13 @@ def robot_position(
     them. ``ee`` must be > 0. Circles that do not meet put the robot on the x axis at the
     midpoint of their closest points. Returns ``(x, y)``, in the units of the inputs.
     """
-    x = (a * a - b * b + ee * ee) / (2.0 * ee)
-    apart = a + b < ee
-    a_around_b = a > b + ee
-    b_around_a = b > a + ee
-    x = np.where(apart, 0.5 * (a + ee - b), x)
-    x = np.where(a_around_b, 0.5 * (a + ee + b), x)
-    x = np.where(b_around_a, 0.5 * (ee - a - b), x)
-    meet = ~(apart | a_around_b | b_around_a)
+    x_meet = (a * a - b * b + ee * ee) / (2.0 * ee)
+    # Where the circles meet, x_meet lies within both circles' extent along the x axis;
+    # otherwise clipping it to each extent gives each circle's point closest to the other.
+    on_a = np.clip(x_meet, -a, a)
+    on_b = np.clip(x_meet, ee - b, ee + b)
+    x = 0.5 * (on_a + on_b)
+    meet = on_a == on_b
     y = np.where(meet, np.sign(side) * np.sqrt(np.maximum(a * a - x * x, 0.0)), 0.0)
     return x, y
 
@@ -379,12 +379,19 @@ def candidate_pairs(values: np.ndarray, min_baseline: float, max_elements: int) 
         the other (so the first pair is the two nearest elements that qualify).
     """
     order = np.argsort(values[:, 0], kind="stable")[:max_elements]
-    pairs = np.array(list(combinations(order.tolist(), 2)), dtype=int).reshape(-1, 2)
+    pairs = order[_combinations(order.size)]
     if pairs.size == 0:
         return pairs
     i, j = pairs[:, 0], pairs[:, 1]
-    ee = baseline_length(values[i, 0], values[j, 0], values[j, 1] - values[i, 1])
+    bearings = np.radians(values[:, 1])
+    ee = _law_of_cosines(values[i, 0], values[j, 0], bearings[j] - bearings[i])
     return pairs[np.isfinite(ee) & (ee >= min_baseline)]
+
+
+@lru_cache(maxsize=64)
+def _combinations(k: int) -> np.ndarray:
+    """``(k (k - 1) / 2, 2)`` index pairs ``i < j`` of ``k`` items, in lexicographic order."""
+    return np.array(list(combinations(range(k), 2)), dtype=int).reshape(-1, 2)
 
 
 @dataclass(frozen=True, slots=True)
