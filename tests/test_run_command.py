@@ -174,3 +174,10 @@ def test_transfer_counts_guidance_in_a_copy_of_the_db(setup, tmp_path, capsys) -
     assert db_size(out / "db") == summary["guidance"]
     assert main(args) == 1
     assert "holds a transfer already" in capsys.readouterr().err
+    assert main(["transfer-table", str(out)]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0].startswith("| map | task | similar | mode | guidance")
+    row = next(line for line in table if "| discrete |" in line)
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    assert cells[:5] == ["map3", "navigate", "off", "discrete", str(summary["guidance"])]
+    assert cells[6] == f"{discrete['success']}/2"

@@ -152,6 +152,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     transfer.add_argument("--plot", action="store_true", help="also draw DIR/paths-MODE.png")
     transfer.set_defaults(func=_transfer)
 
+    table = subparsers.add_parser(
+        "transfer-table",
+        help="tabulate saved transfers (guidance as the paper's Table 3, success, length)",
+        description=(
+            "Read DIR/summary.json of each transfer and print one Markdown row per transfer "
+            "and policy: guidance, successes, mean time and path length of the successful "
+            "runs, mean penalty and hits."
+        ),
+    )
+    table.add_argument("dirs", nargs="+", type=Path, metavar="DIR", help="transfer directories")
+    table.set_defaults(func=_transfer_table)
+
 
 # ------------------------------------------------------------------------------ parsing
 
@@ -697,4 +709,43 @@ def summary_text(summary: dict[str, Any]) -> str:
             f"{num(m['path_length_m_mean_successful'], 2):>9} {num(m['penalty_mean'], 0):>8} "
             f"{m['hits']:>5}"
         )
+    return "\n".join(lines)
+
+
+def _transfer_table(args: argparse.Namespace) -> int:
+    rows = []
+    for directory in args.dirs:
+        path = directory / "summary.json"
+        try:
+            summary = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise TsrrlcaError(f"{path}: cannot read the transfer summary ({exc})") from None
+        rows.append(summary)
+    print(markdown_table(rows))
+    return 0
+
+
+def markdown_table(summaries: Sequence[dict[str, Any]]) -> str:
+    """One Markdown row per transfer and mode (see ``tsrrlca transfer-table``)."""
+
+    def num(value: float | None, digits: int) -> str:
+        return "-" if value is None else f"{value:.{digits}f}"
+
+    lines = [
+        "| map | task | similar | mode | guidance | similar steps | success | time s | "
+        "length m | penalty | hits |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for s in summaries:
+        similar = f"min {s['min_shared']}" if s["similar"] else "off"
+        for mode, m in s["modes"].items():
+            guidance = "" if mode == "demonstrator" else str(m["guidance"])
+            similar_steps = "" if mode == "demonstrator" else str(m["similar_steps"])
+            lines.append(
+                f"| {s['map']} | {s['task']} | {similar} | {mode} | {guidance} | "
+                f"{similar_steps} | {m['success']}/{m['runs']} | "
+                f"{num(m['time_s_mean_successful'], 1)} | "
+                f"{num(m['path_length_m_mean_successful'], 2)} | {num(m['penalty_mean'], 0)} | "
+                f"{m['hits']} |"
+            )
     return "\n".join(lines)
