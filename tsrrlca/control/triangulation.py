@@ -42,12 +42,14 @@ Robustness (both estimators; property-tested): the result is never NaN and never
   each on its own EE' (E at the origin and E' on the x axis for both, the frames aligned at E
   and along EE'). ``docs/continuous-actions.md`` compares them.
 
-Which elements: registers of the same r-state have the same nominal descriptions (the key),
-so their elements correspond one to one in canonical order (:meth:`RState.canonical`).
-:func:`element_values` lists the elements of the kinds used, :func:`correspondence` pairs two
-such lists by kind and nominal description (in canonical order within equal descriptions, so
-lists that differ, as under a coarser key, still pair what they share), and
-:func:`robot_pairs` chooses which pairs (E, E') triangulate. Units: metres and degrees, as the
+Which elements: registers of one r-state share the nominal descriptions of the key (by default
+the doors); their other elements may differ. :func:`element_values` lists the elements of the
+kinds used in canonical order (:meth:`RState.canonical`), :func:`correspondence` pairs two such
+lists by slot (kind, nominal description and rank among equal descriptions), so lists that
+differ still pair what they share, :func:`candidate_pairs` chooses the pairs (E, E') from this
+robot's view, and :func:`stacked_distances` / :class:`ElementTable` triangulate many registers
+at once (a pair counts only if both robots' EE' agree within ``max_baseline_mismatch``; the
+median of ``d`` over the usable pairs, or the nearest pair). Units: metres and degrees, as the
 r-states hold them.
 """
 
