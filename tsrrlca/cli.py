@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "tsrrlca.learning.learn_commands",
     "tsrrlca.control.run_commands",
     "tsrrlca.demo",
+    "tsrrlca.experiments.commands",
 )
 
 

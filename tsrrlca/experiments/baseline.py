@@ -1,0 +1,59 @@
+"""Running the flat baseline (:mod:`tsrrlca.learning.flat_bc`) on a task, measured like a policy.
+
+The robot reads its sensors and the goal as it perceives it, the k-nearest-neighbour model gives
+the command, the simulator executes it; the run is recorded as a
+:class:`~tsrrlca.control.executor.RunResult` (mode ``flat``) so that it is saved, measured and
+drawn exactly as the TS-RRLCA runs are.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tsrrlca.control.executor import ExecutorOptions, RunResult, _RunLog, run_step_limit
+from tsrrlca.learning.episodes import Rewards, Task, TaskWorld
+from tsrrlca.learning.flat_bc import FlatPolicy
+from tsrrlca.sim.maps import Map
+from tsrrlca.sim.world import SimConfig
+
+
+def flat_run(
+    map: Map,
+    task: Task,
+    policy: FlatPolicy,
+    rng: np.random.Generator,
+    *,
+    options: ExecutorOptions | None = None,
+    sim_config: SimConfig | None = None,
+) -> RunResult:
+    """Drive ``task`` on ``map`` with the flat policy until it is reached or the step limit.
+
+    ``rng`` gives the sensor noise, spawned as :meth:`PolicyExecutor.run` spawns it, so that the
+    same generator seed gives the flat baseline and the policies the same noise.
+    """
+    options = options or ExecutorOptions()
+    config = sim_config or SimConfig()
+    noise, _ = rng.spawn(2)
+    limit = run_step_limit(task, options, config.dt)
+    env = TaskWorld(
+        map, noise, sim_config=config, rewards=Rewards(goal_tolerance=options.goal_tolerance)
+    )
+    env.reset(task)
+    log = _RunLog(env.world, task.kind == "follow")
+    reached = False
+    for _ in range(limit):
+        started = time.perf_counter()
+        scan = env.world.scan()
+        distance, bearing = env.goal_polar()
+        command = policy.command(scan.laser_ranges, scan.sonar_ranges, distance, bearing)
+        decided = time.perf_counter() - started
+        result = env.world.step(*command)
+        log.add(None, command, result.command, result.hit, True, decided)
+        if env.reached():
+            reached = True
+            break
+    run = log.result(map, task, "flat", reached, limit, config, {"policy": {"method": "flat"}})
+    run.sources[:] = ["flat"] * len(run.sources)
+    return run

@@ -1,0 +1,101 @@
+"""``tsrrlca reproduce``: the paper's evaluation in one command (see :mod:`.reproduce`)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from tsrrlca.errors import TsrrlcaError
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "reproduce",
+        help="the paper's evaluation end to end: traces, cloning, learning, experiments, report",
+        description=(
+            "Record the demonstrations on Map 1, clone them, learn TS-RRLCA, RRL and RL, run the "
+            "navigation and following tasks on Maps 1-3 with the discrete and the continuous "
+            "policy (guidance by the demonstrator as automatic teacher) and the flat baseline, "
+            "and write DIR/results.json, DIR/report.md and DIR/report.html. Stages already done "
+            "in DIR are not redone."
+        ),
+    )
+    parser.add_argument("-o", "--output", type=Path, required=True, help="output directory DIR")
+    parser.add_argument(
+        "--quick", action="store_true", help="a small version (a couple of minutes) of every stage"
+    )
+    parser.add_argument("--seeds", type=_positive_int, help="learning seeds (default: 3; quick: 1)")
+    parser.add_argument("--seed", type=int, default=2010, help="base seed (default: 2010)")
+    parser.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=max(1, len(os.sched_getaffinity(0))),
+        help="worker processes (default: the usable cores)",
+    )
+    parser.add_argument(
+        "--ray", metavar="ADDRESS", help="run the jobs on this Ray cluster (extra tsrrlca[ray])"
+    )
+    parser.set_defaults(func=_reproduce)
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from tsrrlca.experiments.reproduce import ReproduceConfig, reproduce
+
+    if args.output.exists() and not args.output.is_dir():
+        raise TsrrlcaError(f"-o {args.output}: not a directory")
+    config = ReproduceConfig(
+        size="quick" if args.quick else "default",
+        seed=args.seed,
+        seeds=args.seeds,
+        workers=args.workers,
+    )
+    console = Console(stderr=True)
+    tasks: dict[str, int] = {}
+    with Progress(
+        TextColumn("{task.description:<24}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        disable=not console.is_terminal,
+    ) as progress:
+
+        def status(stage: str, done: int, total: int) -> None:
+            if stage not in tasks:
+                tasks[stage] = progress.add_task(stage, total=total)
+                if not console.is_terminal:
+                    print(f"reproduce: {stage} ...", file=sys.stderr, flush=True)
+            progress.update(tasks[stage], completed=done, total=total)
+
+        result = reproduce(
+            args.output,
+            config,
+            ray_address=args.ray,
+            command=["tsrrlca", *sys.argv[1:]],
+            status=status,
+        )
+    claims = result.results.get("claims", {})
+    for name, claim in claims.items():
+        verdict = {True: "held", False: "did not hold", None: "undecided"}[claim.get("held")]
+        print(f"{name}: {verdict} — {claim.get('ours', '')}")
+    print(f"wrote {args.output / 'results.json'}")
+    if result.report is not None:
+        for path in result.report:
+            print(f"wrote {path}")
+    print(f"in {result.manifest['wall_time_s']:.0f} s")
+    return 0

@@ -1,0 +1,565 @@
+"""``tsrrlca reproduce``: the paper's evaluation (Section 7) end to end.
+
+Stages, each writing under the output directory ``DIR`` and skipped when its output is already
+there (so an interrupted reproduction goes on where it stopped):
+
+1. ``traces/{navigate,follow}/``: 20 + 20 demonstrations on Map 1 (the human-like demonstrator);
+2. ``db/{navigate,follow}/``: behavioural cloning (Algorithm 1) into the trace DBs;
+3. ``learning/{task}-{method}-s{seed}/``: rQ-learning with TS-RRLCA and RRL for both tasks, and
+   grid Q-learning (RL) for navigation, one run per seed (Figure 7);
+4. ``baseline/{task}.pkl``: the flat baseline, k-NN behavioural cloning on raw readings;
+5. ``experiments/{map}-{task}-s{seed}/``: on Maps 1, 2 and 3, 10 navigation and 10 following tasks
+   from 2 m to 18 m (Manhattan), each run with the discrete and the continuous TS-RRLCA policy
+   (guidance from the demonstrator as automatic teacher, stored in that directory's copy of the
+   DB, so guidance accumulates over the tasks of one map as in the paper), by the demonstrator
+   itself (the reference path) and by the flat baseline;
+6. ``results.json`` (every figure of the report, deterministic given the seed), ``manifest.json``
+   (command, revision, machine, wall times), ``report.md`` and ``report.html``.
+
+Learning runs and experiment groups run in parallel worker processes (``--workers``), or on a
+Ray cluster (``--ray ADDRESS``, the optional extra ``tsrrlca[ray]``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, replace
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tsrrlca.errors import TsrrlcaError
+
+TASKS = ("navigate", "follow")
+MAPS = ("map1", "map2", "map3")
+#: (task, method) pairs learned, as in the paper's Figure 7.
+LEARNED = (
+    ("navigate", "tsrrlca"),
+    ("navigate", "rrl"),
+    ("navigate", "rl"),
+    ("follow", "tsrrlca"),
+    ("follow", "rrl"),
+)
+POLICIES = ("discrete", "continuous", "demonstrator", "flat")
+#: Shortest and longest task (Manhattan distance, m), as in the paper.
+TASK_LENGTHS = (2.0, 18.0)
+
+
+@dataclass(frozen=True)
+class Size:
+    """How big a reproduction is."""
+
+    traces: int
+    """demonstrations per task on Map 1 (the paper: 20)"""
+    seeds: int
+    """learning seeds (mean and spread over them)"""
+    iterations: dict[str, int]
+    """Q updates per learning run, by method"""
+    eval_every: int
+    """iterations between greedy evaluations on held-out tasks"""
+    eval_tasks: int
+    """held-out tasks per evaluation"""
+    tasks_per_map: int
+    """tasks per map and task kind (the paper: 10)"""
+
+
+SIZES = {
+    "default": Size(
+        traces=20,
+        seeds=3,
+        iterations={"tsrrlca": 6000, "rrl": 6000, "rl": 12000},
+        eval_every=1000,
+        eval_tasks=6,
+        tasks_per_map=10,
+    ),
+    "quick": Size(
+        traces=3,
+        seeds=1,
+        iterations={"tsrrlca": 400, "rrl": 400, "rl": 400},
+        eval_every=200,
+        eval_tasks=2,
+        tasks_per_map=1,
+    ),
+}
+
+
+@dataclass(frozen=True)
+class ReproduceConfig:
+    """Everything a reproduction depends on (``results.json`` records it)."""
+
+    size: str = "default"
+    seed: int = 2010
+    seeds: int | None = None
+    workers: int = 2
+
+    def resolved(self) -> Size:
+        size = SIZES[self.size]
+        return size if self.seeds is None else replace(size, seeds=self.seeds)
+
+    def seed_list(self) -> list[int]:
+        return [self.seed + k for k in range(self.resolved().seeds)]
+
+
+# ------------------------------------------------------------------------------ parallel jobs
+
+
+Job = tuple[Callable[..., Any], tuple[Any, ...]]
+
+
+def run_jobs(
+    jobs: Sequence[Job],
+    workers: int,
+    ray_address: str | None,
+    on_done: Callable[[int, Any], None],
+) -> list[Any]:
+    """Run ``fn(*args)`` for every job (in worker processes, or on Ray) and return the results
+    in job order; ``on_done(index, result)`` is called as each finishes."""
+    results: list[Any] = [None] * len(jobs)
+    if ray_address is not None:
+        try:
+            import ray
+        except ImportError as exc:
+            raise TsrrlcaError(
+                "--ray: install the extra first: pip install 'tsrrlca[ray]'"
+            ) from exc
+        ray.init(address=ray_address, ignore_reinit_error=True, log_to_driver=False)
+        remote = ray.remote(_call)
+        pending = {remote.remote(fn, args): i for i, (fn, args) in enumerate(jobs)}
+        while pending:
+            done, _ = ray.wait(list(pending), num_returns=1)
+            i = pending.pop(done[0])
+            results[i] = ray.get(done[0])
+            on_done(i, results[i])
+        return results
+    if workers <= 1:
+        for i, (fn, args) in enumerate(jobs):
+            results[i] = fn(*args)
+            on_done(i, results[i])
+        return results
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        futures = {pool.submit(fn, *args): i for i, (fn, args) in enumerate(jobs)}
+        for future in as_completed(futures):
+            i = futures[future]
+            results[i] = future.result()
+            on_done(i, results[i])
+    return results
+
+
+def _call(fn: Callable[..., Any], args: tuple[Any, ...]) -> Any:
+    return fn(*args)
+
+
+# ------------------------------------------------------------------------------ stages
+
+
+def record_stage(out: Path, size: Size, seed: int) -> dict[str, Any]:
+    """Stage 1: the demonstrations on Map 1."""
+    from tsrrlca.sim.mapfile import load_map, resolve_map_path
+    from tsrrlca.traces.format import trace_files
+    from tsrrlca.traces.recording import record_traces, summary_json
+
+    path = resolve_map_path("map1")
+    world = load_map(path)
+    summaries = {}
+    for task in TASKS:
+        directory = out / "traces" / task
+        if directory.is_dir() and len(trace_files(directory)) == size.traces:
+            summaries[task] = {"traces": size.traces, "skipped": True}
+            continue
+        if directory.exists():
+            shutil.rmtree(directory)
+        summary = record_traces(world, task, size.traces, seed, directory, map_file=path)
+        summaries[task] = summary_json(summary)
+    return summaries
+
+
+def clone_stage(out: Path) -> dict[str, Any]:
+    """Stage 2: Algorithm 1 for each task's traces."""
+    from tsrrlca.learning.cloning import clone_traces
+
+    bc = {}
+    for task in TASKS:
+        summary = clone_traces(out / "traces" / task, out / "db" / task)
+        bc[task] = {
+            "frames": summary.frames,
+            "rstates": summary.rstates,
+            "pairs": summary.pairs,
+            "possible_pairs": summary.possible_pairs,
+            "reduction": summary.reduction,
+            "traces": summary.traces,
+        }
+    return bc
+
+
+def learning_dir(out: Path, task: str, method: str, seed: int) -> Path:
+    return out / "learning" / f"{task}-{method}-s{seed}"
+
+
+def learn_job(out: str, task: str, method: str, seed: int, size: Size) -> dict[str, Any]:
+    """One learning run (in a worker process). Skipped when its policy is already there."""
+    from tsrrlca.learning.curves import final_success, iterations_to, read_curves
+    from tsrrlca.learning.rl_grid import RLConfig, learn_grid
+    from tsrrlca.learning.rq_learning import RQConfig, learn
+
+    root = Path(out)
+    run = learning_dir(root, task, method, seed)
+    schedule = {
+        "iterations": size.iterations[method],
+        "seed": seed,
+        "eval_every": size.eval_every,
+        "eval_tasks": size.eval_tasks,
+        "checkpoint_every": min(1000, size.eval_every),
+    }
+    if not (run / "policy.json").exists() or not (run / "curves.csv").exists():
+        if run.exists():
+            shutil.rmtree(run)
+        if method == "rl":
+            learn_grid(RLConfig(**schedule), run)
+        else:
+            learn(RQConfig(method=method, task=task, **schedule), run, root / "db" / task)
+    rows = read_curves(run / "curves.csv")
+    return {
+        "task": task,
+        "method": method,
+        "seed": seed,
+        "run": str(run.relative_to(root)),
+        "iterations": size.iterations[method],
+        "iterations_to_90": iterations_to(rows, 0.9),
+        "final_success": final_success(rows),
+    }
+
+
+def experiment_tasks(map_name: str, kind: str, count: int, seed: int) -> list[Any]:
+    """``count`` tasks on a map, their lengths spread from 2 m to 18 m (Manhattan; following:
+    the target's path), as far as the map allows; the same for every learning seed."""
+    from tsrrlca.learning.episodes import draw_task
+    from tsrrlca.sim.mapfile import bundled_map
+    from tsrrlca.traces.demonstrator import Demonstrator
+    from tsrrlca.traces.recording import TaskSampler
+
+    world = bundled_map(map_name)
+    sampler = TaskSampler(world, Demonstrator(world).planner())
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(MAPS.index(map_name),)))
+    candidates = [draw_task(sampler, kind, rng) for _ in range(max(6 * count, 12))]
+    lengths = np.array([t.path_length() for t in candidates])
+    lo = max(TASK_LENGTHS[0], float(lengths.min()))
+    hi = min(TASK_LENGTHS[1], float(lengths.max()))
+    wanted = np.linspace(lo, hi, count) if count > 1 else np.array([(lo + hi) / 2.0])
+    chosen: list[int] = []
+    for length in wanted:
+        order = np.argsort(np.abs(lengths - length), kind="stable")
+        chosen.append(next(int(i) for i in order if int(i) not in chosen))
+    return [candidates[i] for i in chosen]
+
+
+def experiment_dir(out: Path, map_name: str, task: str, seed: int) -> Path:
+    return out / "experiments" / f"{map_name}-{task}-s{seed}"
+
+
+def experiment_job(
+    out: str, map_name: str, task: str, seed: int, size: Size, task_seed: int
+) -> list[dict[str, Any]]:
+    """The tasks of one map and task kind with one learning seed's policy (in a worker)."""
+    from tsrrlca.control.executor import (
+        ExecutorOptions,
+        PolicyExecutor,
+        demonstrator_run,
+        load_run_json,
+        save_run,
+    )
+    from tsrrlca.control.guidance import AutomaticTeacher
+    from tsrrlca.experiments.baseline import flat_run
+    from tsrrlca.learning.flat_bc import FlatPolicy
+    from tsrrlca.learning.policy import load_policy
+    from tsrrlca.relational.prolog import bridge
+    from tsrrlca.relational.trace_db import TraceDB
+    from tsrrlca.sim.mapfile import bundled_map
+    from tsrrlca.traces.demonstrator import Demonstrator
+
+    root = Path(out)
+    here = experiment_dir(root, map_name, task, seed)
+    done = here / "runs.json"
+    if done.exists():
+        return json.loads(done.read_text())
+    if here.exists():
+        shutil.rmtree(here)
+    (here / "runs").mkdir(parents=True)
+    learned = learning_dir(root, task, "tsrrlca", seed)
+    _copy_db(learned / "db", here / "db")
+    world = bundled_map(map_name)
+    policy = load_policy(learned / "policy.json")
+    flat = FlatPolicy.load(root / "baseline" / f"{task}.pkl")
+    demonstrator = Demonstrator(world)
+    prolog = bridge()
+    tasks = experiment_tasks(map_name, task, size.tasks_per_map, task_seed)
+    noise = np.random.SeedSequence(seed, spawn_key=(MAPS.index(map_name), TASKS.index(task)))
+    rows: list[dict[str, Any]] = []
+    with TraceDB(here / "db", prolog) as db:
+        # One executor for both policies: they share the DB, its guidance trace and what was
+        # taught, the discrete run of a task going first as in the paper.
+        executor = PolicyExecutor(
+            world, policy, db, prolog=prolog, teacher=AutomaticTeacher(demonstrator, prolog)
+        )
+        noises = noise.spawn(len(tasks))
+        for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
+            runs = {}
+            for mode in ("discrete", "continuous"):
+                executor.options = ExecutorOptions(continuous=mode == "continuous")
+                runs[mode] = executor.run(spec, np.random.default_rng(task_noise))
+            runs["demonstrator"] = demonstrator_run(
+                world, spec, np.random.default_rng(task_noise), demonstrator=demonstrator
+            )
+            runs["flat"] = flat_run(world, spec, flat, np.random.default_rng(task_noise))
+            for mode, result in runs.items():
+                path = save_run(result, here / "runs" / f"{index:02d}-{mode}.json")
+                rows.append(
+                    {
+                        "map": map_name,
+                        "task": task,
+                        "index": index,
+                        "seed": seed,
+                        "policy": mode,
+                        "manhattan_m": spec.path_length(),
+                        "run": str(path.relative_to(root)),
+                        **_run_figures(load_run_json(path)),
+                    }
+                )
+    done.write_text(json.dumps(rows))
+    return rows
+
+
+def _run_figures(run: dict[str, Any]) -> dict[str, Any]:
+    s = run["summary"]
+    steps = max(int(s["steps"]), 1)
+    return {
+        "success": bool(s["success"]),
+        "time_s": float(s["time_s"]),
+        "path_length_m": float(s["path_length_m"]),
+        "penalty": float(s["penalty"]),
+        "penalty_per_step": float(s["penalty"]) / steps,
+        "hits": int(s["hits"]),
+        "guidance": int(s["guidance"]),
+        "smoothness": float(s["smoothness_turn_change_deg"]),
+        "steps": int(s["steps"]),
+    }
+
+
+def _copy_db(source: Path, target: Path) -> None:
+    target.mkdir(parents=True, exist_ok=True)
+    for item in source.iterdir():
+        if item.is_file() and item.name != "lock":
+            shutil.copy2(item, target / item.name)
+
+
+def baseline_stage(out: Path) -> None:
+    """Stage 4: the flat baseline fitted on each task's traces."""
+    from tsrrlca.learning.flat_bc import FlatPolicy
+    from tsrrlca.traces.format import read_traces
+
+    for task in TASKS:
+        path = out / "baseline" / f"{task}.pkl"
+        if not path.exists():
+            FlatPolicy.fit(read_traces(out / "traces" / task)).save(path)
+
+
+# ------------------------------------------------------------------------------ the whole
+
+
+@dataclass
+class Reproduction:
+    """What :func:`reproduce` produced."""
+
+    results: dict[str, Any]
+    manifest: dict[str, Any]
+    report: tuple[Path, Path] | None
+
+
+def reproduce(
+    out: Path,
+    config: ReproduceConfig,
+    *,
+    ray_address: str | None = None,
+    command: Sequence[str] | None = None,
+    status: Callable[[str, int, int], None] | None = None,
+) -> Reproduction:
+    """Run every stage into ``out``; ``status(stage, done, total)`` reports progress."""
+    size = config.resolved()
+    seeds = config.seed_list()
+    out.mkdir(parents=True, exist_ok=True)
+    report = status or (lambda stage, done, total: None)
+    started = time.perf_counter()
+    timings: dict[str, float] = {}
+
+    def timed(stage: str, work: Callable[[], Any]) -> Any:
+        t0 = time.perf_counter()
+        report(stage, 0, 1)
+        value = work()
+        timings[stage] = time.perf_counter() - t0
+        report(stage, 1, 1)
+        return value
+
+    recording = timed("record demonstrations", lambda: record_stage(out, size, config.seed))
+    bc = timed("behavioural cloning", lambda: clone_stage(out))
+    timed("flat baseline", lambda: baseline_stage(out))
+
+    learn_jobs: list[Job] = [
+        (learn_job, (str(out), task, method, seed, size))
+        for seed in seeds
+        for task, method in LEARNED
+    ]
+    t0 = time.perf_counter()
+    learned = run_jobs(
+        learn_jobs, config.workers, ray_address,
+        _counter("learning", len(learn_jobs), report),
+    )  # fmt: skip
+    timings["learning"] = time.perf_counter() - t0
+
+    experiment_jobs: list[Job] = [
+        (experiment_job, (str(out), map_name, task, seed, size, config.seed))
+        for seed in seeds
+        for map_name in MAPS
+        for task in TASKS
+    ]
+    t0 = time.perf_counter()
+    groups = run_jobs(
+        experiment_jobs, config.workers, ray_address,
+        _counter("experiments", len(experiment_jobs), report),
+    )  # fmt: skip
+    timings["experiments"] = time.perf_counter() - t0
+    experiments = [row for group in groups for row in group]
+
+    results = assemble_results(out, config, size, seeds, bc, learned, experiments)
+    _write_json(out / "results.json", results)
+    manifest = {
+        "command": list(command or []),
+        "revision": _revision(),
+        "machine": _machine(),
+        "wall_time_s": time.perf_counter() - started,
+        "stage_seconds": timings,
+        "recording": recording,
+        "ray": ray_address,
+    }
+    _write_json(out / "manifest.json", manifest)
+    written = None
+    try:
+        from tsrrlca.experiments.report import write_report
+    except ImportError:
+        write_report = None
+    if write_report is not None:
+        written = timed("report", lambda: write_report(out, {**results, **manifest}))
+    return Reproduction(results, manifest, written)
+
+
+def _counter(stage: str, total: int, report: Callable[[str, int, int], None]):
+    done = [0]
+
+    def on_done(index: int, result: Any) -> None:
+        done[0] += 1
+        report(stage, done[0], total)
+
+    report(stage, 0, total)
+    return on_done
+
+
+def assemble_results(
+    out: Path,
+    config: ReproduceConfig,
+    size: Size,
+    seeds: list[int],
+    bc: dict[str, Any],
+    learned: Iterable[dict[str, Any]],
+    experiments: list[dict[str, Any]],
+) -> dict[str, Any]:
+    """``results.json``: deterministic given the configuration (no times, no absolute paths)."""
+    learning: dict[str, dict[str, Any]] = {}
+    for run in learned:
+        entry = learning.setdefault(run["task"], {}).setdefault(
+            run["method"], {"runs": [], "iterations_to_90": [], "final_success": []}
+        )
+        entry["runs"].append(run["run"])
+        entry["iterations_to_90"].append(run["iterations_to_90"])
+        entry["final_success"].append(run["final_success"])
+        entry["iterations"] = run["iterations"]
+    _add_quadratic_errors(out, experiments)
+    table3: dict[str, dict[str, int]] = {}
+    for row in experiments:
+        if row["policy"] in ("discrete", "continuous"):
+            per_map = table3.setdefault(row["task"], {})
+            per_map[row["map"]] = per_map.get(row["map"], 0) + row["guidance"]
+    n_seeds = len(seeds)
+    table3 = {
+        task: {m: round(v / n_seeds, 2) for m, v in sorted(maps.items())}
+        for task, maps in table3.items()
+    }
+    results = {
+        "config": {**asdict(config), "size_settings": asdict(size)},
+        "seeds": seeds,
+        "bc": bc,
+        "learning": learning,
+        "experiments": experiments,
+        "table3": table3,
+    }
+    try:
+        from tsrrlca.experiments.report import compute_claims
+    except ImportError:
+        compute_claims = None
+    results["claims"] = compute_claims(results) if compute_claims is not None else {}
+    return results
+
+
+def _add_quadratic_errors(out: Path, experiments: list[dict[str, Any]]) -> None:
+    """Each run's normalised quadratic error against the demonstrator's run of the same task."""
+    from tsrrlca.control.executor import load_run_json
+    from tsrrlca.experiments.metrics import quadratic_error
+
+    reference: dict[tuple, np.ndarray] = {}
+    for row in experiments:
+        if row["policy"] == "demonstrator":
+            poses = np.asarray(load_run_json(out / row["run"])["steps"]["pose"])
+            reference[(row["map"], row["task"], row["index"], row["seed"])] = poses[:, :2]
+    for row in experiments:
+        ref = reference.get((row["map"], row["task"], row["index"], row["seed"]))
+        if row["policy"] == "demonstrator" or ref is None:
+            row["quadratic_error"] = 0.0 if row["policy"] == "demonstrator" else None
+            continue
+        poses = np.asarray(load_run_json(out / row["run"])["steps"]["pose"])
+        row["quadratic_error"] = float(quadratic_error(poses[:, :2], ref))
+
+
+def _write_json(path: Path, data: Any) -> None:
+    partial = path.with_name(path.name + ".part")
+    partial.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
+    os.replace(partial, path)
+
+
+def _revision() -> str:
+    from tsrrlca.traces.format import creation_info
+
+    return str(creation_info(None).get("git_revision", "unknown"))
+
+
+def _machine() -> dict[str, Any]:
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "usable_cores": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+    }
