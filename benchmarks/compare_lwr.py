@@ -164,7 +164,11 @@ def main() -> None:
 
 
 def _cell(
-    runs: list[dict[str, dict[str, float]]], name: str, field: str, digits: int, percent=False
+    runs: list[dict[str, dict[str, float]]],
+    name: str,
+    field: str,
+    digits: int,
+    percent: bool = False,
 ) -> str:
     """Mean (and standard deviation when there are several runs) of one table cell."""
     values = np.array([run[name][field] for run in runs])

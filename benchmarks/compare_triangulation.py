@@ -36,6 +36,7 @@ from tsrrlca.control.triangulation import (
     paper_distance,
     rstate_distance,
 )
+from tsrrlca.relational.rstate import RState
 
 DOCS_IMG = Path(__file__).resolve().parent.parent / "docs" / "img"
 SQUARE = 8.0  # side of the square of the random configurations (m)
@@ -234,7 +235,7 @@ MAP_VARIANTS: dict[str, TriangulationOptions] = {
 }
 
 
-def map_pairs(rng: np.random.Generator, pairs: int) -> list[tuple[object, object, float]]:
+def map_pairs(rng: np.random.Generator, pairs: int) -> list[tuple[RState, RState, float]]:
     """Pose pairs of Map 1 with the same r-state key: ``(rstate, rstate', |R - R'|)``."""
     from tsrrlca.pipeline import goal_in_robot_frame, observe
     from tsrrlca.relational.prolog import bridge
@@ -246,7 +247,7 @@ def map_pairs(rng: np.random.Generator, pairs: int) -> list[tuple[object, object
     goal = next(iter(world.goals.values()))
     prolog = bridge()
 
-    def rstate(pose: Pose) -> object:
+    def rstate(pose: Pose) -> RState:
         scan = read_scan(pose, world.segments, rng=rng)
         return observe(prolog, scan, *goal_in_robot_frame(pose, goal)).rstate
 
