@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "tsrrlca.control.run_commands",
     "tsrrlca.demo",
     "tsrrlca.experiments.commands",
+    "tsrrlca.experiments.report",
 )
 
 
