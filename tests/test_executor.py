@@ -263,6 +263,7 @@ def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map, continuous
     )
     assert result.guidance_count == 0 and result.similar_steps == 1
     assert result.discrete[0] == turn_left.key
+    assert result.shared.tolist() == [decision.shared]
     speed, turn = result.commands[0]
     if continuous:
         w0 = executor.options.lwr.prior_weight

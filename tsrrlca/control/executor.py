@@ -210,6 +210,8 @@ class RunResult:
         target: ``(N + 1, 2)`` the followed target's position (following only).
         metrics: path length, time, penalty, hits, smoothness.
         info: the run's settings (policy, DB, teacher, options, seed).
+        shared: ``(N,)`` landmark descriptions shared with the similar r-state a step acted
+            as (0 for other steps).
     """
 
     map: str
@@ -234,6 +236,7 @@ class RunResult:
     metrics: RunMetrics
     target: np.ndarray | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    shared: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
     @property
     def guidance_count(self) -> int:
@@ -315,6 +318,7 @@ class RunResult:
                 "known": self.known.tolist(),
                 "decision_seconds": self.decision_seconds.tolist(),
                 "registers_used": self.registers_used.tolist(),
+                "shared": self.shared.tolist(),
             },
         }
 
@@ -640,6 +644,7 @@ class _RunLog:
         self.known: list[bool] = []
         self.decision_seconds: list[float] = []
         self.registers_used: list[int] = []
+        self.shared: list[int] = []
         self.guidance: list[GuidanceEvent] = []
 
     def _add_target(self) -> None:
@@ -668,6 +673,7 @@ class _RunLog:
         self.known.append(bool(known))
         self.decision_seconds.append(float(seconds))
         self.registers_used.append(int(command[2]) if len(command) > 2 else 0)
+        self.shared.append(0 if decision is None else int(decision.shared))
 
     def result(
         self,
@@ -715,6 +721,7 @@ class _RunLog:
             metrics=metrics,
             target=None if self.target is None else np.array(self.target, dtype=float),
             info=info,
+            shared=np.array(self.shared, dtype=int),
         )
 
 
@@ -809,6 +816,7 @@ def demonstrator_run(
         ),
         target=target,
         info={"demonstrator": {"style": "nominal", "outcome": demo.outcome}},
+        shared=np.zeros(n, dtype=int),
     )
 
 
