@@ -261,6 +261,7 @@ class RunResult:
         return {
             "distance_mean_m": float(d.mean()),
             "distance_max_m": float(d.max()),
+            "distance_final_m": float(d[-1]),
             "in_band_fraction": float(np.mean((d >= lo) & (d <= hi))),
             "band_m": [lo, hi],
         }
@@ -745,7 +746,12 @@ def demonstrator_run(
     measured like a policy's run, for comparison. ``rng`` gives the sensor noise (spawned as
     in :meth:`PolicyExecutor.run`, so the same seed gives the same noise). Following, the
     demonstrator's route is planned from the robot's start to the target's first waypoint,
-    then the target's path."""
+    then the target's path.
+
+    Success: navigation, the policies' test (within 0.5 m of the goal). Following, the
+    demonstrator's own rule, which is not the policies' test: it closes up behind the target
+    that has finished its path and stops, as a person would, about 1.2-1.5 m behind it, without
+    a collision (``RunResult.following()`` gives the final distance of every run)."""
     config = sim_config or SimConfig()
     options = options or ExecutorOptions()
     demonstrator = demonstrator or Demonstrator(map, sim_config=config)
@@ -783,7 +789,12 @@ def demonstrator_run(
         assert final is not None
         target = np.vstack([truth.target_poses[:, :2], [[final.x, final.y]]])
     clearance = surface_clearance(map, poses[:, :2], config.robot_radius)
-    success = _demonstrator_reached(task, poses[-1], target, world, config, options)
+    if task.kind == "navigate":
+        assert task.goal is not None
+        final = math.hypot(poses[-1, 0] - task.goal[0], poses[-1, 1] - task.goal[1])
+        success = final <= options.goal_tolerance
+    else:
+        success = bool(demo.outcome.get("success"))
     n = len(hits)
     return RunResult(
         map=map.name,
@@ -818,23 +829,3 @@ def demonstrator_run(
         info={"demonstrator": {"style": "nominal", "outcome": demo.outcome}},
         shared=np.zeros(n, dtype=int),
     )
-
-
-def _demonstrator_reached(
-    task: Task,
-    final: np.ndarray,
-    target: np.ndarray | None,
-    world: World,
-    config: SimConfig,
-    options: ExecutorOptions,
-) -> bool:
-    """The run's success test (module docstring) applied to the demonstrator's last pose."""
-    if task.kind == "navigate":
-        assert task.goal is not None
-        return math.hypot(final[0] - task.goal[0], final[1] - task.goal[1]) <= (
-            options.goal_tolerance
-        )
-    assert target is not None
-    gap = math.hypot(final[0] - target[-1, 0], final[1] - target[-1, 1])
-    gap -= config.robot_radius + config.target_radius
-    return world.target_finished and gap <= options.goal_tolerance

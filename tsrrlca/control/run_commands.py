@@ -471,7 +471,12 @@ def task_text(map: Map, task: Task) -> str:
 def result_text(result: RunResult) -> str:
     """One line with a run's outcome."""
     s = result.summary()
-    outcome = "reached" if s["success"] else "failed (step limit)"
+    if s["success"]:
+        outcome = "reached"
+    elif s["steps"] >= s["step_limit"]:
+        outcome = "failed (step limit)"
+    else:
+        outcome = "failed (stopped)"
     text = (
         f"  {result.mode:<12} {outcome:<20} {s['time_s']:6.1f} s {s['path_length_m']:6.2f} m  "
         f"penalty {s['penalty']:7.0f}  hits {s['hits']:3d}"
