@@ -335,7 +335,9 @@ def test_continuous_claims_use_tasks_both_policies_completed_in_each_task_kind()
     assert claims["continuous_quadratic_error"]["held"] is False  # following: 0.03 > 0.02
     assert claims["continuous_penalty"]["held"] is True  # -20 > -30 and -8 > -10
     assert claims["continuous_faster"]["held"] is True
-    assert "1 pairs" in claims["continuous_faster"]["ours"]
+    assert (
+        "navigate: continuous 30 vs discrete 40 s (1 pair)" in claims["continuous_faster"]["ours"]
+    )
     only_failures = [r | {"success": False} for r in rows]
     claim = compute_claims(results_with(experiments=only_failures))["continuous_faster"]
     assert claim["held"] is None

@@ -290,6 +290,7 @@ def bars_panel(
     rng = np.random.default_rng(0)  # jitter of the dots only
     for j, s in enumerate(series):
         colour, hatch = SERIES_STYLE.get(s.label, ("#888888", ""))
+        labelled = False
         for i, map_name in enumerate(maps):
             group = [
                 r
@@ -316,9 +317,10 @@ def bars_panel(
                 hatch=hatch,
                 edgecolor="#444444",
                 linewidth=0.5,
-                label=s.label if i == 0 else None,
+                label=None if labelled else s.label,
                 zorder=2,
             )
+            labelled = True
             if measure == "success_rate":
                 ax.text(x, stats.mean, f"{stats.mean:.0%}", ha="center", va="bottom", fontsize=7)
             else:

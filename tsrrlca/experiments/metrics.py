@@ -497,7 +497,8 @@ def continuous_claim(
         d = float(np.mean([a[measure] for a, _ in these]))
         c = float(np.mean([b[measure] for _, b in these]))
         verdicts.append(better(c, d))
-        parts.append(f"{task}: continuous {c:.4g} vs discrete {d:.4g}{unit} ({len(these)} pairs)")
+        pairs_text = f"{len(these)} pair{'s' if len(these) != 1 else ''}"
+        parts.append(f"{task}: continuous {c:.4g} vs discrete {d:.4g}{unit} ({pairs_text})")
     return _claim(claim, paper, "; ".join(parts), all(verdicts))
 
 

@@ -499,7 +499,8 @@ def _learning_section(ctx: _Context) -> list[Block]:
         if all_runs:
             name, title = captions[task]
             path = figures.learning_figure(all_runs, ctx.figure(name), title=title)
-            methods_drawn = sorted({METHOD_NAMES.get(r.method, r.method) for r in all_runs})
+            present = {r.method for r in all_runs}
+            methods_drawn = [METHOD_NAMES[m] for m in METHOD_NAMES if m in present]
             blocks.append(
                 _figure_block(
                     ctx,
