@@ -264,6 +264,8 @@ def test_the_html_holds_the_figures_inline(written) -> None:
     for data, relative in zip(inline, _images(md), strict=True):
         assert base64.b64decode(data) == (root / relative).read_bytes()
     assert 'src="figures/' not in page
+    for name in ("report.md", "report.html"):
+        assert (root / name).stat().st_mode & 0o777 == 0o644
     assert page.startswith("<!DOCTYPE html>") and page.rstrip().endswith("</html>")
     assert "<h2>Guidance (Table 3)</h2>" in page
 

@@ -968,7 +968,10 @@ def write_report(out_dir: Path, results: dict) -> tuple[Path, Path]:
     blocks = build_report(out_dir, results)
     md = atomic_write_text(out_dir / REPORT_MD, render_markdown(blocks))
     page = render_html(blocks, out_dir, "TS-RRLCA reproduction report")
-    return md, atomic_write_text(out_dir / REPORT_HTML, page)
+    written = md, atomic_write_text(out_dir / REPORT_HTML, page)
+    for path in written:
+        path.chmod(0o644)  # a report is for reading by others (the atomic write makes it 0600)
+    return written
 
 
 # ------------------------------------------------------------------------------ the command
