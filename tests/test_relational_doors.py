@@ -36,15 +36,14 @@ def perceived(world: Map, pose: Pose, rng: np.random.Generator | None = None) ->
 
 
 def facts_of(analysis: Analysis, walls: bool = True) -> FrameFacts:
-    """The frame's facts as the pipeline builds them, with (or without) its wall segments."""
+    """The frame's facts as the pipeline builds them (with its wall segments), or without them."""
     facts = frame_facts(analysis.percept, goal_distance=2.0, goal_bearing=0.0)
-    if not walls:
-        return facts
     ends = tuple(
         (float(s.start[0]), float(s.start[1]), float(s.end[0]), float(s.end[1]))
         for s in analysis.segments
     )
-    return dataclasses.replace(facts, wall_segments=ends)
+    assert facts.wall_segments == ends
+    return facts if walls else dataclasses.replace(facts, wall_segments=())
 
 
 def door_points(doors: tuple[Element, ...], pose: Pose) -> np.ndarray:

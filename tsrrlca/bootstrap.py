@@ -216,7 +216,8 @@ def build_swipl() -> Path:
     if missing:
         if os.geteuid() != 0:
             raise SetupError(
-                "building SWI-Prolog needs these packages: sudo apt-get install " + " ".join(missing)
+                "building SWI-Prolog needs these packages: sudo apt-get install "
+                + " ".join(missing)
             )
         say("installing build tools: " + " ".join(missing))
         subprocess.run(["apt-get", "update", "-qq"], check=False)
@@ -321,7 +322,7 @@ def ensure_venv(swipl: Path) -> None:
 
 
 def setup() -> Path:
-    if sys.version_info < (3, 11):
+    if sys.version_info < (3, 11):  # noqa: UP036 - this file runs before anything is installed
         raise SetupError(f"Python >= 3.11 is needed, this is {sys.version.split()[0]}")
     swipl = find_swipl()
     ensure_venv(swipl)

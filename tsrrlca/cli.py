@@ -43,7 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
+    args.argv = ["tsrrlca", *argv]  # the command line, for the records a command writes
     try:
         return int(args.func(args) or 0)
     except TsrrlcaError as exc:

@@ -61,7 +61,7 @@ def frame_facts(
     """
     goal = (goal_distance * math.cos(goal_bearing), goal_distance * math.sin(goal_bearing))
     return FrameFacts.from_odometer(
-        percept.landmarks, percept.place, ROBOT_ORIGIN, goal, speed, turn
+        percept.landmarks, percept.place, ROBOT_ORIGIN, goal, speed, turn, percept.wall_ends()
     )
 
 

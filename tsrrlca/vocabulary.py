@@ -32,7 +32,7 @@ class Place(StrEnum):
 
     @classmethod
     def from_region_label(cls, label: str) -> Place:
-        """The place of a map region labelled ``room``, ``door``, ``corridor`` or ``intersection``."""
+        """The place of a region labelled ``room``, ``door``, ``corridor`` or ``intersection``."""
         try:
             return cls("in-" + label)
         except ValueError:

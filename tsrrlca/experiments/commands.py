@@ -86,7 +86,7 @@ def _reproduce(args: argparse.Namespace) -> int:
             args.output,
             config,
             ray_address=args.ray,
-            command=["tsrrlca", *sys.argv[1:]],
+            command=args.argv,
             status=status,
         )
     claims = result.results.get("claims", {})

@@ -278,6 +278,7 @@ def experiment_job(
     )
     from tsrrlca.control.guidance import AutomaticTeacher
     from tsrrlca.experiments.baseline import flat_run
+    from tsrrlca.experiments.metrics import run_measures
     from tsrrlca.learning.flat_bc import FlatPolicy
     from tsrrlca.learning.policy import load_policy
     from tsrrlca.relational.prolog import bridge
@@ -328,29 +329,12 @@ def experiment_job(
                         "index": index,
                         "seed": seed,
                         "policy": mode,
-                        "manhattan_m": spec.path_length(),
                         "run": str(path.relative_to(root)),
-                        **_run_figures(load_run_json(path)),
+                        **run_measures(load_run_json(path)),
                     }
                 )
     done.write_text(json.dumps(rows))
     return rows
-
-
-def _run_figures(run: dict[str, Any]) -> dict[str, Any]:
-    s = run["summary"]
-    steps = max(int(s["steps"]), 1)
-    return {
-        "success": bool(s["success"]),
-        "time_s": float(s["time_s"]),
-        "path_length_m": float(s["path_length_m"]),
-        "penalty": float(s["penalty"]),
-        "penalty_per_step": float(s["penalty"]) / steps,
-        "hits": int(s["hits"]),
-        "guidance": int(s["guidance"]),
-        "smoothness": float(s["smoothness_turn_change_deg"]),
-        "steps": int(s["steps"]),
-    }
 
 
 def _copy_db(source: Path, target: Path) -> None:
@@ -447,6 +431,7 @@ def reproduce(
         "stage_seconds": timings,
         "recording": recording,
         "ray": ray_address,
+        "workers": config.workers,
     }
     _write_json(out / "manifest.json", manifest)
     written = None
@@ -501,7 +486,12 @@ def assemble_results(
         for task, maps in table3.items()
     }
     results = {
-        "config": {**asdict(config), "size_settings": asdict(size)},
+        "config": {
+            "size": config.size,
+            "seed": config.seed,
+            "seeds": config.seeds,
+            "size_settings": asdict(size),
+        },
         "seeds": seeds,
         "bc": bc,
         "learning": learning,
@@ -517,22 +507,23 @@ def assemble_results(
 
 
 def _add_quadratic_errors(out: Path, experiments: list[dict[str, Any]]) -> None:
-    """Each run's normalised quadratic error against the demonstrator's run of the same task."""
+    """Each run's normalised quadratic error against the demonstrator's run of the same task
+    (``docs/metrics.md``); None where the demonstrator's path has no length."""
     from tsrrlca.control.executor import load_run_json
-    from tsrrlca.experiments.metrics import quadratic_error
+    from tsrrlca.experiments.metrics import quadratic_error, run_positions
 
-    reference: dict[tuple, np.ndarray] = {}
+    def task_of(row: dict[str, Any]) -> tuple:
+        return (row["map"], row["task"], row["index"], row["seed"])
+
+    reference = {
+        task_of(row): run_positions(load_run_json(out / row["run"]))
+        for row in experiments
+        if row["policy"] == "demonstrator"
+    }
     for row in experiments:
-        if row["policy"] == "demonstrator":
-            poses = np.asarray(load_run_json(out / row["run"])["steps"]["pose"])
-            reference[(row["map"], row["task"], row["index"], row["seed"])] = poses[:, :2]
-    for row in experiments:
-        ref = reference.get((row["map"], row["task"], row["index"], row["seed"]))
-        if row["policy"] == "demonstrator" or ref is None:
-            row["quadratic_error"] = 0.0 if row["policy"] == "demonstrator" else None
-            continue
-        poses = np.asarray(load_run_json(out / row["run"])["steps"]["pose"])
-        row["quadratic_error"] = float(quadratic_error(poses[:, :2], ref))
+        ref = reference.get(task_of(row))
+        path = run_positions(load_run_json(out / row["run"]))
+        row["quadratic_error"] = None if ref is None else quadratic_error(path, ref)
 
 
 def _write_json(path: Path, data: Any) -> None:

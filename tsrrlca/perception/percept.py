@@ -35,6 +35,16 @@ class Percept:
     landmarks: tuple[Landmark, ...]
     place: Place
     doors: tuple[Doorway, ...] = ()
+    wall_segments: tuple[WallSegment, ...] = ()
+    """The fitted walls behind the ``w`` landmarks (robot frame), for the door relation."""
+
+    def wall_ends(self) -> tuple[tuple[float, float, float, float], ...]:
+        """Each fitted wall as ``(x1, y1, x2, y2)`` (m, robot frame), as the r-state's frame
+        facts take them."""
+        return tuple(
+            (float(w.start[0]), float(w.start[1]), float(w.end[0]), float(w.end[1]))
+            for w in self.wall_segments
+        )
 
     def door_indices(self) -> tuple[tuple[int, int], ...]:
         """``(right, left)`` 0-based positions in ``landmarks`` of each door's ``r`` and ``l``."""
@@ -126,7 +136,12 @@ def analyse(
     """:func:`perceive`, keeping the geometry (readings, fitted walls, corner points)."""
     geometry = frame_geometry(scan, config)
     place = (classifier or default_classifier()).classify_features(geometry.place_features(config))
-    percept = Percept(landmarks=geometry.landmarks, place=place, doors=geometry.doors)
+    percept = Percept(
+        landmarks=geometry.landmarks,
+        place=place,
+        doors=geometry.doors,
+        wall_segments=geometry.segments,
+    )
     return Analysis(percept, geometry)
 
 

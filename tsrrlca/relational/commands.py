@@ -144,7 +144,15 @@ def _rstate(args: argparse.Namespace) -> int:
     rng = None if args.seed is None else np.random.default_rng(args.seed)
     scan = read_scan(pose, world.segments, rng=rng)
     percept = perceive(scan)
-    facts = FrameFacts(percept.landmarks, percept.place, pose, args.goal, args.speed, args.turn)
+    facts = FrameFacts(
+        percept.landmarks,
+        percept.place,
+        pose,
+        args.goal,
+        args.speed,
+        args.turn,
+        percept.wall_ends(),
+    )
     rstate, raction = bridge().rstate_raction(facts)
     if args.json:
         document = {

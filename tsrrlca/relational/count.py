@@ -84,7 +84,10 @@ def count_rstates(
     for pose in poses:
         scan = read_scan(pose, world.segments, rng=rng)
         percept = perceive(scan)
-        rstate = prolog.rstate(FrameFacts(percept.landmarks, percept.place, pose, goal))
+        facts = FrameFacts(
+            percept.landmarks, percept.place, pose, goal, wall_segments=percept.wall_ends()
+        )
+        rstate = prolog.rstate(facts)
         keys[rstate.key] += 1
         descriptions.add(rstate.description)
         notation.setdefault(rstate.key, rstate.notation())

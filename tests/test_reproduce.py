@@ -1,0 +1,58 @@
+"""`tsrrlca reproduce --quick`: every stage end to end; the same seed gives the same results."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tsrrlca.cli import main
+from tsrrlca.experiments.reproduce import MAPS, POLICIES, SIZES, TASKS, ReproduceConfig, reproduce
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce") / "quick"
+    assert main(["reproduce", "--quick", "--workers", "2", "-o", str(out)]) == 0
+    return out
+
+
+def test_quick_reproduction_writes_every_stage(quick):
+    size = SIZES["quick"]
+    for task in TASKS:
+        assert len(list((quick / "traces" / task).glob("*.npz"))) == size.traces
+        assert (quick / "db" / task / "trace_db.journal").is_file()
+        assert (quick / "baseline" / f"{task}.pkl").is_file()
+    results = json.loads((quick / "results.json").read_text())
+    assert set(results) >= {"bc", "learning", "experiments", "table3", "claims"}
+    assert set(results["learning"]["navigate"]) == {"tsrrlca", "rrl", "rl"}
+    assert set(results["learning"]["follow"]) == {"tsrrlca", "rrl"}
+    rows = results["experiments"]
+    assert len(rows) == len(MAPS) * len(TASKS) * size.tasks_per_map * len(POLICIES)
+    for row in rows:
+        assert (quick / row["run"]).is_file()
+        assert row["manhattan_m"] >= 2.0 or row["task"] == "follow"
+    demonstrator = [r for r in rows if r["policy"] == "demonstrator"]
+    assert all(r["quadratic_error"] == 0.0 for r in demonstrator)
+    assert all(r["guidance"] == 0 for r in rows if r["policy"] in ("demonstrator", "flat"))
+    guided = sum(r["guidance"] for r in rows if r["policy"] in ("discrete", "continuous"))
+    assert guided == pytest.approx(sum(sum(m.values()) for m in results["table3"].values()))
+    manifest = json.loads((quick / "manifest.json").read_text())
+    assert manifest["command"][:2] == ["tsrrlca", "reproduce"]
+
+
+def test_the_same_seed_gives_the_same_results(quick, tmp_path):
+    # Run again, in one process instead of two workers: nothing may depend on either.
+    again = reproduce(tmp_path / "again", ReproduceConfig(size="quick", workers=1))
+    first = json.loads((quick / "results.json").read_text())
+    assert again.results == first
+    assert (tmp_path / "again" / "results.json").read_text() == (
+        quick / "results.json"
+    ).read_text()
+
+
+def test_stages_already_done_are_not_redone(quick):
+    before = {p: p.stat().st_mtime_ns for p in (quick / "learning").rglob("policy.json")}
+    reproduce(quick, ReproduceConfig(size="quick", workers=1))
+    after = {p: p.stat().st_mtime_ns for p in (quick / "learning").rglob("policy.json")}
+    assert before == after
