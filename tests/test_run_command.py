@@ -176,8 +176,8 @@ def test_transfer_counts_guidance_in_a_copy_of_the_db(setup, tmp_path, capsys) -
     assert "holds a transfer already" in capsys.readouterr().err
     assert main(["transfer-table", str(out)]) == 0
     table = capsys.readouterr().out.splitlines()
-    assert table[0].startswith("| map | task | similar | mode | guidance")
+    assert table[0].startswith("| map | task | similar | recompute | mode | guidance")
     row = next(line for line in table if "| discrete |" in line)
     cells = [c.strip() for c in row.strip("|").split("|")]
-    assert cells[:5] == ["map3", "navigate", "off", "discrete", str(summary["guidance"])]
-    assert cells[6] == f"{discrete['success']}/2"
+    assert cells[:6] == ["map3", "navigate", "off", "", "discrete", str(summary["guidance"])]
+    assert cells[7] == f"{discrete['success']}/2"

@@ -737,17 +737,19 @@ def markdown_table(summaries: Sequence[dict[str, Any]]) -> str:
         return "-" if value is None else f"{value:.{digits}f}"
 
     lines = [
-        "| map | task | similar | mode | guidance | similar steps | success | time s | "
-        "length m | penalty | hits |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| map | task | similar | recompute | mode | guidance | similar steps | success | "
+        "time s | length m | penalty | hits |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in summaries:
         similar = f"min {s['min_shared']}" if s["similar"] else "off"
         for mode, m in s["modes"].items():
-            guidance = "" if mode == "demonstrator" else str(m["guidance"])
-            similar_steps = "" if mode == "demonstrator" else str(m["similar_steps"])
+            policy = mode != "demonstrator"
+            guidance = str(m["guidance"]) if policy else ""
+            similar_steps = str(m["similar_steps"]) if policy else ""
+            recompute = s.get("recompute", "step") if mode == "continuous" else ""
             lines.append(
-                f"| {s['map']} | {s['task']} | {similar} | {mode} | {guidance} | "
+                f"| {s['map']} | {s['task']} | {similar} | {recompute} | {mode} | {guidance} | "
                 f"{similar_steps} | {m['success']}/{m['runs']} | "
                 f"{num(m['time_s_mean_successful'], 1)} | "
                 f"{num(m['path_length_m_mean_successful'], 2)} | {num(m['penalty_mean'], 0)} | "
