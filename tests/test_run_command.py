@@ -102,6 +102,7 @@ def test_a_task_is_drawn_from_the_seed(setup, tmp_path, capsys) -> None:
     assert a["steps"]["discrete"] == b["steps"]["discrete"]
     assert a["task"] != c["task"]
     assert a["summary"]["unknown_steps"] == 3 and a["summary"]["guidance"] == 0
+    assert a["info"]["command"][:2] == ["tsrrlca", "run"] and "--seed" in a["info"]["command"]
 
 
 @pytest.mark.parametrize(

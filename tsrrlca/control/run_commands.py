@@ -424,7 +424,7 @@ def _run(args: argparse.Namespace) -> int:
         "policy_file": str(args.policy),
         "db": str(db_path),
         "seed": args.seed,
-        "command": ["tsrrlca", *sys.argv[1:]],
+        "command": getattr(args, "argv", ["tsrrlca", *sys.argv[1:]]),
     }
     results = run_modes(demonstrator, task, policy, db_path, modes, args, noise, info)
     if args.save is not None:
@@ -601,7 +601,7 @@ def _transfer(args: argparse.Namespace) -> int:
         "db_source": str(db_path),
         "db": str(out / "db"),
         "seed": args.seed,
-        "command": ["tsrrlca", *sys.argv[1:]],
+        "command": getattr(args, "argv", ["tsrrlca", *sys.argv[1:]]),
     }
     all_results: list[list[RunResult]] = []
     for i, (task, task_noise) in enumerate(zip(tasks, noises, strict=True)):
