@@ -155,6 +155,7 @@ def test_transfer_counts_guidance_in_a_copy_of_the_db(setup, tmp_path, capsys) -
         "discrete",
         "--max-steps",
         "12",
+        "--plot",
         "-o",
         str(out),
     ]
@@ -171,6 +172,8 @@ def test_transfer_counts_guidance_in_a_copy_of_the_db(setup, tmp_path, capsys) -
         "01-demonstrator.json",
         "01-discrete.json",
     ]
+    for mode in ("discrete", "demonstrator"):
+        assert (out / f"paths-{mode}.png").read_bytes()[:4] == b"\x89PNG"
     assert db_size(setup["db"]) == 0  # the given DB is left as it was
     assert db_size(out / "db") == summary["guidance"]
     assert main(args) == 1

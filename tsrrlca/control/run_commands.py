@@ -516,9 +516,12 @@ def draw_runs(
     draw_map(ax, replace(map, goals={}, starts={}), names=False)
     handles = []
     palette = ["#1f5fbf", "#e07b00", "#2a9d3f", "#8e3fbf", "#bf1f4a", "#5a5a5a"]
+    task = results[0].task
+    # One task (a comparison): its ends once, in black; several tasks: each in its run's colour.
+    one_task = all(r.task.to_json() == task.to_json() for r in results)
     for i, r in enumerate(results):
         colour = RUN_COLOURS.get(r.mode, palette[i % len(palette)])
-        if len(results) > 3:
+        if not one_task:
             colour = palette[i % len(palette)]
         xy = r.poses[:, :2]
         ax.plot(xy[:, 0], xy[:, 1], color=colour, linewidth=1.6, zorder=6)
@@ -530,9 +533,8 @@ def draw_runs(
         if asked:
             ax.plot(xy[asked, 0], xy[asked, 1], "o", markerfacecolor="none", color=colour,
                     markersize=5, zorder=7)  # fmt: skip
-        if r.target is not None and i == 0:
-            ax.plot(r.target[:, 0], r.target[:, 1], color="#555555", linestyle="--",
-                    linewidth=1.0, zorder=5)  # fmt: skip
+        if not one_task or i == 0:
+            _draw_task_ends(ax, r, "black" if one_task else colour)
         s = r.summary()
         label = (
             f"{r.mode}: {'reached' if s['success'] else 'failed'}, {s['path_length_m']:.1f} m, "
@@ -541,16 +543,11 @@ def draw_runs(
         if r.mode != "demonstrator":
             label += f", guidance {s['guidance']}"
         handles.append(Line2D([], [], color=colour, linewidth=1.6, label=label))
-    task = results[0].task
-    ax.plot(task.start.x, task.start.y, "o", color="black", markersize=5, zorder=8)
     if task.kind == "navigate":
-        assert task.goal is not None
-        ax.plot(task.goal[0], task.goal[1], "*", color="#c0127a", markersize=12,
-                markeredgecolor="white", zorder=8)  # fmt: skip
-        handles.append(Line2D([], [], color="#c0127a", marker="*", linestyle="none",
+        handles.append(Line2D([], [], color="black", marker="*", linestyle="none",
                               markersize=10, label="goal"))  # fmt: skip
     else:
-        handles.append(Line2D([], [], color="#555555", linestyle="--", label="target's path"))
+        handles.append(Line2D([], [], color="black", linestyle="--", label="target's path"))
     handles += [
         Line2D([], [], color="black", marker="o", linestyle="none", markersize=5, label="start"),
         Line2D([], [], color="black", marker="x", linestyle="none", markersize=5, label="hit"),
@@ -569,6 +566,19 @@ def draw_runs(
     fig.tight_layout()
     fig.savefig(output, dpi=110)
     return output
+
+
+def _draw_task_ends(ax: Any, run: RunResult, colour: str) -> None:
+    """The start (dot) and the goal (star) or the target's path (dashed) of ``run``'s task."""
+    task = run.task
+    ax.plot(task.start.x, task.start.y, "o", color=colour, markersize=5, zorder=8)
+    if task.kind == "navigate":
+        assert task.goal is not None
+        ax.plot(task.goal[0], task.goal[1], "*", color=colour, markersize=12,
+                markeredgecolor="white", zorder=8)  # fmt: skip
+    elif run.target is not None:
+        ax.plot(run.target[:, 0], run.target[:, 1], color=colour, linestyle="--",
+                linewidth=1.0, alpha=0.8, zorder=5)  # fmt: skip
 
 
 # ------------------------------------------------------------------------------ transfer
