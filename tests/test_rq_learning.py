@@ -129,6 +129,9 @@ def test_a_resumed_run_goes_on_from_its_checkpoint(run_a, tmp_path: Path) -> Non
     assert [r["iteration"] for r in rows] == [0, 50, 100, 150]
     assert rows[:3] == run_a.rows
     assert more.counters.iteration == 150 and more.counters.sessions == 2
+    manifest = json.loads((run / "manifest.json").read_text())
+    assert manifest["config"]["iterations"] == 150 and len(manifest["resumed"]) == 1
+    assert manifest["result"]["iterations"] == 150
     assert more.counters.episodes > run_a.counters.episodes
     for state in run_a.policy.qtable.states():  # nothing learnt is lost
         assert state in more.policy.qtable

@@ -258,6 +258,8 @@ def learn_grid(
         saved = files.read_json(files.checkpoint)
         manifest = files.read_json(files.manifest)
         check_resumable(manifest["config"], asdict(config), files.path)
+        manifest["config"] = asdict(config)
+        manifest.setdefault("resumed", []).append(run_creation(command))
         qtable = policy_from_json(saved["policy"], str(files.checkpoint)).qtable
         counters = Counters(**saved["counters"])
         counters.sessions += 1

@@ -39,7 +39,7 @@ import hashlib
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -194,7 +194,6 @@ class Counters:
     relational_time: float = 0.0
     evaluation_time: float = 0.0
     sessions: int = 1
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -307,6 +306,8 @@ def learn(
         saved = files.read_json(files.checkpoint)
         manifest = files.read_json(files.manifest)
         check_resumable(manifest["config"], asdict(config), files.path)
+        manifest["config"] = asdict(config)
+        manifest.setdefault("resumed", []).append(run_creation(command))
         policy = policy_from_json(saved["policy"], str(files.checkpoint))
         qtable = policy.qtable
         counters = Counters(**saved["counters"])
