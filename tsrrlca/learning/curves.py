@@ -219,9 +219,11 @@ def plot_curves(
     *,
     title: str | None = None,
     threshold: float = 0.9,
+    xscale: str = "linear",
 ) -> Path:
     """Draw accumulated Q and greedy success against iterations for ``runs`` into ``out``
-    (PNG), one line per method and task, mean and min-max band over seeds."""
+    (PNG), one line per method and task, mean and min-max band over seeds; ``xscale``
+    ``symlog`` spreads runs of very different lengths (linear up to 1,000 iterations)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -229,6 +231,8 @@ def plot_curves(
 
     if not runs:
         raise TsrrlcaError("plot-curves: no runs given")
+    if xscale not in ("linear", "symlog"):
+        raise TsrrlcaError(f"--xscale: expected linear or symlog, got {xscale!r}")
     fig, (ax_q, ax_s) = plt.subplots(1, 2, figsize=(12, 4.5))
     tasks = {r.task for r in runs}
     for (method, task), group in sorted(_group(runs).items()):
@@ -255,7 +259,13 @@ def plot_curves(
     for ax in (ax_q, ax_s):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")
-        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
+        if xscale == "symlog":
+            ax.set_xscale("symlog", linthresh=1000.0, linscale=0.4)
+            ax.set_xlim(left=0.0)
+            top = int(np.floor(np.log10(max(ax.get_xlim()[1], 1000.0))))
+            ax.set_xticks([0.0] + [10.0**k for k in range(3, top + 1)])
+        else:
+            ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
     if title:
         fig.suptitle(title)
     fig.tight_layout()

@@ -104,6 +104,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     plot.add_argument("runs", nargs="+", type=Path, metavar="RUN", help="run directories")
     plot.add_argument("-o", "--output", required=True, type=Path, help="picture to write (.png)")
     plot.add_argument("--title", help="picture title")
+    plot.add_argument(
+        "--xscale",
+        choices=("linear", "symlog"),
+        default="linear",
+        help="iterations axis; symlog spreads runs of very different lengths",
+    )
     plot.add_argument("--json", action="store_true", help="print the table as JSON")
     plot.set_defaults(func=_plot_curves)
 
@@ -251,7 +257,7 @@ def _plot_curves(args: argparse.Namespace) -> int:
     from tsrrlca.learning.curves import plot_curves, read_run, summary_table
 
     runs = [read_run(r) for r in args.runs]
-    plot_curves(runs, args.output, title=args.title)
+    plot_curves(runs, args.output, title=args.title, xscale=args.xscale)
     table = summary_table(runs)
     if args.json:
         print(json.dumps({"picture": str(args.output), "methods": table}, indent=2))
