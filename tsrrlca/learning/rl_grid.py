@@ -50,6 +50,7 @@ from tsrrlca.learning.rq_learning import (
     progress_status,
     restore_generators,
     run_creation,
+    saved_counters,
     timings,
 )
 from tsrrlca.relational.rstate import RActionKey
@@ -261,7 +262,7 @@ def learn_grid(
         manifest["config"] = asdict(config)
         manifest.setdefault("resumed", []).append(run_creation(command))
         qtable = policy_from_json(saved["policy"], str(files.checkpoint)).qtable
-        counters = Counters(**saved["counters"])
+        counters = saved_counters(saved["counters"])
         counters.sessions += 1
         restore_generators(generators, saved["generators"])
         rows = [r for r in read_curves(files.curves) if r["iteration"] <= counters.iteration]

@@ -248,6 +248,12 @@ def copy_db(source: Path, target: Path) -> None:
             shutil.copy2(item, target / item.name)
 
 
+def saved_counters(data: dict[str, Any]) -> Counters:
+    """The counters of a checkpoint (fields this version does not have are dropped: earlier
+    checkpoints carried an always empty ``extra``)."""
+    return Counters(**{k: v for k, v in data.items() if k in Counters.__dataclass_fields__})
+
+
 def generator_states(generators: dict[str, np.random.Generator]) -> dict[str, Any]:
     return {name: g.bit_generator.state for name, g in generators.items()}
 
@@ -310,7 +316,7 @@ def learn(
         manifest.setdefault("resumed", []).append(run_creation(command))
         policy = policy_from_json(saved["policy"], str(files.checkpoint))
         qtable = policy.qtable
-        counters = Counters(**saved["counters"])
+        counters = saved_counters(saved["counters"])
         counters.sessions += 1
         restore_generators(generators, saved["generators"])
         rows = [r for r in read_curves(files.curves) if r["iteration"] <= counters.iteration]
