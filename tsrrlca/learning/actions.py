@@ -19,9 +19,9 @@ front and back move without turning, the six turns turn on the spot::
     (nil, slight-left)   (nil, left)   (nil, far-left)
 
 A demonstrated r-action can combine both, e.g. ``(front, slight-left)``, or be ``(nil, nil)``
-(:data:`STANDSTILL`, standing still; the learner leaves it out unless asked). Every r-action is executed as Section 5.1 says (:func:`command_of`): go
-front / nil / back at 0.5 / 0 / -0.5 m/s, and turn -45 / -90 / -135 / +45 / +90 / +135 / 0
-degrees over one 0.5 s control step.
+(:data:`STANDSTILL`, standing still; the learner leaves it out unless asked). Every r-action
+is executed as Section 5.1 says (:func:`command_of`): go front / nil / back at 0.5 / 0 / -0.5
+m/s, and turn -45 / -90 / -135 / +45 / +90 / +135 / 0 degrees over one 0.5 s control step.
 """
 
 from __future__ import annotations
