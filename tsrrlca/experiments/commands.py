@@ -7,17 +7,8 @@ import os
 import sys
 from pathlib import Path
 
+from tsrrlca.cli import positive_int
 from tsrrlca.errors import TsrrlcaError
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -36,11 +27,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--quick", action="store_true", help="a small version (a couple of minutes) of every stage"
     )
-    parser.add_argument("--seeds", type=_positive_int, help="learning seeds (default: 3; quick: 1)")
+    parser.add_argument("--seeds", type=positive_int, help="learning seeds (default: 3; quick: 1)")
     parser.add_argument("--seed", type=int, default=2010, help="base seed (default: 2010)")
     parser.add_argument(
         "--workers",
-        type=_positive_int,
+        type=positive_int,
         default=max(1, len(os.sched_getaffinity(0))),
         help="worker processes (default: the usable cores)",
     )

@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 from tsrrlca import PROLOG_DIR
+from tsrrlca.cli import positive_int
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.commands import parse_robot_pose
 
@@ -44,16 +45,6 @@ def parse_point(text: str) -> tuple[float, float]:
             raise argparse.ArgumentTypeError(f"{name} in {text!r}: expected a finite number")
         values.append(value)
     return values[0], values[1]
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -95,7 +86,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     count.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
-    count.add_argument("--poses", type=_positive_int, default=5000, help="poses (default 5000)")
+    count.add_argument("--poses", type=positive_int, default=5000, help="poses (default 5000)")
     count.add_argument("--seed", type=int, default=0, help="seed of poses and noise (default 0)")
     count.add_argument(
         "--goal",
