@@ -3,6 +3,7 @@
 :- reexport(frame_facts).
 :- reexport(rstate).
 :- reexport(trace_db).
+:- reexport(similar).
 
 /** <module> TS-RRLCA in Prolog: the r-state predicates and the trace DB
 
@@ -14,7 +15,8 @@ Load this file to have every public predicate of the relational layer:
   - module `rstate`: place/1, doors_detected/1, walls_detected/1, corners_detected/1,
     obstacles_detected/1, goal_position/1, goal_reached/1, go/2, turn/2, rstate/1,
     raction/1 and the canonical key rstate_key/2;
-  - module `trace_db`: the persistent DB of r-state/r-action registers.
+  - module `trace_db`: the persistent DB of r-state/r-action registers;
+  - module `similar`: the most similar known r-state (most_similar_rstate/4).
 
 ```
 $ swipl prolog/tsrrlca.pl

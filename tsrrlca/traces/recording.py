@@ -284,6 +284,14 @@ def demonstrate(
     return demo, fol, style
 
 
+def _map_file_on_disk(map_file: str | Path) -> Path:
+    """``map_file`` as given, or, for a path shown relative to the project, under the project."""
+    from tsrrlca import PROJECT_ROOT
+
+    path = Path(map_file)
+    return path if path.exists() or path.is_absolute() else PROJECT_ROOT / path
+
+
 def record_traces(
     map_: Map,
     task: str,
@@ -307,7 +315,7 @@ def record_traces(
     out_dir.mkdir(parents=True, exist_ok=True)
     demonstrator = Demonstrator(map_, sim_config=sim_config)
     sampler = TaskSampler(map_, demonstrator.planner())
-    map_hash = file_sha256(map_file) if map_file is not None else ""
+    map_hash = file_sha256(_map_file_on_disk(map_file)) if map_file is not None else ""
     created = creation_info(command)
     summary = RecordSummary(task=task, seed=seed)
     started = time.perf_counter()
