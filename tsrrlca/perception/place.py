@@ -1,12 +1,33 @@
-"""The robot's place (in-room, in-corridor, in-intersection, in-door) from one laser scan.
+"""The robot's place (in-room, in-corridor, in-intersection, in-door) from one frame.
 
-As in the paper (its reference [15]), a clustering of laser data: each scan becomes a vector of
-:data:`FEATURE_NAMES` (range statistics, free space to the left, right and front, openings, the
-visible free area, the spread of the laser points, the free width between parallel walls, the
-longest wall and the nearest door); the vectors of scans taken at random free
-poses of a training map are standardised and clustered by k-means; each cluster is named by the
-majority ground-truth place of its members (the map's labelled regions). A new scan gets the
-place of its nearest cluster centre.
+As in the paper (its reference [15]), a clustering of laser data. Each frame becomes the vector
+:data:`FEATURE_NAMES`, made from the geometry perception has already found (the fitted walls,
+the discontinuities, the doors, the back sonars) and chosen to mean the same thing in any
+building, whatever its size and whatever the robot's heading:
+
+* ``log_axis_width``, ``axis_ratio`` — the building's axis is the direction of the fitted walls;
+  the free distance is measured along it and across it, both ways (a 0.6 m wide strip of laser
+  points in front, a back sonar behind); the smaller extent is the free width, the ratio of the
+  two extents the shape (a corridor is long and narrow, a room is not).
+* ``log_corridor_width`` — the narrowest space between a wall line at least 2.5 m long and a
+  parallel wall line on the other side of the robot (at least 1 m long, the robot level with
+  it), or a back sonar echo opposite the long wall: a corridor's width.
+* ``log_walled_width`` — the same between two wall lines both at least 2.5 m long, laser only.
+* ``shorter_side`` — how much of the shorter wall of that walled pair is seen: a corridor wall
+  runs on, a table or a bench beside a wall is short.
+* ``log_mouth_corner`` — the distance to the nearest convex corner of two walls at least 0.8 m
+  long, the corner of a corridor's mouth (the corners of a room are concave, a column's facets
+  are short).
+* ``door_evidence`` — 1 when the robot stands within 0.4 m of a door line (the reach of a map's
+  in-door region) with its foot between the jambs, 0 beyond 0.8 m. The door line is that of a
+  detected door, or that of a wall ending in a jamb (a discontinuity at the wall's end) which the
+  robot has passed by at most 1 m: the robot is in the gap.
+
+Widths are clipped to 4 m (a room wider than any seen in training is as wide as the widest) and
+all lengths are taken as logarithms, so the features do not grow with the size of a room. The
+vectors of scans at random free poses of a training map are standardised and clustered by
+k-means; each cluster is named by the majority ground-truth place of its members (the map's
+labelled regions). A new frame gets the place of its nearest cluster centre.
 
 The trained model is a small JSON file (:meth:`PlaceClassifier.save`); the project ships one trained
 on Map 1 (``place_model.json`` beside this module), which :func:`default_classifier` loads once.
@@ -28,8 +49,8 @@ import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
-from tsrrlca.perception.discontinuities import discontinuity_indices
-from tsrrlca.perception.doors import Doorway
+from tsrrlca.perception.corners import is_seen
+from tsrrlca.perception.doors import Doorway, edge_point
 from tsrrlca.perception.readings import LaserReadings, SonarReadings
 from tsrrlca.perception.walls import WallSegment
 from tsrrlca.vocabulary import Landmark, Place
@@ -38,109 +59,335 @@ from tsrrlca.vocabulary import Landmark, Place
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parent / "place_model.json"
 
 MODEL_FORMAT = "tsrrlca-place-model"
-MODEL_VERSION = 1
+MODEL_VERSION = 2
 
-#: Names of the features, in the order of :func:`place_features`; lengths m, areas m².
+#: Names of the features, in the order of :func:`place_features` (logarithms of metres, ratios).
 FEATURE_NAMES = (
-    "range_mean",
-    "range_std",
-    "range_q10",
-    "range_q50",
-    "range_q90",
-    "max_range_fraction",
-    "left",
-    "right",
-    "front",
-    "lateral_min",
-    "lateral_sum",
-    "openings",
-    "free_area",
-    "spread_major",
-    "spread_minor",
-    "free_width",
-    "longest_wall",
-    "nearest_door",
+    "log_axis_width",
+    "axis_ratio",
+    "log_corridor_width",
+    "log_walled_width",
+    "shorter_side",
+    "log_mouth_corner",
+    "door_evidence",
 )
 
-#: A discontinuity at least this deep (m) counts as an opening.
-OPENING_DEPTH = 1.0
-#: ``free_width``: walls at least this long (m) and within this angle (deg) of parallel bound the
-#: free space across the robot; the robot must be level with both (within the margin, m).
-WIDTH_WALL_LENGTH = 1.0
-WIDTH_PARALLEL_DEG = 10.0
-WIDTH_OVERLAP_MARGIN = 1.0
-#: A sonar whose axis is within this angle (deg) of the way away from a wall measures the far side.
-WIDTH_SONAR_DEG = 25.0
-#: ``free_width`` when no two walls (or a wall and a sonar echo) bound the robot (m).
-WIDTH_OPEN = 8.0
-#: ``nearest_door`` when no door is seen (m).
-DOOR_FAR = 4.0
-_LEFT = (math.radians(60.0), math.radians(90.0))
-_RIGHT = (math.radians(-90.0), math.radians(-60.0))
-_FRONT = (math.radians(-15.0), math.radians(15.0))
+#: Walls shorter than this (m) are not part of a wall line.
+LINE_MIN_WALL = 0.3
+#: Walls within this angle (deg) of each other are parallel; collinear when their lines are also
+#: within ``LINE_OFFSET`` (m) of each other.
+PARALLEL_DEG = 10.0
+LINE_OFFSET = 0.15
+#: A wall line this long (m) bounds a corridor; the line on the other side must be
+#: ``PARTNER_LENGTH`` long, the robot level with it within ``LEVEL_MARGIN`` (m).
+LONG_LINE = 2.5
+PARTNER_LENGTH = 1.0
+LEVEL_MARGIN = 1.0
+#: A back sonar whose axis is within this angle (deg) of a direction measures the free space that
+#: way.
+SONAR_CONE_DEG = 25.0
+#: Half-width (m) of the strip of laser points that measures the free distance in a direction.
+STRIP_HALF_WIDTH = 0.3
+#: Widths are clipped to ``[MIN_WIDTH, MAX_WIDTH]`` (m); "no such width" is ``MAX_WIDTH``.
+MIN_WIDTH = 0.3
+MAX_WIDTH = 4.0
+#: Walls of a corridor-mouth corner are at least this long (m); their ends within
+#: ``CORNER_REACH`` (m) of the corner. Corners further than ``MOUTH_FAR`` (m) count as that far.
+CORNER_WALL = 0.8
+CORNER_REACH = 0.35
+CORNER_MIN_ANGLE_DEG = 45.0
+MOUTH_FAR = 3.0
+#: Door evidence is 1 within ``DOOR_NEAR`` (m) of a door line and 0 beyond ``DOOR_FAR`` (m).
+DOOR_NEAR = 0.4
+DOOR_FAR = 0.8
+#: A wall at least ``JAMB_WALL`` (m) long whose end is within ``JAMB_REACH`` (m) of a
+#: discontinuity ends in a jamb; the robot in the gap has passed that end by at most
+#: ``GAP_WIDTH`` (m).
+JAMB_WALL = 0.4
+JAMB_REACH = 0.15
+GAP_WIDTH = 1.0
+
+_PARALLEL = math.cos(math.radians(PARALLEL_DEG))
+_SONAR_CONE = math.radians(SONAR_CONE_DEG)
+_CORNER_SINE = math.sin(math.radians(CORNER_MIN_ANGLE_DEG))
 
 
-def _median(values: np.ndarray) -> float:
-    """Median of a small array (0.0 when empty)."""
-    n = len(values)
-    if n == 0:
-        return 0.0
-    v = np.sort(values)
-    return float(v[n // 2]) if n % 2 else 0.5 * float(v[n // 2 - 1] + v[n // 2])
+@dataclass
+class WallLine:
+    """Collinear walls in the robot frame: the points ``p`` with ``p . normal = offset`` (m).
 
-
-def _sector_median(readings: LaserReadings, sector: tuple[float, float]) -> float:
-    lo = np.searchsorted(readings.angles, sector[0])
-    hi = np.searchsorted(readings.angles, sector[1], side="right")
-    return _median(readings.ranges[lo:hi])
-
-
-def _quantile(ordered: np.ndarray, q: float) -> float:
-    """Linear-interpolated quantile of an ascending array (numpy's default method)."""
-    position = q * (len(ordered) - 1)
-    low = int(position)
-    high = min(low + 1, len(ordered) - 1)
-    return float(ordered[low] + (position - low) * (ordered[high] - ordered[low]))
-
-
-def free_width(segments: Sequence[WallSegment], sonar: SonarReadings | None = None) -> float:
-    """Width (m) of the free space across the robot: the smallest distance between two parallel
-    walls on opposite sides of it (each at least ``WIDTH_WALL_LENGTH`` long, the robot level with
-    both), or between such a wall and a back sonar echo on the opposite side; ``WIDTH_OPEN``
-    when nothing bounds it. A corridor's width, a room's width or the gap to a table's long side.
+    Attributes:
+        ux, uy: unit vector along the line (that of its longest wall); the normal is
+            ``(-uy, ux)``, and ``offset`` the line's signed distance from the robot along it.
+        length: the walls' visible lengths added up (m).
+        low, high: the extent of the walls along ``(ux, uy)`` (m; the robot's foot is at 0).
     """
-    walls = []
-    for s in segments:
-        if s.length < WIDTH_WALL_LENGTH:
+
+    ux: float
+    uy: float
+    offset: float
+    length: float
+    low: float
+    high: float
+
+    def along(self, x: float, y: float) -> float:
+        """Coordinate (m) of the point ``(x, y)`` along the line."""
+        return x * self.ux + y * self.uy
+
+    def across(self, x: float, y: float) -> float:
+        """Signed distance (m) of the point ``(x, y)`` along the line's normal."""
+        return y * self.ux - x * self.uy
+
+
+def wall_lines(segments: Sequence[WallSegment]) -> list[WallLine]:
+    """Group the walls into lines, longest first: a wall joins a line it is parallel to (within
+    ``PARALLEL_DEG``) and collinear with (within ``LINE_OFFSET``). Walls under
+    ``LINE_MIN_WALL`` are left out."""
+    lines: list[WallLine] = []
+    for s in sorted(segments, key=lambda w: -w.length):
+        if s.length < LINE_MIN_WALL:
             continue
-        normal = np.array([-s.direction[1], s.direction[0]])
-        walls.append((s, normal, float(s.start @ normal)))  # signed offset of the wall line
-    best = WIDTH_OPEN
-    parallel = math.cos(math.radians(WIDTH_PARALLEL_DEG))
-    for i, (a, normal, offset_a) in enumerate(walls):
-        for b, _, _ in walls[i + 1 :]:
-            if abs(float(a.direction @ b.direction)) < parallel:
+        (x1, y1), (x2, y2) = s.start.tolist(), s.end.tolist()
+        ux, uy = s.direction.tolist()
+        for line in lines:
+            if abs(line.ux * ux + line.uy * uy) >= _PARALLEL and (
+                abs(line.across(x1, y1) - line.offset) <= LINE_OFFSET
+            ):
+                a, b = sorted((line.along(x1, y1), line.along(x2, y2)))
+                line.length += s.length
+                line.low, line.high = min(line.low, a), max(line.high, b)
+                break
+        else:
+            a, b = x1 * ux + y1 * uy, x2 * ux + y2 * uy
+            lines.append(WallLine(ux, uy, y1 * ux - x1 * uy, s.length, min(a, b), max(a, b)))
+    return lines
+
+
+def building_axis(lines: Sequence[WallLine]) -> float:
+    """The direction (rad, robot frame) of the walls modulo 90 deg, their lengths squared as
+    weights; 0 (the robot's heading) when there are no walls."""
+    s4 = c4 = 0.0
+    for line in lines:
+        t = math.atan2(line.uy, line.ux)
+        weight = line.length**2
+        s4 += weight * math.sin(4.0 * t)
+        c4 += weight * math.cos(4.0 * t)
+    return math.atan2(s4, c4) / 4.0 if (s4 or c4) else 0.0
+
+
+def free_distances(
+    angles: Sequence[float], points: np.ndarray, laser_max: float, sonar: SonarReadings | None
+) -> list[float | None]:
+    """Free distance (m) from the robot in each direction of ``angles`` (rad, robot frame).
+
+    In front (within 90 deg of the heading): the nearest laser point of ``points`` ``(E, 2)``
+    (echoes only) in a strip ``STRIP_HALF_WIDTH`` either side of the direction, the laser's max
+    range if there is none. Behind: the nearest range of the back sonars whose axis is within
+    ``SONAR_CONE_DEG`` of the direction, projected on it. None when nothing looks that way.
+    """
+    rel = [math.remainder(a, 2.0 * math.pi) for a in angles]
+    front = [i for i, r in enumerate(rel) if abs(r) <= math.pi / 2]
+    result: list[float | None] = [None] * len(rel)
+    if front:
+        c = np.array([math.cos(rel[i]) for i in front])
+        s = np.array([math.sin(rel[i]) for i in front])
+        along = points[:, :1] * c + points[:, 1:] * s  # (E, front)
+        across = points[:, 1:] * c - points[:, :1] * s
+        inside = np.where((along > 0.0) & (np.abs(across) <= STRIP_HALF_WIDTH), along, np.inf)
+        nearest = inside.min(axis=0, initial=np.inf).tolist()
+        for i, d in zip(front, nearest, strict=True):
+            result[i] = d if d < np.inf else laser_max
+    if sonar is None:
+        return result
+    echoes = list(zip(sonar.angles.tolist(), sonar.ranges.tolist(), strict=True))
+    for i, r in enumerate(rel):
+        if result[i] is not None:
+            continue
+        for axis, echo in echoes:
+            gap = abs(math.remainder(axis - r, 2.0 * math.pi))
+            if gap <= _SONAR_CONE:
+                value = min(echo, sonar.max_range) * math.cos(gap)
+                result[i] = value if result[i] is None else min(result[i], value)
+    return result
+
+
+def axis_extents(
+    axis: float, points: np.ndarray, laser_max: float, sonar: SonarReadings | None
+) -> tuple[float, float]:
+    """Free extent (m) through the robot along the building's axis and across it: the free
+    distances both ways (:func:`free_distances`) added; a way not observed counts as the
+    opposite one."""
+    ways = free_distances([axis + k * math.pi / 2 for k in range(4)], points, laser_max, sonar)
+    extents = []
+    for ahead, behind in ((ways[0], ways[2]), (ways[1], ways[3])):
+        known = [d for d in (ahead, behind) if d is not None]
+        extents.append(sum(known) if len(known) == 2 else 2.0 * known[0])
+    return extents[0], extents[1]
+
+
+def _opposite_distance(a: WallLine, b: WallLine) -> float | None:
+    """Distance (m) from the robot to ``b`` if ``b`` is parallel to ``a`` and on its other side,
+    the robot level with ``b`` (its foot within ``b``'s walls, with ``LEVEL_MARGIN``)."""
+    dot = a.ux * b.ux + a.uy * b.uy
+    if abs(dot) < _PARALLEL:
+        return None
+    offset_b = b.offset if dot > 0.0 else -b.offset
+    if a.offset * offset_b >= 0.0:
+        return None
+    low, high = (b.low, b.high) if dot > 0.0 else (-b.high, -b.low)
+    if not low - LEVEL_MARGIN <= 0.0 <= high + LEVEL_MARGIN:
+        return None
+    return abs(offset_b)
+
+
+def walled_pair(
+    lines: Sequence[WallLine], partner_length: float = PARTNER_LENGTH
+) -> tuple[float, float] | None:
+    """The narrowest pair of parallel wall lines on opposite sides of the robot, one at least
+    ``LONG_LINE`` long, the other at least ``partner_length`` with the robot level with it:
+    ``(width m, length m of the shorter line)``; None when there is no such pair."""
+    best: tuple[float, float] | None = None
+    for a in lines:
+        if a.length < LONG_LINE:
+            continue
+        for b in lines:
+            if b is a or b.length < partner_length:
                 continue
-            offset_b = float(b.start @ normal)
-            if offset_a * offset_b >= 0.0 or not (_level_with(a) and _level_with(b, a)):
+            distance = _opposite_distance(a, b)
+            if distance is None:
                 continue
-            best = min(best, abs(offset_a) + abs(offset_b))
-    if sonar is not None:
-        limit = math.cos(math.radians(WIDTH_SONAR_DEG))
-        for _, normal, offset in walls:
-            away = -math.copysign(1.0, offset) * normal
-            for angle, echo in zip(sonar.angles.tolist(), sonar.ranges.tolist(), strict=True):
-                along = math.cos(angle) * away[0] + math.sin(angle) * away[1]
-                if echo < sonar.max_range and along >= limit:
-                    best = min(best, abs(offset) + echo * along)
+            width = abs(a.offset) + distance
+            if best is None or width < best[0]:
+                best = (width, min(a.length, b.length))
     return best
 
 
-def _level_with(wall: WallSegment, frame: WallSegment | None = None) -> bool:
-    """True if the robot's foot on ``frame``'s direction falls within ``wall`` (with margin)."""
-    u = (frame or wall).direction
-    t = sorted((float(wall.start @ u), float(wall.end @ u)))
-    return t[0] - WIDTH_OVERLAP_MARGIN <= 0.0 <= t[1] + WIDTH_OVERLAP_MARGIN
+def corridor_width(lines: Sequence[WallLine], sonar: SonarReadings | None) -> float | None:
+    """Width (m) of the free space across the robot: :func:`walled_pair`'s, or a long wall line
+    (``LONG_LINE``) and a back-sonar echo on the other side (the sonar's axis within
+    ``SONAR_CONE_DEG`` of the way away from the wall), whichever is narrower; None when nothing
+    bounds the robot."""
+    pair = walled_pair(lines)
+    best = None if pair is None else pair[0]
+    if sonar is None:
+        return best
+    cone = math.cos(_SONAR_CONE)
+    echoes = [
+        (math.cos(axis), math.sin(axis), echo)
+        for axis, echo in zip(sonar.angles.tolist(), sonar.ranges.tolist(), strict=True)
+        if echo < sonar.max_range
+    ]
+    for a in lines:
+        if a.length < LONG_LINE:
+            continue
+        side = -math.copysign(1.0, a.offset)  # the way away from the wall, along its normal
+        for cx, cy, echo in echoes:
+            along = side * (cy * a.ux - cx * a.uy)
+            if along >= cone:
+                width = abs(a.offset) + echo * along
+                best = width if best is None else min(best, width)
+    return best
+
+
+def mouth_corner_distance(
+    segments: Sequence[WallSegment], readings: LaserReadings, config: PerceptionConfig
+) -> float | None:
+    """Distance (m) to the nearest seen convex corner of two walls at least ``CORNER_WALL`` long
+    (a corridor mouth's corner); None if there is none.
+
+    Two walls make a corner when their lines meet at ``CORNER_MIN_ANGLE_DEG`` or more and an end
+    of each lies within ``CORNER_REACH`` of the meeting point. The corner is convex when the robot
+    is outside the angle the two walls span from it; it is seen as :func:`corners.is_seen` says.
+    """
+    walls = [
+        (*s.start.tolist(), *s.end.tolist(), *s.direction.tolist())
+        for s in segments
+        if s.length >= CORNER_WALL
+    ]
+    best = None
+    for i, (ax, ay, aex, aey, aux, auy) in enumerate(walls):
+        for bx, by, bex, bey, bux, buy in walls[i + 1 :]:
+            cross = aux * buy - auy * bux
+            if abs(cross) < _CORNER_SINE:
+                continue
+            t = ((bx - ax) * buy - (by - ay) * bux) / cross
+            px, py = ax + t * aux, ay + t * auy
+            arms = []
+            for sx, sy, ex, ey in ((ax, ay, aex, aey), (bx, by, bex, bey)):
+                d_start, d_end = math.hypot(sx - px, sy - py), math.hypot(ex - px, ey - py)
+                if min(d_start, d_end) > CORNER_REACH:
+                    break
+                arms.append((ex - px, ey - py) if d_start <= d_end else (sx - px, sy - py))
+            if len(arms) < 2:
+                continue
+            # the robot is inside the walls' angle when -p = m * arm1 + n * arm2 with m, n > 0
+            (a1, a2), (b1, b2) = arms
+            det = a1 * b2 - a2 * b1
+            m = (-px * b2 + py * b1) / det
+            n = (-a1 * py + a2 * px) / det
+            if m > 0.0 and n > 0.0:
+                continue  # concave: the corner of a room or of a corridor's end
+            distance = math.hypot(px, py)
+            if best is not None and distance >= best:
+                continue
+            if is_seen(np.array([px, py]), readings, config.corner_seen_tolerance):
+                best = distance
+    return best
+
+
+def door_line_distance(doors: Sequence[Doorway]) -> float | None:
+    """Smallest distance (m) from the robot to the jamb line of a detected door whose jambs the
+    robot's foot on that line lies between; None if there is none."""
+    best = None
+    for door in doors:
+        (ax, ay), (bx, by) = edge_point(door.right).tolist(), edge_point(door.left).tolist()
+        dx, dy = bx - ax, by - ay
+        t = -(ax * dx + ay * dy) / max(dx * dx + dy * dy, 1e-12)
+        if 0.0 <= t <= 1.0:
+            distance = math.hypot(ax + t * dx, ay + t * dy)
+            best = distance if best is None else min(best, distance)
+    return best
+
+
+def gap_line_distance(
+    segments: Sequence[WallSegment], discontinuities: Sequence[Landmark]
+) -> float | None:
+    """Smallest distance (m) from the robot to the line of a wall that ends in a jamb (a
+    discontinuity within ``JAMB_REACH`` of the wall's end) which the robot's foot on the line has
+    passed by at most ``GAP_WIDTH``: the robot stands in the gap beside the jamb. None if none."""
+    if not discontinuities:
+        return None
+    edges = [edge_point(m).tolist() for m in discontinuities]
+    best = None
+    for s in segments:
+        if s.length < JAMB_WALL:
+            continue
+        (x1, y1), (x2, y2) = s.start.tolist(), s.end.tolist()
+        ux, uy = s.direction.tolist()
+        distance = abs(y1 * ux - x1 * uy)
+        if distance > DOOR_FAR or (best is not None and distance >= best):
+            continue
+        # the foot (0 along the wall) lies beyond the start when the start is ahead of it (> 0),
+        # beyond the end when the end is behind it (< 0)
+        for (ex, ey), passed in (((x1, y1), x1 * ux + y1 * uy), ((x2, y2), -(x2 * ux + y2 * uy))):
+            if 0.0 <= passed <= GAP_WIDTH and any(
+                math.hypot(jx - ex, jy - ey) <= JAMB_REACH for jx, jy in edges
+            ):
+                best = distance
+    return best
+
+
+def door_evidence(distance: float | None) -> float:
+    """1 within ``DOOR_NEAR`` (m) of a door line, falling linearly to 0 at ``DOOR_FAR``."""
+    if distance is None:
+        return 0.0
+    return min(max((DOOR_FAR - distance) / (DOOR_FAR - DOOR_NEAR), 0.0), 1.0)
+
+
+def _log_width(width: float | None) -> float:
+    """log of a width (m) clipped to ``[MIN_WIDTH, MAX_WIDTH]``; None is ``MAX_WIDTH``."""
+    value = MAX_WIDTH if width is None else min(max(width, MIN_WIDTH), MAX_WIDTH)
+    return math.log(value)
 
 
 def place_features(
@@ -155,69 +402,44 @@ def place_features(
 
     Args:
         readings: the usable laser readings; ranges that saw nothing count as the max range.
-        sonar: the usable sonar readings (they close ``free_width`` behind the robot).
-        segments, doors: the frame's walls and doors.
-        discontinuities: the frame's ``r``/``l`` landmarks; None finds them in ``readings``.
+        sonar: the usable sonar readings (they measure the free space behind the robot).
+        segments, doors: the frame's fitted walls and doors.
+        discontinuities: the frame's ``r``/``l`` landmarks (jambs); None counts as none.
 
-    Every feature of a frame without laser readings is 0; a sector without readings has free
-    space 0.
+    A frame without walls has the widest widths and no corner; a frame that saw nothing in front
+    has free distances of the laser's max range there.
     """
+    lines = wall_lines(segments)
     r = readings.ranges
-    n = len(r)
-    if n == 0:
-        return np.zeros(len(FEATURE_NAMES))
-    ordered = np.sort(r)
-    left, right = _sector_median(readings, _LEFT), _sector_median(readings, _RIGHT)
-    if discontinuities is None:
-        near, far = discontinuity_indices(readings, config)
-        openings = int(np.count_nonzero(np.abs(r[far] - r[near]) >= OPENING_DEPTH))
-    else:
-        openings = sum(m.attribute >= OPENING_DEPTH for m in discontinuities)
-    x = r * np.cos(readings.angles)
-    y = r * np.sin(readings.angles)
-    # shoelace over origin -> points -> origin (the origin's terms vanish)
-    free_area = 0.5 * abs(float(x[:-1] @ y[1:] - y[:-1] @ x[1:]))
-    echo = readings.echo
-    ex, ey = x[echo], y[echo]
-    if len(ex) >= 2:
-        dx, dy = ex - ex.mean(), ey - ey.mean()
-        sxx, syy, sxy = (
-            (dx @ dx) / (len(ex) - 1),
-            (dy @ dy) / (len(ex) - 1),
-            (dx @ dy) / (len(ex) - 1),
-        )
-        mid, half = 0.5 * (sxx + syy), math.hypot(0.5 * (sxx - syy), sxy)
-        spread_minor, spread_major = math.sqrt(max(mid - half, 0.0)), math.sqrt(mid + half)
-    else:
-        spread_minor = spread_major = 0.0
-    total = float(r.sum())
+    echo = r < readings.max_range
+    points = np.stack(
+        [r[echo] * np.cos(readings.angles[echo]), r[echo] * np.sin(readings.angles[echo])], axis=1
+    )
+    along, across = axis_extents(building_axis(lines), points, readings.max_range, sonar)
+    width, length = min(along, across), max(along, across)
+    walled = walled_pair(lines, partner_length=LONG_LINE)
+    side = walled_pair(lines)
+    corner = mouth_corner_distance(segments, readings, config)
+    jambs = discontinuities or ()
+    near_doors = [
+        d for d in (door_line_distance(doors), gap_line_distance(segments, jambs)) if d is not None
+    ]
     return np.array(
         [
-            total / n,
-            math.sqrt(max(float(r @ r) / n - (total / n) ** 2, 0.0)),
-            _quantile(ordered, 0.1),
-            _quantile(ordered, 0.5),
-            _quantile(ordered, 0.9),
-            float(n - np.count_nonzero(echo)) / n,
-            left,
-            right,
-            _sector_median(readings, _FRONT),
-            min(left, right),
-            left + right,
-            float(openings),
-            free_area,
-            spread_major,
-            spread_minor,
-            free_width(segments, sonar),
-            max((s.length for s in segments), default=0.0),
-            min((d.distance for d in doors), default=DOOR_FAR),
+            _log_width(width),
+            width / max(length, 0.1),
+            _log_width(corridor_width(lines, sonar)),
+            _log_width(None if walled is None else walled[0]),
+            0.0 if side is None else min(side[1], MAX_WIDTH),
+            math.log(MOUTH_FAR if corner is None else min(max(corner, 0.05), MOUTH_FAR)),
+            door_evidence(min(near_doors) if near_doors else None),
         ]
     )
 
 
 @dataclass(frozen=True)
 class PlaceClassifier:
-    """Nearest-centre classifier over k-means clusters of standardised scan features.
+    """Nearest-centre classifier over k-means clusters of standardised frame features.
 
     Attributes:
         mean, scale: ``(F,)`` standardisation of the features (``(f - mean) / scale``).
@@ -333,16 +555,18 @@ def kmeans(
     """
     best: tuple[float, np.ndarray, np.ndarray] | None = None
     for _ in range(restarts):
-        centres = data[[int(rng.integers(len(data)))]]
+        picks = [int(rng.integers(len(data)))]
+        d2 = ((data - data[picks[0]]) ** 2).sum(axis=1)  # to the nearest centre so far
         for _ in range(1, clusters):
-            d2 = ((data[:, None, :] - centres[None]) ** 2).sum(-1).min(axis=1)
             total = float(d2.sum())
             pick = (
                 int(rng.choice(len(data), p=d2 / total))
                 if total > 0
                 else int(rng.integers(len(data)))
             )
-            centres = np.vstack([centres, data[pick]])
+            picks.append(pick)
+            d2 = np.minimum(d2, ((data - data[pick]) ** 2).sum(axis=1))
+        centres = data[picks].copy()
         assignment = np.zeros(len(data), dtype=int)
         for step in range(iterations):
             d2 = ((data[:, None, :] - centres[None]) ** 2).sum(-1)

@@ -1,4 +1,11 @@
-"""Training the place classifier on a map's labelled regions."""
+"""Training the place classifier on a map's labelled regions.
+
+The committed model is ``train_place_classifier(bundled_map("map1"), poses=3000, seed=1,
+clusters=128)``: 3000 noisy scans at poses drawn uniformly over Map 1's labelled free space with
+uniform headings (so places come in proportion to their free area), k-means with 128 clusters,
+each named by its scans' majority place. How these settings were chosen is in
+``docs/perception.md`` (Place).
+"""
 
 from __future__ import annotations
 
@@ -12,9 +19,10 @@ from tsrrlca.sim.maps import Map
 from tsrrlca.sim.sensors import read_scan
 from tsrrlca.vocabulary import Place
 
-#: Scans and clusters of the committed model.
+#: Scans, clusters and seed of the committed model.
 DEFAULT_TRAINING_POSES = 3000
-DEFAULT_CLUSTERS = 32
+DEFAULT_CLUSTERS = 128
+COMMITTED_SEED = 1
 
 
 def sample_place_features(
@@ -50,7 +58,13 @@ def train_place_classifier(
     """
     rng = np.random.default_rng(seed)
     features, labels = sample_place_features(world, poses, rng, config)
-    info = {"map": world.name, "poses": poses, "seed": seed, "k": clusters}
+    info = {
+        "map": world.name,
+        "poses": poses,
+        "seed": seed,
+        "k": clusters,
+        "sampling": "uniform over the labelled free space, uniform headings",
+    }
     classifier = fit_place_classifier(features, labels, clusters, rng, info)
     predicted = [classifier.classify_features(f) for f in features]
     accuracy = sum(p == t for p, t in zip(predicted, labels, strict=True)) / len(labels)
