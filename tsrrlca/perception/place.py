@@ -354,7 +354,9 @@ def gap_line_distance(
 ) -> float | None:
     """Smallest distance (m) from the robot to the line of a wall that ends in a jamb (a
     discontinuity within ``JAMB_REACH`` of the wall's end) which the robot's foot on the line has
-    passed by at most ``GAP_WIDTH``: the robot stands in the gap beside the jamb. None if none."""
+    passed by at most ``GAP_WIDTH``: the robot stands in the gap beside the jamb. Walls whose
+    line is further than ``DOOR_FAR`` (where the evidence is 0) are not looked at; None if no
+    wall qualifies."""
     if not discontinuities:
         return None
     edges = [edge_point(m).tolist() for m in discontinuities]
