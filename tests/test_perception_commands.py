@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from tsrrlca.cli import main
 from tsrrlca.perception.place import PlaceClassifier
 
@@ -55,6 +57,8 @@ def test_train_place_writes_a_model(tmp_path, capsys):
 
 def test_train_place_rejects_zero_poses(tmp_path, capsys):
     out = tmp_path / "model.json"
-    assert main(["train-place", "--map", "map1", "--poses", "0", "-o", str(out)]) == 1
-    assert "--poses" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train-place", "--map", "map1", "--poses", "0", "-o", str(out)])
+    assert exit_info.value.code == 2
+    assert "argument --poses: expected a positive integer, got 0" in capsys.readouterr().err
     assert not out.exists()

@@ -224,6 +224,6 @@ def test_teleop_command_line_refuses_bad_input(tmp_path: Path, capsys) -> None:
     assert main(["teleop", "--map", "map1", "--task", "navigate", "--goal", "moon", "-o", out]) == 1
     assert "--goal moon" in capsys.readouterr().err
     assert main(["teleop", "--map", "map1", "--task", "navigate", "--start=-5,1,0", "-o", out]) == 1
-    assert "not free space" in capsys.readouterr().err
+    assert "point (-5.00, 1.00) in map 'map1' is outside the map" in capsys.readouterr().err
     assert main(["teleop", "--map", "map1", "--task", "navigate", "-o", str(tmp_path / "x")]) == 1
     assert ".npz" in capsys.readouterr().err

@@ -64,9 +64,12 @@ def test_record_refuses_to_mix_with_older_traces(recorded: Path, capsys) -> None
 def test_record_rejects_bad_arguments(tmp_path: Path, capsys) -> None:
     assert main(["record", "--map", "nowhere", "--task", "navigate", "-o", str(tmp_path)]) == 1
     assert "nowhere" in capsys.readouterr().err
-    assert main(["record", "--map", "map1", "--task", "navigate", "--traces", "0",
-                 "-o", str(tmp_path)]) == 1  # fmt: skip
-    assert "--traces" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        main(["record", "--map", "map1", "--task", "navigate", "--traces", "0",
+              "-o", str(tmp_path)])  # fmt: skip
+    assert exit_info.value.code == 2
+    assert "argument --traces: expected a positive integer, got 0" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
 
 
 def test_trace_info_summarises_and_validates(recorded: Path, tmp_path: Path, capsys) -> None:

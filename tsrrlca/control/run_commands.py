@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from tsrrlca.cli import GoalArg, StartArg, nonnegative_int, parse_goal, parse_start, positive_int
 from tsrrlca.errors import TsrrlcaError
 
 if TYPE_CHECKING:
@@ -44,26 +45,6 @@ if TYPE_CHECKING:
 RUN_COLOURS = {"discrete": "#1f5fbf", "continuous": "#e07b00", "demonstrator": "#2a9d3f"}
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
-
-
-def _nonneg_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
-    return value
-
-
 def _common_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--map", required=True, help="map file or bundled map name (map1..3)")
     parser.add_argument("--task", required=True, choices=("navigate", "follow"))
@@ -75,7 +56,9 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         help="trace DB directory (default: RUN/db, the learner's copy); taught pairs go into it",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the task draws and noise")
+    parser.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of the task draws and noise"
+    )
     parser.add_argument(
         "--teacher",
         choices=("auto", "prompt", "none"),
@@ -90,7 +73,7 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--min-shared",
-        type=_nonneg_int,
+        type=nonnegative_int,
         default=1,
         help="landmark descriptions a similar r-state must share (default 1)",
     )
@@ -101,7 +84,7 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         help="continuous: recompute the action every step (default) or on a new r-state only",
     )
     parser.add_argument(
-        "--max-steps", type=_positive_int, help="step limit (default: 3x going straight + 40)"
+        "--max-steps", type=positive_int, help="step limit (default: 3x going straight + 40)"
     )
     parser.add_argument("--json", action="store_true", help="print the outcome as JSON")
 
@@ -142,7 +125,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     _common_arguments(transfer)
-    transfer.add_argument("--tasks", type=_positive_int, default=10, help="tasks (default 10)")
+    transfer.add_argument("--tasks", type=positive_int, default=10, help="tasks (default 10)")
     transfer.add_argument(
         "--modes",
         default="discrete,continuous",
@@ -175,82 +158,12 @@ def load_map_arg(spec: str) -> Map:
     return load_map(resolve_map_path(spec))
 
 
-def _numbers(option: str, text: str, parts: Sequence[str]) -> list[float]:
-    values = []
-    for part in parts:
-        try:
-            value = float(part)
-        except ValueError:
-            raise TsrrlcaError(f"{option} {text}: {part.strip()!r} is not a number") from None
-        if not math.isfinite(value):
-            raise TsrrlcaError(f"{option} {text}: expected finite numbers")
-        values.append(value)
-    return values
-
-
-def check_free(map: Map, x: float, y: float, clearance: float, option: str, text: str) -> None:
-    """Raise TsrrlcaError unless the robot fits at ``(x, y)`` in ``map`` (``clearance`` m
-    from every wall and obstacle, inside a labelled region), saying what is wrong."""
-    import numpy as np
-
-    where = f"{option} {text}: point ({x:.2f}, {y:.2f}) in map {map.name!r}"
-    if not (0.0 <= x <= map.width and 0.0 <= y <= map.height):
-        raise TsrrlcaError(f"{where} is outside the map (0..{map.width:g} x 0..{map.height:g} m)")
-    point = np.array([[x, y]])
-    for obstacle in map.obstacles:
-        if obstacle.contains(point)[0]:
-            raise TsrrlcaError(f"{where} is inside obstacle {obstacle.name!r}")
-    if map.place_at(x, y) is None:
-        raise TsrrlcaError(f"{where} is outside every region of the map (not free space)")
-    gap = float(map.clearance(point)[0])
-    if gap < clearance:
-        raise TsrrlcaError(
-            f"{where} is not free: {gap:.2f} m from the nearest wall or obstacle, "
-            f"expected at least {clearance:.2f} m"
-        )
-
-
-def parse_start(text: str, map: Map, clearance: float) -> tuple[float, float, float | None]:
-    """``--start``: a start name of the map or ``X,Y[,THETA_DEG]``; ``(x, y, theta rad or
-    None)``, checked free."""
-    if text in map.starts:
-        pose = map.starts[text]
-        return pose.x, pose.y, pose.theta
-    parts = text.split(",")
-    if len(parts) not in (2, 3):
-        names = ", ".join(sorted(map.starts)) or "none"
-        raise TsrrlcaError(
-            f"--start {text}: not a start of map {map.name!r} (starts: {names}) and not "
-            "X,Y[,THETA_DEG]"
-        )
-    values = _numbers("--start", text, parts)
-    check_free(map, values[0], values[1], clearance, "--start", text)
-    theta = math.radians(values[2]) if len(values) == 3 else None
-    return values[0], values[1], theta
-
-
-def parse_goal(text: str, map: Map, clearance: float) -> tuple[float, float]:
-    """``--goal``: a goal name of the map or ``X,Y`` (m), checked free."""
-    if text in map.goals:
-        x, y = map.goals[text]
-        return float(x), float(y)
-    parts = text.split(",")
-    if len(parts) != 2:
-        names = ", ".join(sorted(map.goals)) or "none"
-        raise TsrrlcaError(
-            f"--goal {text}: not a goal of map {map.name!r} (goals: {names}) and not X,Y"
-        )
-    x, y = _numbers("--goal", text, parts)
-    check_free(map, x, y, clearance, "--goal", text)
-    return x, y
-
-
 def make_task(
     sampler: TaskSampler,
     kind: str,
     rng: np.random.Generator,
-    start: tuple[float, float, float | None] | None = None,
-    goal: tuple[float, float] | None = None,
+    start: StartArg | None = None,
+    goal: GoalArg | None = None,
 ) -> Task:
     """The task to run: the given ends, the rest drawn with the map's ``sampler`` from
     ``rng``. A start without a heading faces the goal (or the target's first waypoint)."""
@@ -259,27 +172,25 @@ def make_task(
 
     def start_pose(towards: tuple[float, float]) -> Pose:
         assert start is not None
-        x, y, theta = start
+        theta = start.theta
         if theta is None:
-            theta = math.atan2(towards[1] - y, towards[0] - x)
-        return Pose(x, y, theta)
+            theta = math.atan2(towards[1] - start.y, towards[0] - start.x)
+        return Pose(start.x, start.y, theta)
 
+    given_start = None if start is None else Pose(start.x, start.y, start.theta or 0.0)
     if kind == "navigate":
-        if start is not None and goal is not None:
-            return Task("navigate", start_pose(goal), goal=goal)
-        if start is not None:
-            nav = sampler.navigation(rng, start=Pose(start[0], start[1], start[2] or 0.0))
-            goal_xy = (float(nav.goal[0]), float(nav.goal[1]))
+        goal_xy = None if goal is None else (goal.x, goal.y)
+        if given_start is not None and goal_xy is not None:
             return Task("navigate", start_pose(goal_xy), goal=goal_xy)
-        nav = sampler.navigation(rng, goal=goal)
-        return Task("navigate", nav.start, goal=(float(nav.goal[0]), float(nav.goal[1])))
+        nav = sampler.navigation(rng, start=given_start, goal=goal_xy)
+        goal_xy = (float(nav.goal[0]), float(nav.goal[1]))
+        pose = nav.start if given_start is None else start_pose(goal_xy)
+        return Task("navigate", pose, goal=goal_xy)
     if goal is not None:
         raise TsrrlcaError(
             "--goal: a following task has no goal point (the target's path is drawn)"
         )
-    fol = sampler.following(
-        rng, start=None if start is None else Pose(start[0], start[1], start[2] or 0.0)
-    )
+    fol = sampler.following(rng, start=given_start)
     pose = fol.start
     if start is not None:
         first = fol.target_path[0]

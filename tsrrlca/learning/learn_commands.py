@@ -16,17 +16,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from tsrrlca.cli import nonnegative_int, positive_int
 from tsrrlca.errors import TsrrlcaError
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text.replace("_", ""))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -46,23 +37,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     learn.add_argument("--task", choices=("navigate", "follow"), default="navigate")
     learn.add_argument("--method", choices=("tsrrlca", "rrl", "rl"), default="tsrrlca")
     learn.add_argument(
-        "--iterations", type=_positive_int, default=20_000, help="Q updates (default 20000)"
+        "--iterations", type=positive_int, default=20_000, help="Q updates (default 20000)"
     )
-    learn.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
+    learn.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of the run (default 0)"
+    )
     learn.add_argument("-o", "--output", required=True, type=Path, metavar="RUN", help="run dir")
     learn.add_argument("--map", default="map1", help="map file or bundled map (default map1)")
     learn.add_argument(
-        "--eval-every", type=_positive_int, default=1000, help="iterations between evaluations"
+        "--eval-every", type=positive_int, default=1000, help="iterations between evaluations"
     )
     learn.add_argument(
-        "--eval-tasks", type=_positive_int, default=10, help="held-out tasks (default 10)"
+        "--eval-tasks", type=positive_int, default=10, help="held-out tasks (default 10)"
     )
     learn.add_argument(
-        "--eval-seed", type=int, default=None, help="seed of the held-out tasks (default 2010)"
+        "--eval-seed",
+        type=nonnegative_int,
+        default=None,
+        help="seed of the held-out tasks (default 2010)",
     )
     learn.add_argument(
         "--checkpoint-every",
-        type=_positive_int,
+        type=positive_int,
         default=1000,
         help="iterations between curve rows and checkpoints (default 1000)",
     )
@@ -84,7 +80,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     learn.add_argument(
         "--heading-sectors",
-        type=_positive_int,
+        type=positive_int,
         default=8,
         help="rl: heading sectors per cell (default 8; 1 = cells only, the paper's 2,160 states)",
     )

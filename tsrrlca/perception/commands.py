@@ -17,6 +17,7 @@ import json
 import math
 from pathlib import Path
 
+from tsrrlca.cli import nonnegative_int, positive_int
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.commands import parse_robot_pose
 
@@ -42,7 +43,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="robot pose: position in metres, heading in degrees (counter-clockwise from +x)",
     )
     perceive.add_argument("-o", "--output", type=Path, help="overlay picture to write (.png)")
-    perceive.add_argument("--seed", type=int, default=0, help="sensor noise seed (default 0)")
+    perceive.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="sensor noise seed (default 0)"
+    )
     perceive.add_argument(
         "--no-noise", action="store_true", help="noise-free readings instead of seeded noise"
     )
@@ -60,9 +63,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     train.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
-    train.add_argument("--poses", type=int, default=None, help="scans to train on (default 3000)")
-    train.add_argument("--clusters", type=int, default=None, help="k-means clusters (default 32)")
-    train.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    train.add_argument(
+        "--poses", type=positive_int, default=None, help="scans to train on (default 3000)"
+    )
+    train.add_argument(
+        "--clusters", type=positive_int, default=None, help="k-means clusters (default 32)"
+    )
+    train.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of every random draw (default 0)"
+    )
     train.add_argument("-o", "--output", required=True, type=Path, help="model to write (.json)")
     train.set_defaults(func=_train_place)
 
@@ -76,9 +85,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     evaluate.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
-    evaluate.add_argument("--poses", type=int, default=500, help="random poses (default 500)")
     evaluate.add_argument(
-        "--seed", type=int, default=0, help="seed of every random draw (default 0)"
+        "--poses", type=positive_int, default=500, help="random poses (default 500)"
+    )
+    evaluate.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of every random draw (default 0)"
     )
     evaluate.add_argument(
         "--doors",
@@ -106,11 +117,6 @@ def _classifier(path: Path | None):
     from tsrrlca.perception.place import PlaceClassifier, default_classifier
 
     return PlaceClassifier.load(path) if path is not None else default_classifier()
-
-
-def _positive(value: int | None, name: str) -> None:
-    if value is not None and value < 1:
-        raise TsrrlcaError(f"{name}: expected a positive number, got {value}")
 
 
 def _perceive(args: argparse.Namespace) -> int:
@@ -158,8 +164,6 @@ def _train_place(args: argparse.Namespace) -> int:
         train_place_classifier,
     )
 
-    _positive(args.poses, "--poses")
-    _positive(args.clusters, "--clusters")
     world = _load_map(args.map)
     poses = args.poses or DEFAULT_TRAINING_POSES
     clusters = args.clusters or DEFAULT_CLUSTERS
@@ -176,7 +180,6 @@ def _train_place(args: argparse.Namespace) -> int:
 def _eval_perception(args: argparse.Namespace) -> int:
     from tsrrlca.perception.evaluation import evaluate_map, format_evaluation
 
-    _positive(args.poses, "--poses")
     world = _load_map(args.map)
     result = evaluate_map(
         world,

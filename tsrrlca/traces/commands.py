@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from tsrrlca.cli import nonnegative_int, parse_goal, parse_start, positive_int
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.geometry import Pose
 
@@ -35,8 +35,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     rec.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
     rec.add_argument("--task", required=True, choices=("navigate", "follow"))
-    rec.add_argument("--traces", type=int, default=20, help="how many traces (default 20)")
-    rec.add_argument("--seed", type=int, default=0, help="seed of every random draw (default 0)")
+    rec.add_argument("--traces", type=positive_int, default=20, help="how many traces (default 20)")
+    rec.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of every random draw (default 0)"
+    )
     rec.add_argument("-o", "--output", required=True, type=Path, help="directory to write to")
     rec.add_argument(
         "--force", action="store_true", help="replace traces of this task already in the directory"
@@ -60,7 +62,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tele.add_argument(
         "--start", metavar="NAME|X,Y,THETA_DEG", help="start: a map start or x,y (m),heading (deg)"
     )
-    tele.add_argument("--seed", type=int, default=0, help="seed of noise and drawn tasks")
+    tele.add_argument(
+        "--seed", type=nonnegative_int, default=0, help="seed of noise and drawn tasks"
+    )
     tele.add_argument("-o", "--output", required=True, type=Path, help="trace file to write (.npz)")
     tele.set_defaults(func=_teleop)
 
@@ -104,46 +108,6 @@ def _display_path(path: Path) -> str:
         return str(resolved.relative_to(PROJECT_ROOT))
     except ValueError:
         return str(resolved)
-
-
-def parse_start(text: str, map_: Map) -> tuple[Pose, str | None]:
-    """``NAME`` (a start of the map) or ``X,Y,THETA_DEG`` (m, m, degrees)."""
-    if text in map_.starts:
-        return map_.starts[text], text
-    parts = text.split(",")
-    if len(parts) != 3:
-        names = ", ".join(sorted(map_.starts)) or "none"
-        raise TsrrlcaError(
-            f"--start {text}: expected a start name of {map_.name} ({names}) or X,Y,THETA_DEG"
-        )
-    x, y, theta = _numbers(parts, "--start", text)
-    return Pose(x, y, math.radians(theta)), None
-
-
-def parse_goal(text: str, map_: Map) -> tuple[tuple[float, float], str | None]:
-    """``NAME`` (a goal of the map) or ``X,Y`` (m)."""
-    if text in map_.goals:
-        x, y = map_.goals[text]
-        return (float(x), float(y)), text
-    parts = text.split(",")
-    if len(parts) != 2:
-        names = ", ".join(sorted(map_.goals)) or "none"
-        raise TsrrlcaError(f"--goal {text}: expected a goal name of {map_.name} ({names}) or X,Y")
-    x, y = _numbers(parts, "--goal", text)
-    return (x, y), None
-
-
-def _numbers(parts: list[str], option: str, text: str) -> list[float]:
-    values = []
-    for part in parts:
-        try:
-            value = float(part)
-        except ValueError:
-            raise TsrrlcaError(f"{option} {text}: {part!r} is not a number") from None
-        if not math.isfinite(value):
-            raise TsrrlcaError(f"{option} {text}: expected finite numbers")
-        values.append(value)
-    return values
 
 
 def _collect(paths: list[Path]) -> list[Path]:
@@ -242,15 +206,16 @@ def _teleop(args: argparse.Namespace) -> int:
     map_, map_path = _load_map(args.map)
     rng, _ = draw_generators(args.seed, args.task, 0)
     sampler = TaskSampler(map_, Demonstrator(map_).planner())
-    start, start_name = (None, None) if args.start is None else parse_start(args.start, map_)
-    if start is not None and not map_.is_free(start.x, start.y, clearance=ROBOT_RADIUS + 0.03):
-        raise TsrrlcaError(
-            f"--start {args.start}: ({start.x:g}, {start.y:g}) is not free space of {map_.name}"
-        )
+    start = start_name = None
+    if args.start is not None:
+        given = parse_start(args.start, map_, ROBOT_RADIUS + 0.03, heading_required=True)
+        assert given.theta is not None
+        start, start_name = Pose(given.x, given.y, given.theta), given.name
     if args.task == "navigate":
         goal = goal_name = None
         if args.goal is not None:
-            goal, goal_name = parse_goal(args.goal, map_)
+            given_goal = parse_goal(args.goal, map_, ROBOT_RADIUS)
+            goal, goal_name = (given_goal.x, given_goal.y), given_goal.name
         drawn = sampler.navigation(rng, start=start, goal=goal)
         task = TeleopTask(
             "navigate",

@@ -1,0 +1,107 @@
+"""The command line's shared argument helpers, checked in the 6 x 4 m box room (distances by
+hand), and the parser's refusal of bad numbers before any command runs."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import pytest
+
+from tsrrlca.cli import (
+    GoalArg,
+    StartArg,
+    check_free,
+    finite_numbers,
+    main,
+    nonnegative_int,
+    parse_goal,
+    parse_start,
+    positive_int,
+)
+from tsrrlca.errors import TsrrlcaError
+
+#: The robot's radius (m): the clearance the commands ask of a goal.
+RADIUS = 0.25
+
+
+@pytest.mark.parametrize(("text", "value"), [("1", 1), ("20000", 20000), ("20_000", 20000)])
+def test_positive_int_reads_whole_numbers(text: str, value: int) -> None:
+    assert positive_int(text) == value
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("0", "expected a positive integer, got 0"),
+        ("-3", "expected a positive integer, got -3"),
+        ("2.5", "expected a positive integer, got '2.5'"),
+        ("many", "expected a positive integer, got 'many'"),
+    ],
+)
+def test_positive_int_says_what_it_expected(text: str, message: str) -> None:
+    with pytest.raises(argparse.ArgumentTypeError, match=message):
+        positive_int(text)
+
+
+def test_nonnegative_int_takes_zero_and_refuses_negatives() -> None:
+    assert nonnegative_int("0") == 0 and nonnegative_int("2010") == 2010
+    with pytest.raises(argparse.ArgumentTypeError, match="expected an integer >= 0, got -1"):
+        nonnegative_int("-1")
+
+
+def test_finite_numbers_name_the_option_and_the_bad_part() -> None:
+    assert finite_numbers("--goal", "1, 2.5", ["1", " 2.5"]) == [1.0, 2.5]
+    with pytest.raises(TsrrlcaError, match=r"--goal a,1: 'a' is not a number"):
+        finite_numbers("--goal", "a,1", ["a", "1"])
+    with pytest.raises(TsrrlcaError, match=r"--goal 1,inf: expected finite numbers, got 'inf'"):
+        finite_numbers("--goal", "1,inf", ["1", "inf"])
+
+
+def test_start_by_name_or_coordinates(box_map) -> None:
+    assert parse_start("home", box_map, RADIUS) == StartArg(1.0, 1.0, 0.0, "home")
+    assert parse_start("2,3", box_map, RADIUS) == StartArg(2.0, 3.0, None, None)
+    x, y, theta, name = parse_start("2,3,90", box_map, RADIUS)
+    assert (x, y, name) == (2.0, 3.0, None) and theta == pytest.approx(math.pi / 2)
+    with pytest.raises(TsrrlcaError, match=r"not a start of map 'box' \(starts: home\)"):
+        parse_start("2,3", box_map, RADIUS, heading_required=True)
+    with pytest.raises(TsrrlcaError, match=r"and not X,Y\[,THETA_DEG\]"):
+        parse_start("attic", box_map, RADIUS)
+
+
+def test_goal_by_name_or_coordinates(box_map) -> None:
+    assert parse_goal("far corner", box_map, RADIUS) == GoalArg(5.0, 3.0, "far corner")
+    assert parse_goal("3,2", box_map, RADIUS) == GoalArg(3.0, 2.0, None)
+    with pytest.raises(TsrrlcaError, match=r"--goal 1,2,3: not a goal of map 'box'"):
+        parse_goal("1,2,3", box_map, RADIUS)
+
+
+def test_points_must_be_free(make_box_map, make_square) -> None:
+    table = make_square("table", 2.0, 1.0, 3.0, 2.0)
+    room = make_box_map(table)
+    with pytest.raises(TsrrlcaError, match=r"point \(7.00, 1.00\) in map 'box' is outside the map"):
+        parse_goal("7,1", room, RADIUS)
+    with pytest.raises(TsrrlcaError, match="is inside obstacle 'table'"):
+        parse_start("2.5,1.5", room, RADIUS)
+    # 0.10 m from the left wall (x = 0); 0.30 m below the table's lower edge (y = 1).
+    with pytest.raises(TsrrlcaError, match=r"not free: 0\.10 m from the nearest wall or obstacle"):
+        parse_goal("0.1,3", room, RADIUS)
+    with pytest.raises(TsrrlcaError, match=r"0\.30 m from the nearest .*expected at least 0\.35 m"):
+        check_free(room, 2.5, 0.7, 0.35, "--start", "2.5,0.7")
+    check_free(room, 2.5, 0.7, 0.3 - 1e-9, "--start", "2.5,0.7")
+
+
+BAD_ARGUMENTS = {
+    "--seed": ["perceive", "--map", "map1", "--robot", "5,4.5,90", "--seed", "-1"],
+    "--tasks": ["transfer", "--map", "map1", "--task", "navigate", "--policy", "p", "-o", "out",
+                "--tasks", "0"],
+    "--iterations": ["learn", "--iterations", "ten", "-o", "run"],
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("option", sorted(BAD_ARGUMENTS))
+def test_the_parser_refuses_bad_counts_and_seeds(option: str, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(BAD_ARGUMENTS[option])
+    assert exit_info.value.code == 2
+    assert f"argument {option}: expected " in capsys.readouterr().err
