@@ -524,7 +524,7 @@ class PolicyExecutor:
             rewards=Rewards(goal_tolerance=self.options.goal_tolerance),
         )
         env.reset(task)
-        log = _RunLog(env.world, task.kind == "follow")
+        log = RunLog(env.world, task.kind == "follow")
         reached = False
         speed_now = 0.0
         last: tuple[RStateKey, Decision, tuple[float, float, int]] | None = None
@@ -628,8 +628,19 @@ class PolicyExecutor:
         return Decision(action, Source.UNKNOWN, key)
 
 
-class _RunLog:
-    """What a run records, step by step."""
+class RunLog:
+    """What a run records, step by step, turned into a :class:`RunResult` at the end.
+
+    Made after the world is reset, it holds the start pose and time (and, ``following``, the
+    target's position). After each control step, :meth:`add` records the new true pose, the
+    decision (None for a step not decided by the policy, e.g. the demonstrator's or a baseline's:
+    its source is then the demonstrator's), the command asked for (speed m/s, turn rad, and a
+    third value, the registers the regression used, if any), the command the robot executed,
+    whether it hit something, whether the r-state was known, and the seconds the decision took;
+    the guidance given goes to :attr:`guidance`. :meth:`result` measures the run on the map and
+    returns it. Any driver of ``world`` can use it, so that its runs are saved, measured and
+    drawn as the policies' are.
+    """
 
     def __init__(self, world: World, following: bool) -> None:
         self.world = world

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from tsrrlca.control.executor import ExecutorOptions, RunResult, _RunLog, run_step_limit
+from tsrrlca.control.executor import ExecutorOptions, RunLog, RunResult, run_step_limit
 from tsrrlca.learning.episodes import Rewards, Task, TaskWorld
 from tsrrlca.learning.flat_bc import FlatPolicy
 from tsrrlca.sim.maps import Map
@@ -41,7 +41,7 @@ def flat_run(
         map, noise, sim_config=config, rewards=Rewards(goal_tolerance=options.goal_tolerance)
     )
     env.reset(task)
-    log = _RunLog(env.world, task.kind == "follow")
+    log = RunLog(env.world, task.kind == "follow")
     reached = False
     for _ in range(limit):
         started = time.perf_counter()
