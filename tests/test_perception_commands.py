@@ -7,7 +7,7 @@ import json
 import pytest
 
 from tsrrlca.cli import main
-from tsrrlca.perception.place import PlaceClassifier
+from tsrrlca.perception.place import PlaceClassifier, default_classifier
 
 
 def test_perceive_prints_table_1_and_draws(tmp_path, capsys):
@@ -62,3 +62,15 @@ def test_train_place_rejects_zero_poses(tmp_path, capsys):
     assert exit_info.value.code == 2
     assert "argument --poses: expected a positive integer, got 0" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_train_place_defaults_are_the_committed_models_settings(capsys):
+    """Without --poses and --clusters, train-place trains as the committed model was trained,
+    and its help says so."""
+    info = default_classifier().info
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train-place", "--help"])
+    assert exit_info.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"scans to train on (default {info['poses']})" in text
+    assert f"k-means clusters (default {info['k']})" in text

@@ -75,7 +75,7 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         "--min-shared",
         type=nonnegative_int,
         default=1,
-        help="landmark descriptions a similar r-state must share (default 1)",
+        help="landmark descriptions a similar r-state must share (default %(default)s)",
     )
     parser.add_argument(
         "--recompute",
@@ -125,7 +125,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     _common_arguments(transfer)
-    transfer.add_argument("--tasks", type=positive_int, default=10, help="tasks (default 10)")
+    transfer.add_argument(
+        "--tasks", type=positive_int, default=10, help="tasks (default %(default)s)"
+    )
     transfer.add_argument(
         "--modes",
         default="discrete,continuous",

@@ -22,6 +22,8 @@ from tsrrlca.errors import TsrrlcaError
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``learn``, ``plot-curves`` and ``export-policy`` to the ``tsrrlca`` command line."""
+    from tsrrlca.learning.evaluation import HELDOUT_SEED
+
     learn = subparsers.add_parser(
         "learn",
         help="learn a discrete-action policy: rQ-learning (tsrrlca, rrl) or grid Q-learning (rl)",
@@ -37,30 +39,35 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     learn.add_argument("--task", choices=("navigate", "follow"), default="navigate")
     learn.add_argument("--method", choices=("tsrrlca", "rrl", "rl"), default="tsrrlca")
     learn.add_argument(
-        "--iterations", type=positive_int, default=20_000, help="Q updates (default 20000)"
+        "--iterations", type=positive_int, default=20_000, help="Q updates (default %(default)s)"
     )
     learn.add_argument(
-        "--seed", type=nonnegative_int, default=0, help="seed of the run (default 0)"
+        "--seed", type=nonnegative_int, default=0, help="seed of the run (default %(default)s)"
     )
     learn.add_argument("-o", "--output", required=True, type=Path, metavar="RUN", help="run dir")
-    learn.add_argument("--map", default="map1", help="map file or bundled map (default map1)")
     learn.add_argument(
-        "--eval-every", type=positive_int, default=1000, help="iterations between evaluations"
+        "--map", default="map1", help="map file or bundled map (default %(default)s)"
     )
     learn.add_argument(
-        "--eval-tasks", type=positive_int, default=10, help="held-out tasks (default 10)"
+        "--eval-every",
+        type=positive_int,
+        default=1000,
+        help="iterations between evaluations (default %(default)s)",
+    )
+    learn.add_argument(
+        "--eval-tasks", type=positive_int, default=10, help="held-out tasks (default %(default)s)"
     )
     learn.add_argument(
         "--eval-seed",
         type=nonnegative_int,
-        default=None,
-        help="seed of the held-out tasks (default 2010)",
+        default=HELDOUT_SEED,
+        help="seed of the held-out tasks (default %(default)s)",
     )
     learn.add_argument(
         "--checkpoint-every",
         type=positive_int,
         default=1000,
-        help="iterations between curve rows and checkpoints (default 1000)",
+        help="iterations between curve rows and checkpoints (default %(default)s)",
     )
     learn.add_argument(
         "--unknown",
@@ -82,7 +89,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--heading-sectors",
         type=positive_int,
         default=8,
-        help="rl: heading sectors per cell (default 8; 1 = cells only, the paper's 2,160 states)",
+        help="rl: heading sectors per cell (default %(default)s; 1 = cells only, the paper's "
+        "2,160 states)",
     )
     learn.add_argument("--resume", action="store_true", help="go on from RUN's checkpoint")
     learn.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -132,8 +140,7 @@ def _command_line(args: argparse.Namespace) -> list[str]:
     argv += ["--task", args.task, "--method", args.method, "--iterations", str(args.iterations)]
     argv += ["--seed", str(args.seed), "-o", str(args.output), "--map", args.map]
     argv += ["--eval-every", str(args.eval_every), "--eval-tasks", str(args.eval_tasks)]
-    if args.eval_seed is not None:
-        argv += ["--eval-seed", str(args.eval_seed)]
+    argv += ["--eval-seed", str(args.eval_seed)]
     argv += ["--checkpoint-every", str(args.checkpoint_every)]
     if args.method == "tsrrlca":
         argv += ["--unknown", args.unknown] + (["--standstill"] if args.standstill else [])
@@ -155,9 +162,6 @@ def _learn(args: argparse.Namespace) -> int:
         TimeRemainingColumn,
     )
 
-    from tsrrlca.learning.evaluation import HELDOUT_SEED
-
-    eval_seed = HELDOUT_SEED if args.eval_seed is None else args.eval_seed
     common = {
         "iterations": args.iterations,
         "seed": args.seed,
@@ -165,7 +169,7 @@ def _learn(args: argparse.Namespace) -> int:
         "checkpoint_every": args.checkpoint_every,
         "eval_every": args.eval_every,
         "eval_tasks": args.eval_tasks,
-        "eval_seed": eval_seed,
+        "eval_seed": args.eval_seed,
     }
     if args.method != "rl" and (args.goal is not None or args.heading_sectors != 8):
         raise TsrrlcaError("--goal and --heading-sectors are settings of --method rl")

@@ -24,6 +24,8 @@ from tsrrlca.sim.commands import parse_robot_pose
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``perceive``, ``train-place`` and ``eval-perception`` to the command line."""
+    from tsrrlca.perception.training import DEFAULT_CLUSTERS, DEFAULT_TRAINING_POSES
+
     perceive = subparsers.add_parser(
         "perceive",
         help="landmarks (Table 1) and place of one scan at a pose",
@@ -44,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     perceive.add_argument("-o", "--output", type=Path, help="overlay picture to write (.png)")
     perceive.add_argument(
-        "--seed", type=nonnegative_int, default=0, help="sensor noise seed (default 0)"
+        "--seed", type=nonnegative_int, default=0, help="sensor noise seed (default %(default)s)"
     )
     perceive.add_argument(
         "--no-noise", action="store_true", help="noise-free readings instead of seeded noise"
@@ -64,13 +66,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     train.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
     train.add_argument(
-        "--poses", type=positive_int, default=None, help="scans to train on (default 3000)"
+        "--poses",
+        type=positive_int,
+        default=DEFAULT_TRAINING_POSES,
+        help="scans to train on (default %(default)s)",
     )
     train.add_argument(
-        "--clusters", type=positive_int, default=None, help="k-means clusters (default 32)"
+        "--clusters",
+        type=positive_int,
+        default=DEFAULT_CLUSTERS,
+        help="k-means clusters (default %(default)s)",
     )
     train.add_argument(
-        "--seed", type=nonnegative_int, default=0, help="seed of every random draw (default 0)"
+        "--seed",
+        type=nonnegative_int,
+        default=0,
+        help="seed of every random draw (default %(default)s)",
     )
     train.add_argument("-o", "--output", required=True, type=Path, help="model to write (.json)")
     train.set_defaults(func=_train_place)
@@ -86,10 +97,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     evaluate.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
     evaluate.add_argument(
-        "--poses", type=positive_int, default=500, help="random poses (default 500)"
+        "--poses", type=positive_int, default=500, help="random poses (default %(default)s)"
     )
     evaluate.add_argument(
-        "--seed", type=nonnegative_int, default=0, help="seed of every random draw (default 0)"
+        "--seed",
+        type=nonnegative_int,
+        default=0,
+        help="seed of every random draw (default %(default)s)",
     )
     evaluate.add_argument(
         "--doors",
@@ -158,21 +172,17 @@ def _perceive(args: argparse.Namespace) -> int:
 
 
 def _train_place(args: argparse.Namespace) -> int:
-    from tsrrlca.perception.training import (
-        DEFAULT_CLUSTERS,
-        DEFAULT_TRAINING_POSES,
-        train_place_classifier,
-    )
+    from tsrrlca.perception.training import train_place_classifier
 
     world = _load_map(args.map)
-    poses = args.poses or DEFAULT_TRAINING_POSES
-    clusters = args.clusters or DEFAULT_CLUSTERS
-    classifier = train_place_classifier(world, poses=poses, seed=args.seed, clusters=clusters)
+    classifier = train_place_classifier(
+        world, poses=args.poses, seed=args.seed, clusters=args.clusters
+    )
     classifier.save(args.output)
     print(
-        f"trained on {poses} scans of {world.name} (seed {args.seed}): {len(classifier.places)} "
-        f"clusters, training accuracy {classifier.info['training_accuracy']:.3f}; "
-        f"wrote {args.output}"
+        f"trained on {args.poses} scans of {world.name} (seed {args.seed}): "
+        f"{len(classifier.places)} clusters, training accuracy "
+        f"{classifier.info['training_accuracy']:.3f}; wrote {args.output}"
     )
     return 0
 

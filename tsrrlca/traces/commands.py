@@ -35,9 +35,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     rec.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
     rec.add_argument("--task", required=True, choices=("navigate", "follow"))
-    rec.add_argument("--traces", type=positive_int, default=20, help="how many traces (default 20)")
     rec.add_argument(
-        "--seed", type=nonnegative_int, default=0, help="seed of every random draw (default 0)"
+        "--traces", type=positive_int, default=20, help="how many traces (default %(default)s)"
+    )
+    rec.add_argument(
+        "--seed",
+        type=nonnegative_int,
+        default=0,
+        help="seed of every random draw (default %(default)s)",
     )
     rec.add_argument("-o", "--output", required=True, type=Path, help="directory to write to")
     rec.add_argument(
