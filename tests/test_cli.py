@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 
 import pytest
 
 from tsrrlca.cli import (
     GoalArg,
     StartArg,
+    build_parser,
     check_free,
     finite_numbers,
     main,
@@ -105,3 +107,39 @@ def test_the_parser_refuses_bad_counts_and_seeds(option: str, capsys) -> None:
         main(BAD_ARGUMENTS[option])
     assert exit_info.value.code == 2
     assert f"argument {option}: expected " in capsys.readouterr().err
+
+
+def sub_parsers() -> dict[str, argparse.ArgumentParser]:
+    """Every sub-command's parser, by name, and the top-level one as ``tsrrlca``."""
+    parser = build_parser()
+    (commands,) = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    return {"tsrrlca": parser, **commands.choices}
+
+
+def test_every_help_string_is_safe_for_argparse() -> None:
+    """argparse formats help with ``%``: a bare ``%`` garbles ``--help`` or fails it."""
+    parsers = sub_parsers()
+    assert {"learn", "plot-curves", "run", "record", "train-place"} <= set(parsers)
+    for name, parser in parsers.items():
+        listed = [c for a in parser._actions for c in getattr(a, "_choices_actions", [])]
+        for action in [*parser._actions, *listed]:
+            rest = re.sub(r"%\([a-z_]+\)[sdr]|%%", "", action.help or "")
+            assert "%" not in rest, f"{name} {action.dest}: bare % in help {action.help!r}"
+
+
+@pytest.mark.parametrize("command", sorted(set(sub_parsers()) - {"tsrrlca"}))
+def test_every_command_has_help(command: str, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main([command, "--help"])
+    assert exit_info.value.code == 0
+    text = capsys.readouterr().out
+    assert text.startswith(f"usage: tsrrlca {command}") and "option_strings" not in text
+
+
+def test_the_command_list_prints_percent_signs(capsys) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    text = capsys.readouterr().out
+    assert "print iterations to 90% success" in " ".join(text.split())
+    assert "option_strings" not in text

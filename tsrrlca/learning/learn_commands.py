@@ -99,7 +99,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     plot = subparsers.add_parser(
         "plot-curves",
-        help="draw the learning curves of runs together; print iterations to 90% success",
+        help="draw the learning curves of runs together; print iterations to 90%% success",
         description=(
             "Accumulated Q-values and greedy success against iterations, one line per method "
             "and task (mean and min-max band over the seeds given)."
