@@ -5,10 +5,15 @@ largest one). Each frame is perceived ``repeats`` times and its fastest time kep
 disturbed by other work on the shared machine); the figures are the median and 90th percentile
 over frames. The accuracy rows are ``eval-perception`` on fewer poses than the documented table
 (docs/perception.md), with the same settings, so a faster detector cannot lose accuracy unseen.
+Every row is measured with the place model committed now (``tsrrlca/perception/place_model.json``,
+read when the benchmark runs), and its note names that model (training map, seed, clusters and
+the first digits of the file's SHA-256), so a row kept from an earlier run shows which model
+it measured.
 """
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Callable
 
@@ -17,6 +22,7 @@ import numpy as np
 from tsrrlca.perception import default_classifier, perceive
 from tsrrlca.perception.evaluation import evaluate_map
 from tsrrlca.perception.percept import frame_geometry
+from tsrrlca.perception.place import DEFAULT_MODEL_PATH, PlaceClassifier
 from tsrrlca.perception.sampling import random_free_poses
 from tsrrlca.sim.mapfile import bundled_map
 from tsrrlca.sim.sensors import Scan, read_scan
@@ -35,9 +41,20 @@ def frame_times(work: Callable[[Scan], object], scans: list[Scan], repeats: int)
     return best
 
 
+def model_note(classifier: PlaceClassifier) -> str:
+    """Which place model the rows measured: the committed file, read now."""
+    info = classifier.info
+    digest = hashlib.sha256(DEFAULT_MODEL_PATH.read_bytes()).hexdigest()[:12]
+    return (
+        f"place model {DEFAULT_MODEL_PATH.name} ({info['k']} clusters, trained on "
+        f"{info['map']} seed {info['seed']}, sha256 {digest})"
+    )
+
+
 def run(quick: bool) -> list[dict]:
     frames, repeats, eval_poses = (60, 2, 60) if quick else (300, 5, 300)
     classifier = default_classifier()
+    model = model_note(classifier)
     rows: list[dict] = []
     scans: list[Scan] = []
     for k, name in enumerate(MAPS):
@@ -46,7 +63,10 @@ def run(quick: bool) -> list[dict]:
         scans += [
             read_scan(p, world.segments, rng=rng) for p in random_free_poses(world, frames, rng)
         ]
-    note = f"{len(scans)} noisy frames of {' and '.join(MAPS)}, fastest of {repeats} per frame"
+    note = (
+        f"{len(scans)} noisy frames of {' and '.join(MAPS)}, fastest of {repeats} per frame; "
+        f"{model}"
+    )
 
     def landmarks(scan: Scan) -> object:
         return frame_geometry(scan).landmarks
@@ -90,7 +110,7 @@ def run(quick: bool) -> list[dict]:
         )
     for name in MAPS if not quick else MAPS[1:]:
         result = evaluate_map(bundled_map(name), poses=eval_poses, seed=0, classifier=classifier)
-        where = f"eval-perception --map {name} --poses {eval_poses} --seed 0"
+        where = f"eval-perception --map {name} --poses {eval_poses} --seed 0; {model}"
         for kind, tally in (
             ("doors", result.doors),
             ("corners", result.corners),
