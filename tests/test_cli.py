@@ -12,6 +12,7 @@ import pytest
 from tsrrlca.cli import (
     GoalArg,
     StartArg,
+    add_seed_argument,
     build_parser,
     check_free,
     finite_numbers,
@@ -50,6 +51,13 @@ def test_nonnegative_int_takes_zero_and_refuses_negatives() -> None:
     assert nonnegative_int("0") == 0 and nonnegative_int("2010") == 2010
     with pytest.raises(argparse.ArgumentTypeError, match="expected an integer >= 0, got -1"):
         nonnegative_int("-1")
+
+
+def test_seed_argument() -> None:
+    parser = argparse.ArgumentParser(prog="p")
+    add_seed_argument(parser, "the sensor noise", default=7)
+    assert parser.parse_args([]).seed == 7 and parser.parse_args(["--seed", "0"]).seed == 0
+    assert "seed of the sensor noise (default 7)" in " ".join(parser.format_help().split())
 
 
 def test_finite_numbers_name_the_option_and_the_bad_part() -> None:

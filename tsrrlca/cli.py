@@ -63,6 +63,19 @@ def nonnegative_int(text: str) -> int:
     return _int_at_least(text, 0, "an integer >= 0")
 
 
+def add_seed_argument(
+    parser: argparse.ArgumentParser, of: str = "every random draw", default: int = 0
+) -> None:
+    """Add ``--seed`` (an integer >= 0, as numpy's generators need) to ``parser``, its help
+    saying what it is the seed ``of``."""
+    parser.add_argument(
+        "--seed",
+        type=nonnegative_int,
+        default=default,
+        help=f"seed of {of} (default %(default)s)",
+    )
+
+
 def finite_numbers(option: str, text: str, parts: Sequence[str]) -> list[float]:
     """The comma-separated ``parts`` of ``option``'s value ``text`` as finite floats.
 

@@ -26,7 +26,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from tsrrlca.cli import GoalArg, StartArg, nonnegative_int, parse_goal, parse_start, positive_int
+from tsrrlca.cli import (
+    GoalArg,
+    StartArg,
+    add_seed_argument,
+    nonnegative_int,
+    parse_goal,
+    parse_start,
+    positive_int,
+)
 from tsrrlca.errors import TsrrlcaError
 
 if TYPE_CHECKING:
@@ -56,9 +64,7 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         type=Path,
         help="trace DB directory (default: RUN/db, the learner's copy); taught pairs go into it",
     )
-    parser.add_argument(
-        "--seed", type=nonnegative_int, default=0, help="seed of the task draws and noise"
-    )
+    add_seed_argument(parser, "the task draws and the sensor noise")
     parser.add_argument(
         "--teacher",
         choices=("auto", "prompt", "none"),

@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from tsrrlca.cli import nonnegative_int, positive_int
+from tsrrlca.cli import add_seed_argument, nonnegative_int, positive_int
 from tsrrlca.errors import TsrrlcaError
 
 
@@ -41,9 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     learn.add_argument(
         "--iterations", type=positive_int, default=20_000, help="Q updates (default %(default)s)"
     )
-    learn.add_argument(
-        "--seed", type=nonnegative_int, default=0, help="seed of the run (default %(default)s)"
-    )
+    add_seed_argument(learn, "the run")
     learn.add_argument("-o", "--output", required=True, type=Path, metavar="RUN", help="run dir")
     learn.add_argument(
         "--map", default="map1", help="map file or bundled map (default %(default)s)"

@@ -17,7 +17,7 @@ import json
 import math
 from pathlib import Path
 
-from tsrrlca.cli import nonnegative_int, positive_int
+from tsrrlca.cli import add_seed_argument, positive_int
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.commands import parse_robot_pose
 
@@ -45,9 +45,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="robot pose: position in metres, heading in degrees (counter-clockwise from +x)",
     )
     perceive.add_argument("-o", "--output", type=Path, help="overlay picture to write (.png)")
-    perceive.add_argument(
-        "--seed", type=nonnegative_int, default=0, help="sensor noise seed (default %(default)s)"
-    )
+    add_seed_argument(perceive, "the sensor noise")
     perceive.add_argument(
         "--no-noise", action="store_true", help="noise-free readings instead of seeded noise"
     )
@@ -77,12 +75,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=DEFAULT_CLUSTERS,
         help="k-means clusters (default %(default)s)",
     )
-    train.add_argument(
-        "--seed",
-        type=nonnegative_int,
-        default=0,
-        help="seed of every random draw (default %(default)s)",
-    )
+    add_seed_argument(train)
     train.add_argument("-o", "--output", required=True, type=Path, help="model to write (.json)")
     train.set_defaults(func=_train_place)
 
@@ -99,12 +92,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     evaluate.add_argument(
         "--poses", type=positive_int, default=500, help="random poses (default %(default)s)"
     )
-    evaluate.add_argument(
-        "--seed",
-        type=nonnegative_int,
-        default=0,
-        help="seed of every random draw (default %(default)s)",
-    )
+    add_seed_argument(evaluate)
     evaluate.add_argument(
         "--doors",
         choices=("prolog", "perception"),

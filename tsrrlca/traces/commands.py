@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tsrrlca.cli import nonnegative_int, parse_goal, parse_start, positive_int
+from tsrrlca.cli import add_seed_argument, parse_goal, parse_start, positive_int
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.geometry import Pose
 
@@ -38,12 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rec.add_argument(
         "--traces", type=positive_int, default=20, help="how many traces (default %(default)s)"
     )
-    rec.add_argument(
-        "--seed",
-        type=nonnegative_int,
-        default=0,
-        help="seed of every random draw (default %(default)s)",
-    )
+    add_seed_argument(rec)
     rec.add_argument("-o", "--output", required=True, type=Path, help="directory to write to")
     rec.add_argument(
         "--force", action="store_true", help="replace traces of this task already in the directory"
@@ -67,9 +62,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tele.add_argument(
         "--start", metavar="NAME|X,Y,THETA_DEG", help="start: a map start or x,y (m),heading (deg)"
     )
-    tele.add_argument(
-        "--seed", type=nonnegative_int, default=0, help="seed of noise and drawn tasks"
-    )
+    add_seed_argument(tele, "the sensor noise and the drawn tasks")
     tele.add_argument("-o", "--output", required=True, type=Path, help="trace file to write (.npz)")
     tele.set_defaults(func=_teleop)
 
