@@ -36,7 +36,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="worker processes (default: the usable cores)",
     )
     parser.add_argument(
-        "--ray", metavar="ADDRESS", help="run the jobs on this Ray cluster (extra tsrrlca[ray])"
+        "--ray",
+        metavar="ADDRESS",
+        help="run the jobs on Ray: auto (the cluster of `ray start`), HOST:PORT, or local "
+        "(a one-machine Ray for this run); needs the extra tsrrlca[ray]",
     )
     parser.set_defaults(func=_reproduce)
 

@@ -131,6 +131,7 @@ def run_jobs(
             raise TsrrlcaError(
                 "--ray: install the extra first: pip install 'tsrrlca[ray]'"
             ) from exc
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # when `local` starts Ray here
         ray.init(address=ray_address, ignore_reinit_error=True, log_to_driver=False)
         remote = ray.remote(_call)
         pending = {remote.remote(fn, args): i for i, (fn, args) in enumerate(jobs)}
