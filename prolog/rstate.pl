@@ -18,11 +18,12 @@
             rstate_key_hash/2,          % +Key, -Hash
             raction_key/2,              % +RAction, -Key
             rstate_canonical/2,         % +RState0, -RState
-            same_rstate/2               % +RState1, +RState2
+            same_rstate/2,              % +RState1, +RState2
+            key_element_spec/3          % ?Spec, ?Kind, ?Limit
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
-:- use_module(library(lists), [append/3, memberchk/2]).
-:- use_module(library(apply), [maplist/3, foldl/4]).
+:- use_module(library(lists), [append/3, memberchk/2, member/2, max_member/2]).
+:- use_module(library(apply), [maplist/3, foldl/4, include/3]).
 :- use_module(library(sort), [predsort/3]).
 :- use_module(library(settings), [setting/4, setting/2]).
 :- use_module(frame_facts,
@@ -84,17 +85,21 @@ order in which landmarks were found; it keeps duplicates (a multiset), so that r
 sharing a key have the same number of doors, which the triangulation of Section 6 pairs
 one to one.
 
-Which element predicates enter the key is the setting `key_elements`.  By default only the
-doors do: place, doors, goal position and goal reached decide the r-state, while walls,
-corners and obstacles are still described in every r-state (with their numeric values, for
-the triangulation of stage 2) but do not split it.  With all four kinds, nearly every pose
-of a map is an r-state of its own (4,758 distinct over 5,000 random poses of Map 1, against
-the paper's 655), no r-state recurs between buildings, and neither learning nor transfer is
-possible; `docs/relational.md` gives the measurements behind the default.
+Which elements enter the key is the setting `key_elements`, a list of specifications: a
+kind (`doors`, `walls`, `corners`, `obstacles`) puts every element of that kind in the key;
+`'Kind@Distance'` only those at that distance class or closer (`'walls@hit'`: the walls the
+robot touches).  By default the key holds every door and the walls and obstacles at `hit`
+distance: place, doors, goal position, goal reached, and what the robot is running into,
+decide the r-state.  The other walls, corners and obstacles are still described in every
+r-state (with their numeric values, for the triangulation of stage 2) but do not split it.
+With all four kinds in full, nearly every pose of a map is an r-state of its own (4,758
+distinct over 5,000 random poses of Map 1, against the paper's 655), no r-state recurs
+between buildings, and neither learning nor transfer is possible; `docs/relational.md` gives
+the measurements behind the default.
 */
 
-:- setting(key_elements, list(oneof([doors, walls, corners, obstacles])), [doors],
-           'The element predicates whose nominal descriptions make the r-state key').
+:- setting(key_elements, list(atom), [doors, 'walls@hit', 'obstacles@hit'],
+           'The elements whose nominal descriptions make the r-state key: Kind or Kind@Distance').
 :- setting(door_min_width, between(0.0, 100.0), 0.5,
            'Narrowest gap (m) between the jambs of a door').
 :- setting(door_max_width, between(0.0, 100.0), 1.4,
@@ -413,9 +418,9 @@ raction((go(Go, Speed), turn(Turn, AngleDeg))) :-
 %   Key is the canonical description of RState: the same conjunction with only the
 %   nominal values of each element (`[Orientation, Distance]`, for walls
 %   `[Orientation, Distance, Length]`), each list sorted in the standard order of terms
-%   with duplicates kept.  The lists of the element kinds left out of the setting
-%   `key_elements` are empty in the key.  Two r-states are the same r-state iff their keys
-%   are ==.
+%   with duplicates kept.  Only the elements that the setting `key_elements` names are
+%   kept (key_element_spec/3): the lists of the kinds it leaves out are empty in the key.
+%   Two r-states are the same r-state iff their keys are ==.
 %
 %   @error domain_error(rstate, RState) if RState is not an r-state.
 
@@ -435,11 +440,70 @@ rstate_key(RState, Key) :-
             goal_reached(Reached)
           ).
 
-key_multiset(Kind, Kinds, Elements, Arity, Multiset) :-
-    (   memberchk(Kind, Kinds)
-    ->  nominal_multiset(Elements, Arity, Multiset)
+key_multiset(Kind, Specs, Elements, Arity, Multiset) :-
+    (   key_limit(Kind, Specs, Limit)
+    ->  include(within(Limit), Elements, Kept),
+        nominal_multiset(Kept, Arity, Multiset)
     ;   Multiset = []
     ).
+
+%!  key_element_spec(?Spec, ?Kind, ?Limit) is nondet.
+%
+%   Spec is an entry of the setting `key_elements`: the atom Kind (a kind of element:
+%   `doors`, `walls`, `corners` or `obstacles`; Limit is then `far`, every element) or the
+%   atom `'Kind@Limit'` with Limit a distance class (`hit`, `close`, `near`, `far`): the
+%   elements of Kind at Limit or closer.
+%
+%   ```
+%   ?- key_element_spec('walls@hit', Kind, Limit).
+%   Kind = walls, Limit = hit.
+%   ```
+
+key_element_spec(Spec, Kind, Limit) :-
+    atom(Spec),
+    !,
+    (   atomic_list_concat([Kind, Limit], @, Spec)
+    ->  element_kind(Kind),
+        distance_name(Limit)
+    ;   element_kind(Spec)
+    ->  Kind = Spec,
+        Limit = far
+    ).
+key_element_spec(Spec, Kind, Limit) :-
+    element_kind(Kind),
+    distance_name(Limit),
+    (   Limit == far
+    ->  Spec = Kind
+    ;   atomic_list_concat([Kind, Limit], @, Spec)
+    ).
+
+element_kind(doors).
+element_kind(walls).
+element_kind(corners).
+element_kind(obstacles).
+
+%   key_limit(+Kind, +Specs, -Limit) is semidet: the farthest distance class at which
+%   Specs keep elements of Kind; fails if they keep none.
+
+key_limit(Kind, Specs, Limit) :-
+    findall(Rank-L,
+            ( member(Spec, Specs),
+              key_element_spec(Spec, Kind, L),
+              distance_rank(L, Rank)
+            ),
+            Limits),
+    Limits \== [],
+    max_member(_-Limit, Limits).
+
+within(Limit, [_Orientation, Distance|_]) :-
+    distance_rank(Distance, Rank),
+    distance_rank(Limit, LimitRank),
+    Rank =< LimitRank.
+
+distance_rank(hit, 0).
+distance_rank(close, 1).
+distance_rank(near, 2).
+distance_rank(far, 3).
 
 rstate_parts(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached) :-
     must_be(ground, RState),

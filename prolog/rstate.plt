@@ -338,7 +338,7 @@ test(order_kept, Is == [1, 2, 3]) :-
 
 % With every element kind in the key (setting key_elements) ...
 test(full_key, [ setup(key_elements([doors, walls, corners, obstacles])),
-                 cleanup(key_elements([doors])),
+                 cleanup(default_key_elements),
                  K == ( place('in-room'),
                         doors_detected([[front, close]]),
                         walls_detected([ [front, far, small], [front, near, medium],
@@ -353,7 +353,8 @@ test(full_key, [ setup(key_elements([doors, walls, corners, obstacles])),
     table1_frame,
     rstate(S),
     rstate_key(S, K).
-% ... and by default, where only the doors among the elements make the key.
+% ... and by default, where the doors and the walls and obstacles at hit distance make
+% the key (Table 1 has nothing at hit distance).
 test(default_key, K == ( place('in-room'),
                          doors_detected([[front, close]]),
                          walls_detected([]),
@@ -383,7 +384,7 @@ test(numbers_ignored) :-
     same_rstate(S1, S2).
 % ... but counts matter: two walls are not one (when walls are in the key) ...
 test(counts_matter, [ setup(key_elements([doors, walls, corners, obstacles])),
-                      cleanup(key_elements([doors])),
+                      cleanup(default_key_elements),
                       fail ]) :-
     frame_of([landmark(2.0, 30.0, 1.0, w)]),
     rstate(S1),
@@ -423,7 +424,41 @@ test(canonical, C == ( place('in-room'), doors_detected([]), walls_detected([]),
     rstate(S),
     rstate_canonical(S, C).
 
+% A wall the robot touches (0.28 m ahead) splits the r-state; the same wall 2 m away does not.
+test(contact_wall_in_key, K == [[front, hit, small]]) :-
+    frame_of([landmark(0.28, 0.0, 1.0, w), landmark(2.0, 60.0, 1.0, w)]),
+    rstate(S),
+    rstate_key(S, (_, _, walls_detected(K), _, _, _, _)).
+test(contact_wall_splits) :-
+    frame_of([landmark(0.28, 0.0, 1.0, w)]),
+    rstate(S1),
+    frame_of([landmark(0.9, 0.0, 1.0, w)]),
+    rstate(S2),
+    \+ same_rstate(S1, S2).
+% Kind@Distance keeps the elements at that class or closer.
+test(close_obstacles, [ setup(key_elements([doors, 'obstacles@close'])),
+                        cleanup(default_key_elements),
+                        K == [[front, close], [left, hit]] ]) :-
+    frame_of([ landmark(0.2, 90.0, 0.0, o), landmark(1.2, 0.0, 0.0, o),
+               landmark(3.0, 0.0, 0.0, o), landmark(0.25, 0.0, 1.0, w) ]),
+    rstate(S),
+    rstate_key(S, (_, _, walls_detected([]), _, obstacles_detected(K), _, _)).
+test(spec_kind, [Kind-Limit == walls-far]) :-
+    key_element_spec(walls, Kind, Limit).
+test(spec_limited, [Kind-Limit == corners-near]) :-
+    key_element_spec('corners@near', Kind, Limit).
+test(spec_generate, [Spec == 'doors@hit']) :-
+    key_element_spec(Spec, doors, hit).
+test(spec_bad_kind, fail) :-
+    key_element_spec('chairs@hit', _, _).
+test(spec_bad_limit, fail) :-
+    key_element_spec('walls@touching', _, _).
+test(spec_too_many, fail) :-
+    key_element_spec('walls@hit@close', _, _).
 key_elements(Kinds) :-
     set_setting(rstate:key_elements, Kinds).
+
+default_key_elements :-
+    key_elements([doors, 'walls@hit', 'obstacles@hit']).
 
 :- end_tests(rstate_key).

@@ -252,14 +252,24 @@ py_settings(PySettings) :-
 %!  py_set_key_elements(+Kinds) is det.
 %!  py_key_elements(-Kinds) is det.
 %
-%   Set or read the element predicates that make the r-state key (rstate_key/2): a list of
-%   `doors`, `walls`, `corners` and `obstacles`.
+%   Set or read the elements that make the r-state key (rstate_key/2): a list of
+%   specifications, each a kind (`doors`, `walls`, `corners`, `obstacles`) or
+%   `'Kind@Distance'` (rstate:key_element_spec/3).  Strings are taken as atoms.
 %
-%   @error type_error(list(oneof([doors, walls, corners, obstacles])), Kinds)
+%   @error domain_error(key_element_spec, Spec) for an entry that is neither
 
-py_set_key_elements(Kinds) :-
-    must_be(list(oneof([doors, walls, corners, obstacles])), Kinds),
+py_set_key_elements(Kinds0) :-
+    must_be(list, Kinds0),
+    maplist(key_spec_atom, Kinds0, Kinds),
     set_setting(rstate:key_elements, Kinds).
+
+key_spec_atom(Spec0, Spec) :-
+    (   ( atom(Spec0) ; string(Spec0) ),
+        atom_string(Spec, Spec0),
+        rstate:key_element_spec(Spec, _, _)
+    ->  true
+    ;   domain_error(key_element_spec, Spec0)
+    ).
 
 py_key_elements(Kinds) :-
     setting(rstate:key_elements, Kinds).

@@ -114,7 +114,10 @@ def test_the_file_is_documented_and_grouped_by_place(policy: Policy, exported: P
         head = r"^policy\(go\(\w+\), turn\('?[\w-]+'?\), [-\d.e]+\) :-\n"
         rules = re.findall(head + r"    place\('([\w-]+)'\)", body, flags=re.MULTILINE)
         assert rules == [place] * int(count)
-    kept = policy.representation["relational_settings"]["key_elements"]
+    kept = {
+        spec.partition("@")[0]
+        for spec in policy.representation["relational_settings"]["key_elements"]
+    }
     for kind in ("doors", "walls", "corners", "obstacles"):
         in_bodies = f"    {kind}_detected(" in text
         assert in_bodies == (kind in kept), kind

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import stat
 import subprocess
@@ -13,7 +14,7 @@ import pytest
 import tsrrlca
 from tsrrlca.errors import PrologError
 from tsrrlca.relational.prolog import PrologBridge, bridge, find_swipl
-from tsrrlca.relational.rstate import FrameFacts
+from tsrrlca.relational.rstate import KEY_ELEMENTS, FrameFacts, RelationalSettings
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.vocabulary import Landmark, Place
 
@@ -173,3 +174,30 @@ def test_query_gives_every_answer() -> None:
     assert answers == [1, 2, 3]
     with pytest.raises(PrologError, match="instantiated"):
         list(bridge().query("atom_length(_A, N), integer(N)"))
+
+
+def test_key_elements_take_kind_at_distance() -> None:
+    """``walls@close`` keys on the walls within 1.5 m; Python's key is Prolog's."""
+    prolog = bridge()
+    default = prolog.settings()
+    near_wall = Landmark(1.2, 0.0, 1.0, "w")
+    far_wall = Landmark(3.0, 45.0, 1.0, "w")
+    facts = FrameFacts((near_wall, far_wall), Place.ROOM, Pose(0.0, 0.0, 0.0), (5.0, 0.0))
+    prolog.configure(dataclasses.replace(default, key_elements=("doors", "walls@close")))
+    try:
+        assert prolog.settings().key_elements == ("doors", "walls@close")
+        rstate = prolog.rstate(facts)
+        assert rstate.key.walls == (("front", "close", "small"),)
+        assert prolog.rstate_key(rstate) == rstate.key
+    finally:
+        prolog.configure(default)
+    assert bridge().rstate(facts).key.walls == ()
+
+
+@pytest.mark.parametrize("spec", ["walls@nowhere", "chairs", "walls@", "walls@hit@close"])
+def test_bad_key_element_specs_are_refused(spec: str) -> None:
+    with pytest.raises(ValueError, match=f"key_elements: expected a kind .* got '{spec}'"):
+        RelationalSettings(key_elements=("doors", spec))
+    with pytest.raises(PrologError, match="key_element_spec"):
+        bridge().query_once("tsrrlca_bridge:py_set_key_elements(Kinds)", {"Kinds": ["doors", spec]})
+    assert bridge().settings().key_elements == KEY_ELEMENTS

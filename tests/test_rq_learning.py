@@ -155,7 +155,7 @@ def test_a_db_cloned_with_other_settings_is_refused(tiny_db: Path, tmp_path: Pat
     """Walls in the key as well: every r-state that saw a wall now has another key."""
     prolog = bridge()
     settings = prolog.settings()
-    kinds = ("doors", "walls") if "walls" not in settings.key_elements else ("doors",)
+    kinds = ("doors", "walls") if settings.key_elements != ("doors", "walls") else ("doors",)
     prolog.configure(replace(settings, key_elements=kinds))
     try:
         with pytest.raises(TsrrlcaError, match="r-state keys"):

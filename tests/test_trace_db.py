@@ -15,7 +15,7 @@ import pytest
 
 from tsrrlca.errors import DatabaseError
 from tsrrlca.relational.prolog import bridge
-from tsrrlca.relational.rstate import FrameFacts, RActionKey
+from tsrrlca.relational.rstate import KEY_ELEMENTS, FrameFacts, RActionKey
 from tsrrlca.relational.trace_db import Register, TraceDB
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.vocabulary import Landmark, Place
@@ -239,13 +239,14 @@ def test_two_writers_one_after_the_other(db_dir: Path) -> None:
 def test_a_db_keeps_the_key_it_was_built_with(db_dir: Path) -> None:
     with TraceDB(db_dir) as db:
         db.record([(frame(0), "nav01", 0)])
-    assert json.loads((db_dir / "key_elements.json").read_text()) == ["doors"]
+    assert json.loads((db_dir / "key_elements.json").read_text()) == list(KEY_ELEMENTS)
     prolog = bridge()
     default = prolog.settings()
     prolog.configure(dataclasses.replace(default, key_elements=("doors", "walls")))
     try:
         with pytest.raises(
-            DatabaseError, match=r"made of \['doors'\].*key on \['doors', 'walls'\]"
+            DatabaseError,
+            match=r"made of \['doors', 'walls@hit', 'obstacles@hit'\].*key on \['doors', 'walls'\]",
         ):
             TraceDB(db_dir)
     finally:

@@ -41,7 +41,7 @@ from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import action_label
 from tsrrlca.learning.policy import Policy, atomic_write_text
 from tsrrlca.relational.prolog import PrologBridge, key_to_prolog
-from tsrrlca.relational.rstate import Distance, Orientation, RStateKey
+from tsrrlca.relational.rstate import Distance, Orientation, RStateKey, key_kinds
 from tsrrlca.vocabulary import Place
 
 #: Decimals of the Q-values written.
@@ -85,7 +85,8 @@ def omitted_predicates(policy: Policy) -> tuple[str, ...]:
     kept = settings.get("key_elements")
     if kept is None:
         return ()
-    return tuple(p for kind, p in ELEMENT_PREDICATES.items() if kind not in kept)
+    kinds = key_kinds(tuple(kept))
+    return tuple(p for kind, p in ELEMENT_PREDICATES.items() if kind not in kinds)
 
 
 def rule_order(key: RStateKey) -> tuple[Any, ...]:

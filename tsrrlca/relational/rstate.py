@@ -148,23 +148,55 @@ class WallElement:
 #: The element predicates of an r-state, as named in the key settings.
 ELEMENT_KINDS = ("doors", "walls", "corners", "obstacles")
 
-#: The element predicates whose nominal descriptions make the key by default. Walls, corners
-#: and obstacles are still described in every r-state (stage 2 uses their numbers) but do not
-#: split it: with all four kinds nearly every pose is an r-state of its own and no r-state
-#: recurs in another building (``docs/relational.md``). Prolog's setting ``key_elements``
-#: has the same default.
-KEY_ELEMENTS: tuple[str, ...] = ("doors",)
+#: The elements whose nominal descriptions make the key by default: every door, and the walls
+#: and obstacles at ``hit`` distance (the ones the robot is running into). Each entry is a kind
+#: (every element of it) or ``"kind@distance"`` (the elements at that distance class or
+#: closer). The other walls, corners and obstacles are still described in every r-state
+#: (stage 2 uses their numbers) but do not split it: with all four kinds in full nearly every
+#: pose is an r-state of its own and no r-state recurs in another building
+#: (``docs/relational.md``). Prolog's setting ``key_elements`` has the same default.
+KEY_ELEMENTS: tuple[str, ...] = ("doors", "walls@hit", "obstacles@hit")
+
+#: Distance classes from nearest to farthest (the order of ``kind@distance`` limits).
+DISTANCE_ORDER = ("hit", "close", "near", "far")
+
+
+def key_element_spec(spec: str) -> tuple[str, str]:
+    """``(kind, limit)`` of a ``key_elements`` entry: ``"walls"`` is ``("walls", "far")``,
+    ``"walls@hit"`` is ``("walls", "hit")``; ValueError for anything else."""
+    kind, at, limit = str(spec).partition("@")
+    if not at:
+        limit = "far"
+    if kind not in ELEMENT_KINDS or limit not in DISTANCE_ORDER or (at and not limit):
+        raise ValueError(
+            f"key_elements: expected a kind ({', '.join(ELEMENT_KINDS)}) or kind@distance "
+            f"({', '.join(DISTANCE_ORDER)}), got {spec!r}"
+        )
+    return kind, limit
 
 
 def check_key_elements(kinds: tuple[str, ...] | list[str]) -> tuple[str, ...]:
-    """``kinds`` as a tuple, or ValueError naming what is not an element kind."""
+    """``kinds`` as a tuple, or ValueError naming the entry that is not a kind or
+    ``kind@distance``."""
     kinds = tuple(kinds)
     for kind in kinds:
-        if kind not in ELEMENT_KINDS:
-            raise ValueError(
-                f"key_elements: expected some of {', '.join(ELEMENT_KINDS)}, got {kind!r}"
-            )
+        key_element_spec(kind)
     return kinds
+
+
+def key_limits(kinds: tuple[str, ...]) -> dict[str, int]:
+    """The farthest distance class (index in :data:`DISTANCE_ORDER`) at which ``kinds`` keep
+    elements of each kind; kinds they leave out are absent."""
+    limits: dict[str, int] = {}
+    for spec in kinds:
+        kind, limit = key_element_spec(spec)
+        limits[kind] = max(limits.get(kind, -1), DISTANCE_ORDER.index(limit))
+    return limits
+
+
+def key_kinds(kinds: tuple[str, ...]) -> set[str]:
+    """The element kinds of which ``kinds`` keep some elements in the key."""
+    return set(key_limits(kinds))
 
 
 class RStateKey(NamedTuple):
@@ -207,8 +239,17 @@ class RState:
         return self._nominal(ELEMENT_KINDS)
 
     def _nominal(self, kinds: tuple[str, ...]) -> RStateKey:
+        limits = key_limits(kinds)
+
         def part(kind: str, elements: tuple) -> tuple:
-            return tuple(sorted(e.nominal for e in elements)) if kind in kinds else ()
+            if kind not in limits:
+                return ()
+            limit = limits[kind]
+            return tuple(
+                sorted(
+                    e.nominal for e in elements if DISTANCE_ORDER.index(e.distance.value) <= limit
+                )
+            )
 
         return RStateKey(
             self.place.value,
