@@ -29,6 +29,7 @@ COMMAND_MODULES = (
     "tsrrlca.traces.commands",
     "tsrrlca.learning.commands",
     "tsrrlca.learning.learn_commands",
+    "tsrrlca.learning.evaluate_commands",
     "tsrrlca.control.run_commands",
     "tsrrlca.demo",
     "tsrrlca.experiments.commands",

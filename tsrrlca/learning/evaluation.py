@@ -10,7 +10,9 @@ start and end both lie within :data:`HELDOUT_RADIUS` of a held-out task's is dra
 :func:`evaluate` runs the greedy policy on every task: in a state the Q-table holds, the action
 :meth:`QTable.best` chooses (ties to the action offered first: the most demonstrated); in a
 state it does not hold, the policy knows nothing and one of the 8 r-actions is drawn uniformly
-(such steps are counted). A task succeeds when it is reached within its step limit; hits are
+(such steps are counted). An ``unknown`` handler may answer there instead (the most similar
+known r-state, or the automatic teacher: :mod:`tsrrlca.learning.evaluate_commands`); the steps
+it answers are counted apart. A task succeeds when it is reached within its step limit; hits are
 counted but do not fail a task. The sensor noise of an evaluation comes from a generator made
 afresh from the evaluation seed, so every checkpoint sees the same noise.
 """
@@ -146,6 +148,8 @@ class TaskResult:
     hits: int
     unknown_steps: int
     reward: float
+    answered_steps: int = 0
+    """Unknown steps the ``unknown`` handler answered (the others drew at random)."""
 
 
 @dataclass
@@ -174,14 +178,26 @@ class Evaluation:
         steps = self.steps
         return sum(t.unknown_steps for t in self.tasks) / steps if steps else 0.0
 
+    @property
+    def answered_fraction(self) -> float:
+        """The fraction of steps in unknown states that the ``unknown`` handler answered."""
+        steps = self.steps
+        return sum(t.answered_steps for t in self.tasks) / steps if steps else 0.0
+
     def to_json(self) -> dict[str, Any]:
         return {
             "success": self.success,
             "hits_per_task": self.hits,
             "steps": self.steps,
             "unknown_fraction": self.unknown_fraction,
+            "answered_fraction": self.answered_fraction,
             "reached": [t.reached for t in self.tasks],
         }
+
+
+#: Answers for a state the Q-table does not hold: ``handler(state)`` gives an action, or None
+#: to draw one at random.
+UnknownHandler = Callable[[Hashable], RActionKey | None]
 
 
 def greedy_action(
@@ -201,15 +217,22 @@ def evaluate(
     rng: np.random.Generator,
     *,
     on_task: Callable[[int, TaskResult], None] | None = None,
+    unknown: UnknownHandler | None = None,
 ) -> Evaluation:
-    """Run the greedy policy of ``qtable`` on every held-out task in ``env`` (draws for
-    unknown states from ``rng``); ``on_task(i, result)`` after each task."""
+    """Run the greedy policy of ``qtable`` on every held-out task in ``env``; in a state it
+    does not hold, ``unknown(state)`` answers if given, else (or when it answers None) an
+    action is drawn from ``rng``; ``on_task(i, result)`` after each task."""
     evaluation = Evaluation()
     for i, heldout in enumerate(tasks):
         state = env.reset(heldout.task)
         result = TaskResult(reached=False, steps=0, hits=0, unknown_steps=0, reward=0.0)
         for _ in range(heldout.step_limit):
-            action, known = greedy_action(qtable, state, rng)
+            answer = None if unknown is None or state in qtable else unknown(state)
+            if answer is not None:
+                action, known = answer, False
+                result.answered_steps += 1
+            else:
+                action, known = greedy_action(qtable, state, rng)
             state, reward, reached, hit = env.step(action)
             result.steps += 1
             result.hits += int(hit)
