@@ -322,3 +322,26 @@ def test_killed_writer_leaves_whole_trace_or_none(tmp_path: Path) -> None:
     write_trace(make_trace(), tmp_path / "new.npz")
     assert len(read_trace(tmp_path / "new.npz")) == 5
     os.remove(tmp_path / names[0])
+
+
+def test_git_revision_of_a_checkout_and_of_a_linked_worktree(tmp_path: Path) -> None:
+    """The revision is read from the files git writes: a loose ref, a packed ref, and a
+    worktree whose ``.git`` file points into the main checkout's git directory."""
+    from tsrrlca.traces.format import _git_revision
+
+    main, linked = tmp_path / "main", tmp_path / "linked"
+    (main / ".git" / "refs" / "heads").mkdir(parents=True)
+    (main / ".git" / "HEAD").write_text("ref: refs/heads/main\n")
+    (main / ".git" / "refs" / "heads" / "main").write_text("a" * 40 + "\n")
+    (main / ".git" / "packed-refs").write_text("# pack-refs\n" + "b" * 40 + " refs/heads/side\n")
+    assert _git_revision(main) == "a" * 40
+    own = main / ".git" / "worktrees" / "linked"
+    own.mkdir(parents=True)
+    (own / "HEAD").write_text("ref: refs/heads/side\n")
+    (own / "commondir").write_text("../..\n")
+    linked.mkdir()
+    (linked / ".git").write_text(f"gitdir: {own}\n")
+    assert _git_revision(linked) == "b" * 40
+    (own / "HEAD").write_text("c" * 40 + "\n")  # a detached HEAD
+    assert _git_revision(linked) == "c" * 40
+    assert _git_revision(tmp_path / "nowhere") is None

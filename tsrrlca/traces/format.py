@@ -386,18 +386,28 @@ def creation_info(command: Sequence[str] | None = None) -> dict[str, Any]:
 
 
 def _git_revision(root: Path) -> str | None:
-    """The commit the checkout's HEAD points at, read from ``.git`` without running git."""
-    head = root / ".git" / "HEAD"
+    """The commit the checkout's HEAD points at, read from ``.git`` without running git (a
+    ``.git`` file, as in a linked worktree, points at the checkout's own git directory, whose
+    ``commondir`` holds the shared refs)."""
     try:
-        ref = head.read_text().strip()
+        git = root / ".git"
+        if git.is_file():
+            text = git.read_text().strip()
+            if not text.startswith("gitdir: "):
+                return None
+            git = (root / text[8:]).resolve()
+        common = git
+        if (git / "commondir").is_file():
+            common = (git / (git / "commondir").read_text().strip()).resolve()
+        ref = (git / "HEAD").read_text().strip()
         if not ref.startswith("ref: "):
             return ref or None
         name = ref[5:]
-        loose = root / ".git" / name
-        if loose.exists():
-            return loose.read_text().strip()
-        packed = root / ".git" / "packed-refs"
-        for line in packed.read_text().splitlines():
+        for base in (git, common):
+            loose = base / name
+            if loose.exists():
+                return loose.read_text().strip()
+        for line in (common / "packed-refs").read_text().splitlines():
             if line.endswith(" " + name):
                 return line.split()[0]
     except OSError:
