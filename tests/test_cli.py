@@ -117,6 +117,30 @@ def test_the_parser_refuses_bad_counts_and_seeds(option: str, capsys) -> None:
     assert f"argument {option}: expected " in capsys.readouterr().err
 
 
+def test_a_seed_left_out_is_said_in_the_help() -> None:
+    parser = argparse.ArgumentParser(prog="p")
+    add_seed_argument(parser, "the sensor noise", default=None, unset="noise-free sensors")
+    assert parser.parse_args([]).seed is None and parser.parse_args(["--seed", "3"]).seed == 3
+    assert "seed of the sensor noise (default: noise-free sensors)" in " ".join(
+        parser.format_help().split()
+    )
+
+
+@pytest.mark.parametrize(
+    ("value", "message"),
+    [
+        ("5,4.5", "expected X,Y,THETA_DEG (three comma-separated numbers), got '5,4.5'"),
+        ("5,four,90", "--robot 5,four,90: 'four' is not a number"),
+        ("5,4.5,inf", "--robot 5,4.5,inf: expected finite numbers, got 'inf'"),
+    ],
+)
+def test_perceive_refuses_a_malformed_robot_pose(value: str, message: str, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["perceive", "--map", "map1", "--robot", value])
+    assert exit_info.value.code == 2
+    assert f"argument --robot: {message}" in capsys.readouterr().err
+
+
 def sub_parsers() -> dict[str, argparse.ArgumentParser]:
     """Every sub-command's parser, by name, and the top-level one as ``tsrrlca``."""
     parser = build_parser()
@@ -151,3 +175,27 @@ def test_the_command_list_prints_percent_signs(capsys) -> None:
     text = capsys.readouterr().out
     assert "print iterations to 90% success" in " ".join(text.split())
     assert "option_strings" not in text
+
+
+def seeded_commands() -> list[str]:
+    return sorted(
+        name
+        for name, parser in sub_parsers().items()
+        if any("--seed" in action.option_strings for action in parser._actions)
+    )
+
+
+def test_the_seeded_commands_are_found() -> None:
+    assert {"demo", "reproduce", "rstate", "count-rstates", "record", "run"} <= set(
+        seeded_commands()
+    )
+
+
+@pytest.mark.parametrize("command", seeded_commands())
+def test_every_seed_is_refused_below_zero_when_parsing(command: str, capsys) -> None:
+    """numpy's generators take no negative seed: argparse says so before a command runs."""
+    parser = sub_parsers()[command]
+    with pytest.raises(SystemExit) as exit_info:
+        parser.parse_args(["--seed", "-1"])
+    assert exit_info.value.code == 2
+    assert "argument --seed: expected an integer >= 0, got -1" in capsys.readouterr().err

@@ -88,36 +88,53 @@ def test_show_map_writes_pngs(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert with_robot.stat().st_size > plain.stat().st_size  # the rays add detail
 
 
+def test_show_map_draws_the_robot_at_a_start_of_the_map(tmp_path: Path) -> None:
+    by_name = tmp_path / "hallway.png"
+    by_pose = tmp_path / "pose.png"
+    # map3's start "hallway" is (4.05, 7.4) facing -90 degrees.
+    assert main(["show-map", "map3", "-o", str(by_name), "--robot", "hallway", "--dpi", "60"]) == 0
+    assert (
+        main(["show-map", "map3", "-o", str(by_pose), "--robot=4.05,7.4,-90", "--dpi", "60"]) == 0
+    )
+    assert by_name.read_bytes() == by_pose.read_bytes()
+
+
 @pytest.mark.parametrize(
     ("value", "fragment"),
     [
-        ("4,5", "expected X,Y,THETA_DEG"),
-        ("4,five,90", "Y in '4,five,90': expected a number"),
-        ("4,5,nan", "THETA_DEG in '4,5,nan': expected a finite number"),
+        ("4,5", "--robot 4,5: not a start of map 'map3' (starts: hallway, living_room, study) "
+         "and not X,Y,THETA_DEG"),
+        ("attic", "--robot attic: not a start of map 'map3'"),
+        ("4,five,90", "--robot 4,five,90: 'five' is not a number"),
+        ("4,5,nan", "--robot 4,5,nan: expected finite numbers, got 'nan'"),
     ],
-)
+)  # fmt: skip
 def test_show_map_refuses_malformed_robot_values(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], value: str, fragment: str
 ) -> None:
-    with pytest.raises(SystemExit) as caught:
-        main(["show-map", "map3", "-o", str(tmp_path / "x.png"), "--robot", value])
-    assert caught.value.code == 2
+    assert main(["show-map", "map3", "-o", str(tmp_path / "x.png"), "--robot", value]) == 1
     assert fragment in capsys.readouterr().err
     assert not (tmp_path / "x.png").exists()
 
 
 @pytest.mark.parametrize(
-    "value",
-    ["20,5,0", "1.0,7.0,0", "3.35,5.0,0", "--robot=-1,2,0"],
+    ("value", "fragment"),
+    [
+        ("20,5,0", "point (20.00, 5.00) in map 'map3' is outside the map (0..8 x 0..8 m)"),
+        ("1.0,7.0,0", "point (1.00, 7.00) in map 'map3' is inside obstacle 'bed'"),
+        # the hallway's west wall is x = 3.3: 0.05 m away, less than the robot radius
+        ("3.35,5.0,0", "is not free: 0.05 m from the nearest wall or obstacle, "
+         "expected at least 0.25 m"),
+        ("--robot=-1,2,0", "point (-1.00, 2.00) in map 'map3' is outside the map"),
+    ],
     ids=["outside the map", "on the bed", "against a wall", "negative x"],
-)
+)  # fmt: skip
 def test_show_map_refuses_a_robot_where_it_cannot_be(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], value: str
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], value: str, fragment: str
 ) -> None:
     robot = [value] if value.startswith("--") else ["--robot", value]
     assert main(["show-map", "map3", "-o", str(tmp_path / "x.png"), *robot]) == 1
-    err = capsys.readouterr().err
-    assert "is not free space of map3 (8 x 8 m)" in err
+    assert fragment in capsys.readouterr().err
     assert not (tmp_path / "x.png").exists()
 
 

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from tsrrlca.relational.commands import console_command, parse_point
+from tsrrlca.cli import main
+from tsrrlca.relational.commands import console_command
 from tsrrlca.relational.rstate import FrameFacts
 from tsrrlca.relational.trace_db import TraceDB
 from tsrrlca.sim.geometry import Pose
@@ -90,10 +91,30 @@ def test_console_rejects_a_missing_policy(tmp_path: Path) -> None:
     assert "no such file" in result.stderr
 
 
-def test_parse_point() -> None:
-    assert parse_point("12,-2.5") == (12.0, -2.5)
-    with pytest.raises(Exception, match="two comma-separated"):
-        parse_point("1,2,3")
+@pytest.mark.parametrize(
+    ("robot", "goal", "fragment"),
+    [
+        ("1,4.5", "13,6", "--robot 1,4.5: not a start of map 'map1'"),
+        ("1,4.5,east", "13,6", "--robot 1,4.5,east: 'east' is not a number"),
+        ("1,4.5,0", "1,2,3", "--goal 1,2,3: not a goal of map 'map1' (goals: crossing,"),
+        ("1,4.5,0", "13,inf", "--goal 13,inf: expected finite numbers, got 'inf'"),
+        ("1,4.5,0", "16,6", "--goal 16,6: point (16.00, 6.00) in map 'map1' is outside the map"),
+    ],
+)
+def test_rstate_command_names_the_bad_option(robot: str, goal: str, fragment: str, capsys) -> None:
+    assert main(["rstate", "--map", "map1", "--robot", robot, "--goal", goal]) == 1
+    assert fragment in capsys.readouterr().err
+
+
+def test_rstate_command_takes_start_and_goal_names() -> None:
+    # map1's start west_corridor is (1.0, 4.5) heading 0; its goal meeting_room is (13, 6).
+    result = tsrrlca(
+        "rstate", "--map", "map1", "--robot", "west_corridor", "--goal", "meeting_room", "--json"
+    )
+    assert result.returncode == 0, result.stderr
+    document = json.loads(result.stdout)
+    assert document["robot"] == [1.0, 4.5, 0.0]
+    assert document["goal"] == [13.0, 6.0]
 
 
 def test_rstate_command_prints_table_2_notation() -> None:
@@ -119,7 +140,9 @@ def test_rstate_command_json_is_the_bridge_rstate() -> None:
 def test_rstate_command_refuses_a_pose_in_a_wall() -> None:
     result = tsrrlca("rstate", "--map", "map1", "--robot", "0.0,0.0,0", "--goal", "13,6")
     assert result.returncode == 1
-    assert "not free space" in result.stderr
+    assert (
+        "--robot 0.0,0.0,0: point (0.00, 0.00) in map 'map1' is not free: 0.00 m" in result.stderr
+    )
 
 
 def test_count_rstates() -> None:

@@ -65,16 +65,20 @@ def nonnegative_int(text: str) -> int:
 
 
 def add_seed_argument(
-    parser: argparse.ArgumentParser, of: str = "every random draw", default: int = 0
+    parser: argparse.ArgumentParser,
+    of: str = "every random draw",
+    default: int | None = 0,
+    *,
+    unset: str = "no seed",
 ) -> None:
     """Add ``--seed`` (an integer >= 0, as numpy's generators need) to ``parser``, its help
-    saying what it is the seed ``of``."""
-    parser.add_argument(
-        "--seed",
-        type=nonnegative_int,
-        default=default,
-        help=f"seed of {of} (default %(default)s)",
-    )
+    saying what it is the seed ``of``. With ``default=None`` the option may be left out, and
+    ``unset`` tells the help what happens then (``"noise-free sensors"``)."""
+    if default is None:
+        text = f"seed of {of} (default: {unset})"
+    else:
+        text = f"seed of {of} (default %(default)s)"
+    parser.add_argument("--seed", type=nonnegative_int, default=default, help=text)
 
 
 def finite_numbers(option: str, text: str, parts: Sequence[str]) -> list[float]:

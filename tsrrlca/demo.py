@@ -14,6 +14,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from tsrrlca.cli import add_seed_argument
 from tsrrlca.sim.draw import save_map_picture
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.mapfile import bundled_maps, load_map, resolve_map_path
@@ -29,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=__doc__.splitlines()[0],
     )
     parser.add_argument("-o", "--output", type=Path, required=True, help="output directory")
-    parser.add_argument("--seed", type=int, default=2010, help="seed of the drawn tasks")
+    add_seed_argument(parser, "the drawn tasks", default=2010)
     parser.set_defaults(func=run_demo)
 
 

@@ -7,7 +7,7 @@ import os
 import sys
 from pathlib import Path
 
-from tsrrlca.cli import positive_int
+from tsrrlca.cli import add_seed_argument, positive_int
 from tsrrlca.errors import TsrrlcaError
 
 
@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--quick", action="store_true", help="a small version (a couple of minutes) of every stage"
     )
     parser.add_argument("--seeds", type=positive_int, help="learning seeds (default: 3; quick: 1)")
-    parser.add_argument("--seed", type=int, default=2010, help="base seed (default: 2010)")
+    add_seed_argument(parser, "every stage; learning runs use SEED, SEED+1, ...", default=2010)
     parser.add_argument(
         "--workers",
         type=positive_int,

@@ -15,36 +15,28 @@ import math
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tsrrlca import PROLOG_DIR
-from tsrrlca.cli import positive_int
+from tsrrlca.cli import add_seed_argument, parse_goal, positive_int
 from tsrrlca.errors import TsrrlcaError
-from tsrrlca.sim.commands import parse_robot_pose
+from tsrrlca.sim.commands import ROBOT_METAVAR, robot_pose
+
+if TYPE_CHECKING:
+    from tsrrlca.cli import GoalArg
+    from tsrrlca.sim.maps import Map
 
 
-def parse_point(text: str) -> tuple[float, float]:
-    """``"X,Y"`` (metres) as a tuple.
+def goal_point(text: str, map: Map) -> GoalArg:
+    """``--goal``: a goal of ``map`` by name or ``X,Y`` (m) where the robot fits
+    (:data:`~tsrrlca.sim.maps.ROBOT_RADIUS` from every wall and obstacle).
 
     Raises:
-        argparse.ArgumentTypeError: not two comma-separated finite numbers.
+        TsrrlcaError: not a goal name nor two finite numbers, or not free space.
     """
-    parts = [p.strip() for p in text.split(",")]
-    if len(parts) != 2:
-        raise argparse.ArgumentTypeError(
-            f"expected X,Y (two comma-separated numbers), got {text!r}"
-        )
-    values = []
-    for name, part in zip(("X", "Y"), parts, strict=True):
-        try:
-            value = float(part)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} in {text!r}: expected a number, got {part!r}"
-            ) from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name} in {text!r}: expected a finite number")
-        values.append(value)
-    return values[0], values[1]
+    from tsrrlca.sim.maps import ROBOT_RADIUS
+
+    return parse_goal(text, map, ROBOT_RADIUS)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -62,18 +54,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     rstate.add_argument(
         "--robot",
         required=True,
-        type=parse_robot_pose,
-        metavar="X,Y,THETA_DEG",
-        help="robot pose: metres, and heading in degrees counter-clockwise from +x",
+        metavar=ROBOT_METAVAR,
+        help="robot pose: a start of the map, or metres and a heading in degrees "
+        "counter-clockwise from +x",
     )
-    rstate.add_argument("--goal", required=True, type=parse_point, metavar="X,Y", help="goal (m)")
+    rstate.add_argument(
+        "--goal", required=True, metavar="NAME|X,Y", help="goal: a goal of the map or X,Y (m)"
+    )
     rstate.add_argument("--speed", type=float, default=0.0, help="odometer speed, m/s (default 0)")
     rstate.add_argument(
         "--turn", type=float, default=0.0, help="odometer heading change, degrees (default 0)"
     )
-    rstate.add_argument(
-        "--seed", type=int, default=None, help="add sensor noise drawn with this seed"
-    )
+    add_seed_argument(rstate, "the sensor noise", default=None, unset="noise-free sensors")
     rstate.add_argument("--json", action="store_true", help="print JSON instead")
     rstate.set_defaults(func=_rstate)
 
@@ -87,12 +79,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     count.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
     count.add_argument("--poses", type=positive_int, default=5000, help="poses (default 5000)")
-    count.add_argument("--seed", type=int, default=0, help="seed of poses and noise (default 0)")
+    add_seed_argument(count, "the poses and the sensor noise")
     count.add_argument(
         "--goal",
-        type=parse_point,
-        metavar="X,Y",
-        help="goal (m); default: the map's first goal by name",
+        metavar="NAME|X,Y",
+        help="goal: a goal of the map or X,Y (m); default: the map's first goal by name",
     )
     count.add_argument("--json", action="store_true", help="print JSON instead")
     count.set_defaults(func=_count_rstates)
@@ -122,16 +113,11 @@ def _rstate(args: argparse.Namespace) -> int:
     from tsrrlca.perception import perceive
     from tsrrlca.relational.prolog import bridge
     from tsrrlca.relational.rstate import FrameFacts
-    from tsrrlca.sim.maps import ROBOT_RADIUS
     from tsrrlca.sim.sensors import read_scan
 
     world = _load(args.map)
-    pose = args.robot
-    if not world.is_free(pose.x, pose.y, clearance=ROBOT_RADIUS):
-        raise TsrrlcaError(
-            f"--robot: ({pose.x:g}, {pose.y:g}) is not free space of {world.name} with "
-            f"{ROBOT_RADIUS} m clearance (the robot radius)"
-        )
+    pose = robot_pose(args.robot, world)
+    goal = goal_point(args.goal, world)
     rng = None if args.seed is None else np.random.default_rng(args.seed)
     scan = read_scan(pose, world.segments, rng=rng)
     percept = perceive(scan)
@@ -139,7 +125,7 @@ def _rstate(args: argparse.Namespace) -> int:
         percept.landmarks,
         percept.place,
         pose,
-        args.goal,
+        (goal.x, goal.y),
         args.speed,
         args.turn,
         percept.wall_ends(),
@@ -149,7 +135,7 @@ def _rstate(args: argparse.Namespace) -> int:
         document = {
             "map": world.name,
             "robot": [pose.x, pose.y, math.degrees(pose.theta)],
-            "goal": list(args.goal),
+            "goal": [goal.x, goal.y],
             "landmarks": [list(m.as_tuple()) for m in percept.landmarks],
             "rstate": rstate.to_json(),
             "raction": raction.to_json(),
@@ -159,7 +145,7 @@ def _rstate(args: argparse.Namespace) -> int:
         return 0
     print(
         f"{world.name}, robot at ({pose.x:g}, {pose.y:g}) heading "
-        f"{math.degrees(pose.theta):g} deg, goal ({args.goal[0]:g}, {args.goal[1]:g})"
+        f"{math.degrees(pose.theta):g} deg, goal ({goal.x:g}, {goal.y:g})"
     )
     print("landmarks (Table 1):")
     print("   N      DL   thetaL       A  T")
@@ -179,11 +165,10 @@ def _count_rstates(args: argparse.Namespace) -> int:
     from tsrrlca.relational.count import count_rstates
 
     world = _load(args.map)
-    goal = args.goal
-    if goal is None:
-        if not world.goals:
-            raise TsrrlcaError(f"--goal: map {world.name} names no goals; give --goal X,Y")
-        goal = world.goals[sorted(world.goals)[0]]
+    if args.goal is None and not world.goals:
+        raise TsrrlcaError(f"--goal: map {world.name} names no goals; give --goal X,Y")
+    given = goal_point(args.goal if args.goal is not None else sorted(world.goals)[0], world)
+    goal = (given.x, given.y)
     rng = np.random.default_rng(args.seed)
     poses = random_free_poses(world, args.poses, rng)
     result = count_rstates(world, poses, goal, rng)

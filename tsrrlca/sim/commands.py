@@ -2,8 +2,12 @@
 
 ``check-map FILE`` loads and validates a map file and prints a one-line summary (exit 0) or the
 first problem found (exit 1). ``show-map FILE -o OUT.png`` draws the map; with
-``--robot X,Y,THETA_DEG`` it also draws a robot there with its noise-free laser and sonar rays.
-``FILE`` may also be the name of a bundled map (``map1``, ``map2``, ``map3``).
+``--robot X,Y,THETA_DEG`` (or the name of one of the map's starts) it also draws a robot there
+with its noise-free laser and sonar rays. ``FILE`` may also be the name of a bundled map
+(``map1``, ``map2``, ``map3``).
+
+Building the parser imports nothing beyond the standard library and :mod:`tsrrlca.cli`; the
+map, drawing and geometry modules are imported when a command runs.
 """
 
 from __future__ import annotations
@@ -11,35 +15,53 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+from tsrrlca.cli import finite_numbers, parse_start
 from tsrrlca.errors import TsrrlcaError
-from tsrrlca.sim.geometry import Pose
+
+if TYPE_CHECKING:
+    from tsrrlca.sim.geometry import Pose
+    from tsrrlca.sim.maps import Map
+
+#: The forms ``--robot`` takes, as its help shows them.
+ROBOT_METAVAR = "NAME|X,Y,THETA_DEG"
 
 
 def parse_robot_pose(text: str) -> Pose:
-    """``"X,Y,THETA_DEG"`` (metres, metres, degrees) as a :class:`Pose` (radians).
+    """An argparse type: ``"X,Y,THETA_DEG"`` (metres, metres, degrees) as a :class:`Pose`
+    (radians), checked before any map is loaded.
 
     Raises:
         argparse.ArgumentTypeError: not three comma-separated finite numbers.
     """
-    parts = [p.strip() for p in text.split(",")]
+    from tsrrlca.sim.geometry import Pose
+
+    parts = text.split(",")
     if len(parts) != 3:
         raise argparse.ArgumentTypeError(
             f"expected X,Y,THETA_DEG (three comma-separated numbers), got {text!r}"
         )
-    values = []
-    for name, part in zip(("X", "Y", "THETA_DEG"), parts, strict=True):
-        try:
-            value = float(part)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} in {text!r}: expected a number, got {part!r}"
-            ) from None
-        if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{name} in {text!r}: expected a finite number")
-        values.append(value)
-    x, y, theta_deg = values
+    try:
+        x, y, theta_deg = finite_numbers("--robot", text, parts)
+    except TsrrlcaError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
     return Pose(x, y, math.radians(theta_deg))
+
+
+def robot_pose(text: str, map: Map, option: str = "--robot") -> Pose:
+    """``option``'s value: a start of ``map`` by name, or ``X,Y,THETA_DEG`` (m, m, degrees) where
+    the robot fits (:data:`~tsrrlca.sim.maps.ROBOT_RADIUS` from every wall and obstacle).
+
+    Raises:
+        TsrrlcaError: not a start name nor three finite numbers, or not free space.
+    """
+    from tsrrlca.sim.geometry import Pose
+    from tsrrlca.sim.maps import ROBOT_RADIUS
+
+    start = parse_start(text, map, ROBOT_RADIUS, heading_required=True, option=option)
+    assert start.theta is not None  # heading_required: a name has a heading, X,Y alone is refused
+    return Pose(start.x, start.y, start.theta)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -65,9 +87,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     show.add_argument("-o", "--output", required=True, type=Path, help="picture to write (.png)")
     show.add_argument(
         "--robot",
-        type=parse_robot_pose,
-        metavar="X,Y,THETA_DEG",
-        help="robot pose: position in metres, heading in degrees (counter-clockwise from +x)",
+        metavar=ROBOT_METAVAR,
+        help="robot pose: a start of the map, or a position in metres and a heading in degrees "
+        "(counter-clockwise from +x)",
     )
     show.add_argument("--dpi", type=int, default=120, help="picture resolution (default 120)")
     show.set_defaults(func=_show_map)
@@ -84,18 +106,11 @@ def _check_map(args: argparse.Namespace) -> int:
 def _show_map(args: argparse.Namespace) -> int:
     from tsrrlca.sim.draw import save_map_picture
     from tsrrlca.sim.mapfile import load_map, resolve_map_path
-    from tsrrlca.sim.maps import ROBOT_RADIUS
 
     world = load_map(resolve_map_path(args.file))
     if args.dpi < 20 or args.dpi > 600:
         raise TsrrlcaError(f"--dpi: expected 20..600, got {args.dpi}")
-    pose = args.robot
-    if pose is not None and not world.is_free(pose.x, pose.y, clearance=ROBOT_RADIUS):
-        raise TsrrlcaError(
-            f"--robot {pose.x:g},{pose.y:g},{math.degrees(pose.theta):g}: ({pose.x:g}, {pose.y:g}) "
-            f"is not free space of {world.name} ({world.width:g} x {world.height:g} m) with "
-            f"{ROBOT_RADIUS} m clearance (the robot radius)"
-        )
+    pose = None if args.robot is None else robot_pose(args.robot, world)
     if args.output.suffix.lower() != ".png":
         raise TsrrlcaError(f"-o {args.output}: expected a .png file name")
     save_map_picture(world, args.output, robot=pose, dpi=args.dpi)
