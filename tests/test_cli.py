@@ -4,12 +4,16 @@ hand), and the parser's refusal of bad numbers before any command runs."""
 from __future__ import annotations
 
 import argparse
+import ast
 import math
 import re
+import subprocess
+import sys
 
 import pytest
 
 from tsrrlca.cli import (
+    COMMAND_MODULES,
     GoalArg,
     StartArg,
     add_seed_argument,
@@ -199,3 +203,45 @@ def test_every_seed_is_refused_below_zero_when_parsing(command: str, capsys) -> 
         parser.parse_args(["--seed", "-1"])
     assert exit_info.value.code == 2
     assert "argument --seed: expected an integer >= 0, got -1" in capsys.readouterr().err
+
+
+#: Packages that take a noticeable time to import; building the parser must not need them.
+HEAVY_PACKAGES = ("matplotlib", "cv2", "pymunk", "sklearn", "janus_swi")
+
+#: Command modules whose parser still loads a heavy package: through their package's
+#: ``__init__`` (tsrrlca.perception, tsrrlca.control), or through the module a default comes from
+#: (train-place's from tsrrlca.perception.training, learn's --eval-seed from
+#: tsrrlca.learning.evaluation).
+STILL_HEAVY = (
+    "tsrrlca.perception.commands",
+    "tsrrlca.learning.learn_commands",
+    "tsrrlca.control.run_commands",
+)
+
+
+def heavy_modules_loaded(setup: str) -> list[str]:
+    """The modules of :data:`HEAVY_PACKAGES` a fresh interpreter holds after running ``setup``."""
+    probe = (
+        f"{setup}\nimport sys\nprint(sorted(m for m in sys.modules "
+        f"if m.split('.')[0] in {set(HEAVY_PACKAGES)!r}))"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True
+    )
+    return ast.literal_eval(result.stdout)
+
+
+def test_building_the_parser_loads_no_heavy_package() -> None:
+    """The command modules import plotting, vision, physics, learning and Prolog inside the
+    functions that run a command, so ``tsrrlca --help`` starts quickly."""
+    assert set(STILL_HEAVY) < set(COMMAND_MODULES)
+    setup = (
+        "import tsrrlca.cli as cli\n"
+        f"cli.COMMAND_MODULES = tuple(m for m in cli.COMMAND_MODULES if m not in {STILL_HEAVY!r})\n"
+        "cli.build_parser()"
+    )
+    assert heavy_modules_loaded(setup) == []
+
+
+def test_the_probe_sees_a_heavy_package() -> None:
+    assert "matplotlib.figure" in heavy_modules_loaded("import tsrrlca.sim.draw")

@@ -4,6 +4,10 @@ Every module listed in :data:`COMMAND_MODULES` exposes ``register(subparsers)``,
 sub-command(s) and sets ``func`` on the parser to a function ``(args) -> int`` (the exit code).
 Modules are imported only when the command line is parsed, and a :class:`TsrrlcaError` becomes a
 one-line message on standard error and exit code 1.
+
+Building the parser imports every command module, so ``tsrrlca --help`` costs what their
+module-level imports cost: a command module imports plotting, vision, physics, learning and
+Prolog (matplotlib, cv2, pymunk, sklearn, janus) inside the function that runs its command.
 """
 
 from __future__ import annotations

@@ -10,17 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-from rich.console import Console
-from rich.table import Table
-
 from tsrrlca.cli import add_seed_argument
-from tsrrlca.sim.draw import save_map_picture
-from tsrrlca.sim.geometry import Pose
-from tsrrlca.sim.mapfile import bundled_maps, load_map, resolve_map_path
-from tsrrlca.traces.format import read_trace
-from tsrrlca.traces.plot import plot_traces
-from tsrrlca.traces.recording import record_traces
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -35,6 +25,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_demo(args: argparse.Namespace) -> int:
+    import numpy as np
+    from rich.console import Console
+    from rich.table import Table
+
+    from tsrrlca.sim.draw import save_map_picture
+    from tsrrlca.sim.geometry import Pose
+    from tsrrlca.sim.mapfile import bundled_maps, load_map, resolve_map_path
+    from tsrrlca.traces.format import read_trace
+    from tsrrlca.traces.plot import plot_traces
+    from tsrrlca.traces.recording import record_traces
+
     console = Console(stderr=True)
     table = Table(title="demonstrations on the bundled maps")
     for column in ("map", "task", "frames", "simulated s", "path m", "picture"):

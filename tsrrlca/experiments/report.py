@@ -25,32 +25,26 @@ import shlex
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from tsrrlca.control.executor import load_run_json
 from tsrrlca.errors import TsrrlcaError
-from tsrrlca.experiments import figures
-from tsrrlca.experiments.metrics import (
-    PAPER,
-    POLICY_TYPES,
-    TRAINING_MAP,
-    UNSEEN_MAPS,
-    Stats,
-    aggregate,
-    compute_claims,
-    describe,
-    guidance_totals,
-    median_iterations,
-    policy_type,
-    run_positions,
-    summarise,
-)
-from tsrrlca.learning.curves import RunCurves, final_success, iterations_to, read_run
-from tsrrlca.learning.policy import atomic_write_text
+
+if TYPE_CHECKING:
+    from tsrrlca.experiments.metrics import Stats, compute_claims
+    from tsrrlca.learning.curves import RunCurves
 
 __all__ = ["compute_claims", "load_results", "register", "write_report"]
+
+
+def __getattr__(name: str) -> Any:
+    """``compute_claims`` is :func:`tsrrlca.experiments.metrics.compute_claims`, imported on
+    first use so that building the command line does not load the measures."""
+    if name == "compute_claims":
+        from tsrrlca.experiments.metrics import compute_claims
+
+        return compute_claims
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 RESULTS_NAME = "results.json"
 MANIFEST_NAME = "manifest.json"
@@ -277,6 +271,8 @@ class _Context:
 
     def run(self, relative: str | None) -> dict[str, Any] | None:
         """The run JSON ``root / relative`` (None, with a problem noted, if unreadable)."""
+        from tsrrlca.control.executor import load_run_json
+
         if not relative:
             return None
         if relative not in self._runs:
@@ -311,6 +307,8 @@ def _figure_block(ctx: _Context, path: Path, caption: str) -> Image:
 
 
 def _intro(ctx: _Context) -> list[Block]:
+    from tsrrlca.experiments import figures
+
     rows = ctx.rows
     seeds = ctx.results.get("seeds") or sorted({r["seed"] for r in rows if "seed" in r})
     counts = {p: sum(1 for r in rows if r.get("policy") == p) for p in figures.PATH_STYLE}
@@ -384,6 +382,8 @@ def _claims_section(ctx: _Context, stored: bool) -> list[Block]:
 
 
 def _bc_section(ctx: _Context) -> list[Block]:
+    from tsrrlca.experiments.metrics import PAPER
+
     blocks: list[Block] = [Heading(2, "Behavioural cloning (Section 7.1)")]
     bc = ctx.results.get("bc") or {}
     if not bc:
@@ -439,6 +439,8 @@ def _bc_section(ctx: _Context) -> list[Block]:
 
 
 def _learning_runs(ctx: _Context, entry: Mapping[str, Any]) -> list[RunCurves]:
+    from tsrrlca.learning.curves import read_run
+
     runs = []
     for relative in entry.get("runs", []):
         try:
@@ -449,6 +451,12 @@ def _learning_runs(ctx: _Context, entry: Mapping[str, Any]) -> list[RunCurves]:
 
 
 def _learning_section(ctx: _Context) -> list[Block]:
+    import numpy as np
+
+    from tsrrlca.experiments import figures
+    from tsrrlca.experiments.metrics import describe, median_iterations
+    from tsrrlca.learning.curves import final_success, iterations_to
+
     blocks: list[Block] = [Heading(2, "Learning curves (Figure 7)")]
     learning = ctx.results.get("learning") or {}
     if not learning:
@@ -558,6 +566,11 @@ def _pick_task(ctx: _Context, map_name: str, task: str) -> dict[str, dict[str, A
 
 
 def _panel(ctx: _Context, task: str, picked: Mapping[str, Mapping[str, Any]]) -> Any:
+    import numpy as np
+
+    from tsrrlca.experiments import figures
+    from tsrrlca.experiments.metrics import run_positions
+
     paths, outcomes = {}, {}
     start = goal = target = None
     for policy in ("demonstrator", "discrete", "continuous", "flat"):
@@ -586,6 +599,7 @@ def _panel(ctx: _Context, task: str, picked: Mapping[str, Mapping[str, Any]]) ->
 
 
 def _trajectory_section(ctx: _Context) -> list[Block]:
+    from tsrrlca.experiments import figures
     from tsrrlca.sim.mapfile import bundled_map
 
     blocks: list[Block] = [
@@ -653,6 +667,9 @@ def _ordered(groups: Sequence[Any]) -> list[Any]:
 def _measure_table(
     rows: Sequence[Mapping[str, Any]], measures: Sequence[str], policies: Sequence[str]
 ) -> Table:
+    from tsrrlca.experiments import figures
+    from tsrrlca.experiments.metrics import POLICY_TYPES, aggregate, policy_type
+
     picked = [r for r in rows if r.get("policy") in policies]
     table = []
     for group in _ordered(aggregate(picked, ("map", "task", "policy"), measures)):
@@ -672,6 +689,8 @@ def _measure_table(
 
 
 def _quality_section(ctx: _Context) -> list[Block]:
+    from tsrrlca.experiments import figures
+
     blocks: list[Block] = [Heading(2, "Path quality and proximity (Figure 10)")]
     rows = [r for r in ctx.rows if r.get("policy") in ("discrete", "continuous", "demonstrator")]
     if not rows:
@@ -717,6 +736,8 @@ def _quality_section(ctx: _Context) -> list[Block]:
 
 
 def _time_section(ctx: _Context) -> list[Block]:
+    from tsrrlca.experiments import figures
+
     blocks: list[Block] = [Heading(2, "Execution times (Figure 11)")]
     rows = [r for r in ctx.rows if r.get("policy") in ("discrete", "continuous", "demonstrator")]
     if not rows:
@@ -743,6 +764,11 @@ def _time_section(ctx: _Context) -> list[Block]:
 
 
 def _guidance_section(ctx: _Context) -> list[Block]:
+    import numpy as np
+
+    from tsrrlca.experiments import figures
+    from tsrrlca.experiments.metrics import PAPER, describe, guidance_totals
+
     blocks: list[Block] = [Heading(2, "Guidance (Table 3)")]
     totals = guidance_totals(ctx.rows)
     table3 = ctx.results.get("table3") or {}
@@ -801,6 +827,9 @@ def _guidance_section(ctx: _Context) -> list[Block]:
 
 
 def _success_section(ctx: _Context) -> list[Block]:
+    from tsrrlca.experiments import figures
+    from tsrrlca.experiments.metrics import aggregate
+
     blocks: list[Block] = [Heading(2, "Path lengths and success rates")]
     if not ctx.rows:
         return [*blocks, Para("No experiments in these results.")]
@@ -848,6 +877,9 @@ def _success_section(ctx: _Context) -> list[Block]:
 
 
 def _flat_section(ctx: _Context) -> list[Block]:
+    from tsrrlca.experiments import figures
+    from tsrrlca.experiments.metrics import TRAINING_MAP, UNSEEN_MAPS, summarise
+
     blocks: list[Block] = [Heading(2, "The flat baseline against TS-RRLCA")]
     flat = [r for r in ctx.rows if r.get("policy") == "flat"]
     if not flat:
@@ -936,6 +968,8 @@ def _definitions() -> list[Block]:
 
 def build_report(out_dir: Path, results: Mapping[str, Any]) -> list[Block]:
     """The report's blocks; the figures are written into ``out_dir / figures`` on the way."""
+    from tsrrlca.experiments.metrics import compute_claims
+
     stored = results.get("claims") or {}
     claims = {**compute_claims(results), **stored}
     ctx = _Context(Path(out_dir), results, list(results.get("experiments") or []), claims)
@@ -964,6 +998,8 @@ def write_report(out_dir: Path, results: dict) -> tuple[Path, Path]:
     from ``results`` (the contents of ``out_dir/results.json``, optionally with the manifest's
     command, revision, machine and wall time) and the files it names relative to ``out_dir``.
     Returns the two paths."""
+    from tsrrlca.learning.policy import atomic_write_text
+
     out_dir = Path(out_dir)
     blocks = build_report(out_dir, results)
     md = atomic_write_text(out_dir / REPORT_MD, render_markdown(blocks))
