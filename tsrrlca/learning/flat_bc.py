@@ -19,6 +19,7 @@ clipped to the robot's limits.
 
 from __future__ import annotations
 
+import functools
 import math
 import pickle
 from collections.abc import Iterable, Sequence
@@ -29,6 +30,7 @@ import numpy as np
 from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
+from threadpoolctl import ThreadpoolController
 
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.world import SimConfig
@@ -117,7 +119,10 @@ class FlatPolicy:
     ) -> tuple[float, float]:
         """The command (speed m/s, turn rad over one control period) for one frame."""
         x = frame_features(laser_ranges, sonar_ranges, goal_distance, goal_bearing)
-        speed, turn = self.model.predict(x[None, :])[0]
+        # One query is too small for threads: with OpenMP's default (every core) the
+        # neighbour search takes ~10 ms instead of ~0.5 ms, worse still beside other workers.
+        with _threads().limit(limits=1, user_api="openmp"):
+            speed, turn = self.model.predict(x[None, :])[0]
         max_turn = self.limits.max_turn
         return (
             float(np.clip(speed, -self.limits.max_speed, self.limits.max_speed)),
@@ -146,3 +151,9 @@ class FlatPolicy:
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise TsrrlcaError(f"{path}: format: expected {FORMAT!r}")
         return data["policy"]
+
+
+@functools.cache
+def _threads() -> ThreadpoolController:
+    """The process's thread pools (found once: looking them up costs about a millisecond)."""
+    return ThreadpoolController()
