@@ -13,7 +13,6 @@ import sys
 import pytest
 
 from tsrrlca.cli import (
-    COMMAND_MODULES,
     GoalArg,
     StartArg,
     add_seed_argument,
@@ -208,16 +207,6 @@ def test_every_seed_is_refused_below_zero_when_parsing(command: str, capsys) -> 
 #: Packages that take a noticeable time to import; building the parser must not need them.
 HEAVY_PACKAGES = ("matplotlib", "cv2", "pymunk", "sklearn", "janus_swi")
 
-#: Command modules whose parser still loads a heavy package: through their package's
-#: ``__init__`` (tsrrlca.perception, tsrrlca.control), or through the module a default comes from
-#: (train-place's from tsrrlca.perception.training, learn's --eval-seed from
-#: tsrrlca.learning.evaluation).
-STILL_HEAVY = (
-    "tsrrlca.perception.commands",
-    "tsrrlca.learning.learn_commands",
-    "tsrrlca.control.run_commands",
-)
-
 
 def heavy_modules_loaded(setup: str) -> list[str]:
     """The modules of :data:`HEAVY_PACKAGES` a fresh interpreter holds after running ``setup``."""
@@ -234,12 +223,7 @@ def heavy_modules_loaded(setup: str) -> list[str]:
 def test_building_the_parser_loads_no_heavy_package() -> None:
     """The command modules import plotting, vision, physics, learning and Prolog inside the
     functions that run a command, so ``tsrrlca --help`` starts quickly."""
-    assert set(STILL_HEAVY) < set(COMMAND_MODULES)
-    setup = (
-        "import tsrrlca.cli as cli\n"
-        f"cli.COMMAND_MODULES = tuple(m for m in cli.COMMAND_MODULES if m not in {STILL_HEAVY!r})\n"
-        "cli.build_parser()"
-    )
+    setup = "from tsrrlca.cli import build_parser\nbuild_parser()"
     assert heavy_modules_loaded(setup) == []
 
 

@@ -5,3 +5,6 @@
 r-state/r-action register of the trace DB (``docs/cloning.md``). The package itself imports
 nothing, so that the command line stays quick to start.
 """
+
+#: The default seed of the held-out tasks (here so that ``tsrrlca learn --help`` can show it).
+HELDOUT_SEED = 2010

@@ -26,6 +26,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
+from tsrrlca.learning import HELDOUT_SEED
 from tsrrlca.learning.actions import ALL_RACTIONS
 from tsrrlca.learning.episodes import TASKS, Task
 from tsrrlca.learning.qtable import QTable
@@ -39,8 +40,6 @@ from tsrrlca.traces.recording import TaskSampler
 HELDOUT_RADIUS = 1.0
 #: The spawn key of the held-out tasks' generators (apart from every learning stream).
 HELDOUT_STREAM = 7
-#: The default seed of the held-out tasks.
-HELDOUT_SEED = 2010
 #: A held-out task's step limit is this many times the demonstrator's steps.
 STEP_LIMIT_FACTOR = 2.0
 

@@ -22,7 +22,7 @@ from tsrrlca.errors import TsrrlcaError
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``learn``, ``plot-curves`` and ``export-policy`` to the ``tsrrlca`` command line."""
-    from tsrrlca.learning.evaluation import HELDOUT_SEED
+    from tsrrlca.learning import HELDOUT_SEED
 
     learn = subparsers.add_parser(
         "learn",

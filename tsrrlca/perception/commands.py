@@ -24,7 +24,7 @@ from tsrrlca.sim.commands import parse_robot_pose
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``perceive``, ``train-place`` and ``eval-perception`` to the command line."""
-    from tsrrlca.perception.training import DEFAULT_CLUSTERS, DEFAULT_TRAINING_POSES
+    from tsrrlca.perception.config import DEFAULT_CLUSTERS, DEFAULT_TRAINING_POSES
 
     perceive = subparsers.add_parser(
         "perceive",

@@ -87,3 +87,7 @@ class PerceptionConfig:
 
 
 DEFAULT_CONFIG = PerceptionConfig()
+
+#: Scans and clusters of the committed place model (``tsrrlca train-place`` defaults).
+DEFAULT_TRAINING_POSES = 3000
+DEFAULT_CLUSTERS = 128

@@ -11,7 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
+from tsrrlca.perception.config import (
+    DEFAULT_CLUSTERS,
+    DEFAULT_CONFIG,
+    DEFAULT_TRAINING_POSES,
+    PerceptionConfig,
+)
 from tsrrlca.perception.percept import frame_geometry
 from tsrrlca.perception.place import FEATURE_NAMES, PlaceClassifier, fit_place_classifier
 from tsrrlca.perception.sampling import random_free_poses
@@ -19,9 +24,7 @@ from tsrrlca.sim.maps import Map
 from tsrrlca.sim.sensors import read_scan
 from tsrrlca.vocabulary import Place
 
-#: Scans, clusters and seed of the committed model.
-DEFAULT_TRAINING_POSES = 3000
-DEFAULT_CLUSTERS = 128
+#: Seed of the committed model (its scans and clusters: DEFAULT_TRAINING_POSES, DEFAULT_CLUSTERS).
 COMMITTED_SEED = 1
 
 

@@ -27,7 +27,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
@@ -142,6 +141,8 @@ def split_at_gaps(
 
 def _hough(points: np.ndarray, config: PerceptionConfig, max_rho: float) -> np.ndarray:
     """``(L, 3)`` candidate lines ``votes, rho, theta`` by decreasing votes (OpenCV 5 shape)."""
+    import cv2  # here, not at the top: importing perception (tsrrlca --help) need not load it
+
     lines = cv2.HoughLinesPointSet(
         points.astype(np.float32).reshape(-1, 1, 2),
         config.hough_candidates,
