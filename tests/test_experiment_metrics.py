@@ -385,11 +385,26 @@ def test_guidance_decreases_compares_the_first_and_second_half_of_the_runs() -> 
     rows += guided("map3", "follow", [4, 0, 1, 1])  # 4 then 2
     claim = compute_claims(results_with(experiments=rows))["guidance_decreases"]
     assert claim["held"] is True
-    assert "map2 navigate: 11 then 1" in claim["ours"]
+    # without task lengths every run counts as 1 m: 5 runs in each half
+    assert "map2 navigate: 11 over 5 m then 1 over 5 m (2.20 then 0.20 per m)" in claim["ours"]
     rows += guided("map3", "navigate", [0, 1])  # 0 then 1: did not decrease
     assert compute_claims(results_with(experiments=rows))["guidance_decreases"]["held"] is False
     none = guided("map2", "navigate", [0, 0]) + guided("map1", "navigate", [5, 0])
     assert compute_claims(results_with(experiments=none))["guidance_decreases"]["held"] is None
+
+
+def test_guidance_decreases_per_metre_of_task() -> None:
+    """Tasks come in order of length: 4 requests on a 2 m task, then 8 on a 16 m task, is
+    2 per metre falling to 0.5 per metre, a decrease, though the count doubled."""
+    rows = [
+        row(1, 0, "discrete", map="map2", guidance=4, manhattan_m=2.0),
+        row(1, 1, "discrete", map="map2", guidance=8, manhattan_m=16.0),
+    ]
+    claim = compute_claims(results_with(experiments=rows))["guidance_decreases"]
+    assert claim["held"] is True
+    assert "4 over 2 m then 8 over 16 m (2.00 then 0.50 per m)" in claim["ours"]
+    rows[1]["guidance"] = 40  # 2.5 per metre: more
+    assert compute_claims(results_with(experiments=rows))["guidance_decreases"]["held"] is False
 
 
 def test_the_flat_baseline_claim_compares_success_on_unseen_maps() -> None:

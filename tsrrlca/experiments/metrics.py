@@ -563,31 +563,41 @@ def guidance_unseen_claim(results: Mapping[str, Any]) -> dict[str, Any]:
 
 def guidance_decreases_claim(rows: Sequence[Row]) -> dict[str, Any]:
     """Guidance decreases as the experiments go on in a new map: for each unseen map and task
-    kind that had any guidance, the requests in the second half of the runs (in the order they
-    were made, :func:`guidance_sequence`, summed over seeds) are strictly fewer than in the
-    first half. None when no run on an unseen map asked for guidance."""
+    kind that had any guidance, the requests per metre of task in the second half of the runs
+    (in the order they were made, :func:`run_order`, summed over seeds) are strictly fewer than
+    in the first half. Per metre, because a map's tasks are made in order of length (2 m first,
+    18 m last): a raw count would compare short tasks with long ones. A run without a task
+    length counts as 1 m. None when no run on an unseen map asked for guidance."""
     claim = "Guidance requests decrease as experiments accumulate in a new map"
     paper = "as the number of experiments increased, the number of unseen r-states was reduced"
     parts, verdicts = [], []
     for map_name in UNSEEN_MAPS:
         for task in ("navigate", "follow"):
-            seeds = sorted(
-                {
-                    int(r["seed"])
-                    for r in rows
-                    if r.get("map") == map_name and r.get("task") == task and "seed" in r
-                }
-            )
-            first = second = 0
-            for seed in seeds:
-                sequence = guidance_sequence(rows, map_name, task, seed)
-                half = len(sequence) // 2
-                first += sum(sequence[:half])
-                second += sum(sequence[len(sequence) - half :])
-            if first + second == 0:
+            runs: dict[int, list[Row]] = {}
+            for r in rows:
+                if (
+                    r.get("map") == map_name
+                    and r.get("task") == task
+                    and r.get("seed") is not None
+                    and r.get("policy") in ("discrete", "continuous")
+                ):
+                    runs.setdefault(int(r["seed"]), []).append(r)
+            asked = [0, 0]
+            metres = [0.0, 0.0]
+            for seed_runs in runs.values():
+                ordered = sorted(seed_runs, key=run_order)
+                half = len(ordered) // 2
+                for k, part in enumerate((ordered[:half], ordered[len(ordered) - half :])):
+                    asked[k] += sum(int(r.get("guidance") or 0) for r in part)
+                    metres[k] += sum(float(r.get("manhattan_m") or 1.0) for r in part)
+            if sum(asked) == 0:
                 continue
+            first, second = (a / m if m > 0 else 0.0 for a, m in zip(asked, metres, strict=True))
             verdicts.append(second < first)
-            parts.append(f"{map_name} {task}: {first} then {second}")
+            parts.append(
+                f"{map_name} {task}: {asked[0]} over {metres[0]:.0f} m then {asked[1]} over "
+                f"{metres[1]:.0f} m ({first:.2f} then {second:.2f} per m)"
+            )
     if not verdicts:
         return _claim(claim, paper, "no guidance on Maps 2 and 3", None)
     return _claim(claim, paper, "; ".join(parts) + " (first half, second half)", all(verdicts))
