@@ -6,8 +6,8 @@ r-state once, and keys it under each setting. It reports the r-states and r-stat
 pairs of the Map 1 demonstrations and the share of the Map 2 and Map 3 frames whose r-state
 the Map 1 demonstrations hold. With ``--learn N``, it also learns N TS-RRLCA iterations on Map 1
 for each setting and seed and reports the greedy policy's held-out success, hits and unknown
-fraction, with unknown r-states answered at random and by the automatic teacher
-(``tsrrlca evaluate``).
+fraction, with unknown r-states answered at random, by the most similar known r-state and by
+the automatic teacher (``tsrrlca evaluate``). Runs already learned in ``--work`` are reused.
 
     python benchmarks/compare_keys.py --task navigate --work /tmp/keys [--learn 6000 --seeds 2]
 
@@ -120,12 +120,15 @@ from tsrrlca.learning.cloning import clone_traces
 from tsrrlca.learning.rq_learning import RQConfig, learn
 from tsrrlca.learning.evaluate_commands import evaluate_run
 db, run = Path({db!r}), Path({run!r})
-shutil.rmtree(db, ignore_errors=True); shutil.rmtree(run, ignore_errors=True)
-clone_traces({traces!r}, db, prolog)
-learn(RQConfig(method="tsrrlca", task={task!r}, iterations={iterations}, seed={seed},
-               eval_tasks=6), run, db)
+manifest = run / "manifest.json"
+done = manifest.is_file() and "result" in json.loads(manifest.read_text())
+if not done or json.loads(manifest.read_text())["config"]["iterations"] != {iterations}:
+    shutil.rmtree(db, ignore_errors=True); shutil.rmtree(run, ignore_errors=True)
+    clone_traces({traces!r}, db, prolog)
+    learn(RQConfig(method="tsrrlca", task={task!r}, iterations={iterations}, seed={seed},
+                   eval_tasks=6), run, db)
 out = {{}}
-for unknown in ("random", "teacher"):
+for unknown in ("random", "similar", "teacher"):
     r = evaluate_run(str(run), unknown)
     out[unknown] = {{k: round(r[k], 3) for k in ("success", "hits_per_task", "unknown_fraction")}}
 out["states"] = json.loads((run / "manifest.json").read_text())["result"]["states"]
@@ -158,8 +161,8 @@ def main() -> int:
         print()
         print(
             f"| key ({args.task}, {args.learn} iterations, {args.seeds} seeds) | r-states met | "
-            "success (random / teacher at unknown) | hits per task (random / teacher) | "
-            "unknown fraction |"
+            "success (random / similar / teacher at unknown) | hits per task (random / similar "
+            "/ teacher) | unknown fraction |"
         )
         print("|---|---|---|---|---|")
         for label, runs in by_key.items():
@@ -169,8 +172,10 @@ def main() -> int:
 
             print(
                 f"| {label} | {sum(r['states'] for r in runs) / len(runs):.0f} | "
-                f"{mean(('random', 'success')):.2f} / {mean(('teacher', 'success')):.2f} | "
+                f"{mean(('random', 'success')):.2f} / {mean(('similar', 'success')):.2f} / "
+                f"{mean(('teacher', 'success')):.2f} | "
                 f"{mean(('random', 'hits_per_task')):.1f} / "
+                f"{mean(('similar', 'hits_per_task')):.1f} / "
                 f"{mean(('teacher', 'hits_per_task')):.1f} | "
                 f"{mean(('random', 'unknown_fraction')):.2f} |"
             )
