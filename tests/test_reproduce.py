@@ -7,7 +7,9 @@ import json
 import pytest
 
 from tsrrlca.cli import main
+from tsrrlca.errors import TsrrlcaError
 from tsrrlca.experiments.reproduce import MAPS, POLICIES, SIZES, TASKS, ReproduceConfig, reproduce
+from tsrrlca.relational.prolog import bridge
 
 
 @pytest.fixture(scope="module")
@@ -46,9 +48,7 @@ def test_the_same_seed_gives_the_same_results(quick, tmp_path):
     again = reproduce(tmp_path / "again", ReproduceConfig(size="quick", workers=1))
     first = json.loads((quick / "results.json").read_text())
     assert again.results == first
-    assert (tmp_path / "again" / "results.json").read_text() == (
-        quick / "results.json"
-    ).read_text()
+    assert (tmp_path / "again" / "results.json").read_text() == (quick / "results.json").read_text()
 
 
 def test_stages_already_done_are_not_redone(quick):
@@ -56,3 +56,43 @@ def test_stages_already_done_are_not_redone(quick):
     reproduce(quick, ReproduceConfig(size="quick", workers=1))
     after = {p: p.stat().st_mtime_ns for p in (quick / "learning").rglob("policy.json")}
     assert before == after
+
+
+def test_a_variant_keys_every_stage_and_keeps_to_its_directory(quick, tmp_path):
+    """--key-elements and --similar reach the DBs, the learners' evaluations and the
+    experiments; the process's own key is restored; a directory refuses other settings."""
+    before = bridge().settings()
+    out = tmp_path / "variant"
+    config = ReproduceConfig(
+        size="quick", workers=1, key_elements=("doors", "walls@close"), similar=True
+    )
+    reproduce(out, config)
+    assert bridge().settings() == before
+    for task in TASKS:
+        assert json.loads((out / "db" / task / "key_elements.json").read_text()) == [
+            "doors",
+            "walls@close",
+        ]
+    learned = json.loads(
+        (out / "learning" / "navigate-tsrrlca-s2010" / "manifest.json").read_text()
+    )
+    assert learned["config"]["eval_unknown"] == "similar"
+    rrl = json.loads((out / "learning" / "navigate-rrl-s2010" / "manifest.json").read_text())
+    assert rrl["config"]["eval_unknown"] == "random"  # RRL has no DB to match in
+    results = json.loads((out / "results.json").read_text())
+    assert results["config"]["key_elements"] == ["doors", "walls@close"]
+    assert results["config"]["similar"] is True
+    runs = [json.loads((out / r["run"]).read_text()) for r in results["experiments"]]
+    similar = sum(
+        r["summary"]["similar_steps"]
+        for r in runs
+        if r["mode"] != "demonstrator" and "similar_steps" in r["summary"]
+    )
+    assert similar > 0
+    default = json.loads((quick / "results.json").read_text())
+    assert default["config"]["key_elements"] == ["doors", "walls@hit", "obstacles@hit"]
+    assert default["config"]["similar"] is False
+    with pytest.raises(TsrrlcaError, match=r"other settings \(key_elements, similar"):
+        reproduce(out, ReproduceConfig(size="quick", workers=1))
+    with pytest.raises(TsrrlcaError, match="--key-elements"):
+        ReproduceConfig(key_elements=("doors", "chairs"))

@@ -173,11 +173,33 @@ def test_a_db_cloned_with_other_settings_is_refused(tiny_db: Path, tmp_path: Pat
         ({"iterations": 0}, "--iterations"),
         ({"unknown": "ask"}, "--unknown"),
         ({"task": "dance"}, "--task"),
+        ({"eval_unknown": "ask"}, "--eval-unknown"),
+        ({"eval_unknown": "similar", "method": "rrl"}, "--eval-unknown"),
     ],
 )
 def test_bad_settings_are_refused(change: dict, message: str) -> None:
     with pytest.raises(TsrrlcaError, match=message):
         RQConfig(**{**SHORT, **change})
+
+
+def test_the_evaluation_can_answer_unknown_rstates_by_the_most_similar(
+    tiny_db: Path, tmp_path: Path
+) -> None:
+    """With eval_unknown=similar the learner's evaluations answer unknown r-states from the
+    run's DB: the last one is what ``tsrrlca evaluate --unknown similar`` measures afterwards,
+    and it differs from the random answers' only in the unknown steps."""
+    from tsrrlca.learning.evaluate_commands import evaluate_run
+
+    config = RQConfig(seed=3, eval_unknown="similar", **SHORT)
+    result = learn(config, tmp_path / "run", tiny_db)
+    last = read_curves(result.run / "curves.csv")[-1]
+    again = evaluate_run(str(result.run), "similar")
+    assert again["success"] == pytest.approx(last["success"])
+    assert again["unknown_fraction"] == pytest.approx(last["unknown_fraction"])
+    assert again["steps"] == last["eval_steps"]
+    assert again["answered_fraction"] > 0  # some unknown r-state had a similar known one
+    manifest = json.loads((result.run / "manifest.json").read_text())
+    assert manifest["config"]["eval_unknown"] == "similar"
 
 
 def test_rrl_offers_all_eight_ractions_everywhere(tmp_path: Path) -> None:

@@ -41,7 +41,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="run the jobs on Ray: auto (the cluster of `ray start`), HOST:PORT, or local "
         "(a one-machine Ray for this run); needs the extra tsrrlca[ray]",
     )
+    parser.add_argument(
+        "--key-elements",
+        type=_key_elements,
+        metavar="LIST",
+        help="the r-state key: comma-separated kinds or kind@distance (default: "
+        "doors,walls@hit,obstacles@hit; e.g. doors,walls@close)",
+    )
+    parser.add_argument(
+        "--similar",
+        action="store_true",
+        help="in an unknown r-state, act as the most similar known one: in the held-out "
+        "evaluations and before asking for guidance (not the paper's method)",
+    )
     parser.set_defaults(func=_reproduce)
+
+
+def _key_elements(text: str) -> tuple[str, ...]:
+    from tsrrlca.relational.rstate import check_key_elements
+
+    try:
+        return check_key_elements(tuple(t.strip() for t in text.split(",") if t.strip()))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -57,6 +79,8 @@ def _reproduce(args: argparse.Namespace) -> int:
         seed=args.seed,
         seeds=args.seeds,
         workers=args.workers,
+        key_elements=args.key_elements,
+        similar=args.similar,
     )
     console = Console(stderr=True)
     tasks: dict[str, int] = {}

@@ -343,6 +343,14 @@ def _provenance(ctx: _Context) -> list[Block]:
         items.append(f"command: `{shlex.join(str(c) for c in command)}`")
     items.append(f"revision: `{r.get('revision', 'not recorded')}`")
     items.append(f"seeds: {', '.join(map(str, r.get('seeds', []))) or 'not recorded'}")
+    config = r.get("config") or {}
+    if config.get("key_elements") is not None:
+        items.append(f"r-state key: `{', '.join(config['key_elements'])}`")
+    if config.get("similar"):
+        items.append(
+            "unknown r-states act as the most similar known one, in the held-out evaluations "
+            "and before asking for guidance (not the paper's method)"
+        )
     if r.get("wall_time_s") is not None:
         items.append(f"wall time: {fmt_seconds(r['wall_time_s'])} ({r['wall_time_s']:.0f} s)")
     machine = r.get("machine") or {}

@@ -22,13 +22,14 @@ Ray cluster (``--ray ADDRESS``, the optional extra ``tsrrlca[ray]``).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
 import shutil
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, replace
 from multiprocessing import get_context
@@ -38,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
+from tsrrlca.relational.rstate import KEY_ELEMENTS, check_key_elements
 
 TASKS = ("navigate", "follow")
 MAPS = ("map1", "map2", "map3")
@@ -100,6 +102,25 @@ class ReproduceConfig:
     seed: int = 2010
     seeds: int | None = None
     workers: int = 2
+    key_elements: tuple[str, ...] | None = None
+    """the r-state key (``RelationalSettings.key_elements``); None: the relational default"""
+    similar: bool = False
+    """act in an unknown r-state as the most similar known one: in the held-out evaluations
+    of TS-RRLCA, and in the experiments before asking for guidance (not the paper's method)"""
+
+    def __post_init__(self) -> None:
+        if self.key_elements is not None:
+            try:
+                check_key_elements(self.key_elements)
+            except ValueError as exc:
+                raise TsrrlcaError(f"--key-elements: {exc}") from None
+
+    def method(self) -> dict[str, Any]:
+        """What the results depend on besides the size: the key and the unknown-r-state rule."""
+        return {
+            "key_elements": list(self.key_elements or KEY_ELEMENTS),
+            "similar": self.similar,
+        }
 
     def resolved(self) -> Size:
         size = SIZES[self.size]
@@ -205,12 +226,40 @@ def learning_dir(out: Path, task: str, method: str, seed: int) -> Path:
     return out / "learning" / f"{task}-{method}-s{seed}"
 
 
-def learn_job(out: str, task: str, method: str, seed: int, size: Size) -> dict[str, Any]:
+def use_key(key_elements: Sequence[str]) -> None:
+    """Key the process's r-states on ``key_elements`` (each job does, in its own process)."""
+    from tsrrlca.relational.prolog import bridge
+
+    prolog = bridge()
+    settings = prolog.settings()
+    if settings.key_elements != tuple(key_elements):
+        prolog.configure(replace(settings, key_elements=tuple(key_elements)))
+
+
+@contextlib.contextmanager
+def keyed(key_elements: Sequence[str]) -> Iterator[None]:
+    """Key this process's r-states on ``key_elements`` for a block, then restore the settings."""
+    from tsrrlca.relational.prolog import bridge
+
+    prolog = bridge()
+    before = prolog.settings()
+    use_key(key_elements)
+    try:
+        yield
+    finally:
+        if prolog.settings() != before:
+            prolog.configure(before)
+
+
+def learn_job(
+    out: str, task: str, method: str, seed: int, size: Size, variant: dict[str, Any]
+) -> dict[str, Any]:
     """One learning run (in a worker process). Skipped when its policy is already there."""
     from tsrrlca.learning.curves import final_success, iterations_to, read_curves
     from tsrrlca.learning.rl_grid import RLConfig, learn_grid
     from tsrrlca.learning.rq_learning import RQConfig, learn
 
+    use_key(variant["key_elements"])
     root = Path(out)
     run = learning_dir(root, task, method, seed)
     schedule = {
@@ -226,7 +275,9 @@ def learn_job(out: str, task: str, method: str, seed: int, size: Size) -> dict[s
         if method == "rl":
             learn_grid(RLConfig(**schedule), run)
         else:
-            learn(RQConfig(method=method, task=task, **schedule), run, root / "db" / task)
+            similar = "similar" if variant["similar"] and method == "tsrrlca" else "random"
+            config = RQConfig(method=method, task=task, eval_unknown=similar, **schedule)
+            learn(config, run, root / "db" / task)
     rows = read_curves(run / "curves.csv")
     return {
         "task": task,
@@ -267,7 +318,13 @@ def experiment_dir(out: Path, map_name: str, task: str, seed: int) -> Path:
 
 
 def experiment_job(
-    out: str, map_name: str, task: str, seed: int, size: Size, task_seed: int
+    out: str,
+    map_name: str,
+    task: str,
+    seed: int,
+    size: Size,
+    task_seed: int,
+    variant: dict[str, Any],
 ) -> list[dict[str, Any]]:
     """The tasks of one map and task kind with one learning seed's policy (in a worker)."""
     from tsrrlca.control.executor import (
@@ -287,6 +344,7 @@ def experiment_job(
     from tsrrlca.sim.mapfile import bundled_map
     from tsrrlca.traces.demonstrator import Demonstrator
 
+    use_key(variant["key_elements"])
     root = Path(out)
     here = experiment_dir(root, map_name, task, seed)
     done = here / "runs.json"
@@ -315,7 +373,9 @@ def experiment_job(
         for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
             runs = {}
             for mode in ("discrete", "continuous"):
-                executor.options = ExecutorOptions(continuous=mode == "continuous")
+                executor.options = ExecutorOptions(
+                    continuous=mode == "continuous", similar=variant["similar"]
+                )
                 runs[mode] = executor.run(spec, np.random.default_rng(task_noise))
             runs["demonstrator"] = demonstrator_run(
                 world, spec, np.random.default_rng(task_noise), demonstrator=demonstrator
@@ -368,6 +428,33 @@ class Reproduction:
     report: tuple[Path, Path] | None
 
 
+SETTINGS_NAME = "settings.json"
+
+
+def check_settings(out: Path, settings: dict[str, Any]) -> None:
+    """Record what the stages in ``out`` are made with; refuse to go on in a directory made with
+    other settings (its finished stages would be mixed with new ones).
+
+    Raises:
+        TsrrlcaError: ``out`` holds a reproduction with other settings.
+    """
+    path = out / SETTINGS_NAME
+    if path.is_file():
+        try:
+            saved = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise TsrrlcaError(f"{path}: not JSON (line {exc.lineno}: {exc.msg})") from None
+        keys = settings.keys() | saved.keys()
+        differ = sorted(k for k in keys if saved.get(k) != settings.get(k))
+        if differ:
+            raise TsrrlcaError(
+                f"-o {out}: holds a reproduction made with other settings "
+                f"({', '.join(differ)}; see {path}); give another directory"
+            )
+        return
+    _write_json(path, settings)
+
+
 def reproduce(
     out: Path,
     config: ReproduceConfig,
@@ -380,69 +467,72 @@ def reproduce(
     size = config.resolved()
     seeds = config.seed_list()
     out.mkdir(parents=True, exist_ok=True)
-    report = status or (lambda stage, done, total: None)
-    started = time.perf_counter()
-    timings: dict[str, float] = {}
+    variant = config.method()
+    check_settings(out, {"size": asdict(size), "seed": config.seed, **variant})
+    with keyed(variant["key_elements"]):  # the process's key, restored at the end
+        report = status or (lambda stage, done, total: None)
+        started = time.perf_counter()
+        timings: dict[str, float] = {}
 
-    def timed(stage: str, work: Callable[[], Any]) -> Any:
+        def timed(stage: str, work: Callable[[], Any]) -> Any:
+            t0 = time.perf_counter()
+            report(stage, 0, 1)
+            value = work()
+            timings[stage] = time.perf_counter() - t0
+            report(stage, 1, 1)
+            return value
+
+        recording = timed("record demonstrations", lambda: record_stage(out, size, config.seed))
+        bc = timed("behavioural cloning", lambda: clone_stage(out))
+        timed("flat baseline", lambda: baseline_stage(out))
+
+        learn_jobs: list[Job] = [
+            (learn_job, (str(out), task, method, seed, size, variant))
+            for seed in seeds
+            for task, method in LEARNED
+        ]
         t0 = time.perf_counter()
-        report(stage, 0, 1)
-        value = work()
-        timings[stage] = time.perf_counter() - t0
-        report(stage, 1, 1)
-        return value
+        learned = run_jobs(
+            learn_jobs, config.workers, ray_address,
+            _counter("learning", len(learn_jobs), report),
+        )  # fmt: skip
+        timings["learning"] = time.perf_counter() - t0
 
-    recording = timed("record demonstrations", lambda: record_stage(out, size, config.seed))
-    bc = timed("behavioural cloning", lambda: clone_stage(out))
-    timed("flat baseline", lambda: baseline_stage(out))
+        experiment_jobs: list[Job] = [
+            (experiment_job, (str(out), map_name, task, seed, size, config.seed, variant))
+            for seed in seeds
+            for map_name in MAPS
+            for task in TASKS
+        ]
+        t0 = time.perf_counter()
+        groups = run_jobs(
+            experiment_jobs, config.workers, ray_address,
+            _counter("experiments", len(experiment_jobs), report),
+        )  # fmt: skip
+        timings["experiments"] = time.perf_counter() - t0
+        experiments = [row for group in groups for row in group]
 
-    learn_jobs: list[Job] = [
-        (learn_job, (str(out), task, method, seed, size))
-        for seed in seeds
-        for task, method in LEARNED
-    ]
-    t0 = time.perf_counter()
-    learned = run_jobs(
-        learn_jobs, config.workers, ray_address,
-        _counter("learning", len(learn_jobs), report),
-    )  # fmt: skip
-    timings["learning"] = time.perf_counter() - t0
-
-    experiment_jobs: list[Job] = [
-        (experiment_job, (str(out), map_name, task, seed, size, config.seed))
-        for seed in seeds
-        for map_name in MAPS
-        for task in TASKS
-    ]
-    t0 = time.perf_counter()
-    groups = run_jobs(
-        experiment_jobs, config.workers, ray_address,
-        _counter("experiments", len(experiment_jobs), report),
-    )  # fmt: skip
-    timings["experiments"] = time.perf_counter() - t0
-    experiments = [row for group in groups for row in group]
-
-    results = assemble_results(out, config, size, seeds, bc, learned, experiments)
-    _write_json(out / "results.json", results)
-    manifest = {
-        "command": list(command or []),
-        "revision": _revision(),
-        "machine": _machine(),
-        "wall_time_s": time.perf_counter() - started,
-        "stage_seconds": timings,
-        "recording": recording,
-        "ray": ray_address,
-        "workers": config.workers,
-    }
-    _write_json(out / "manifest.json", manifest)
-    written = None
-    try:
-        from tsrrlca.experiments.report import write_report
-    except ImportError:
-        write_report = None
-    if write_report is not None:
-        written = timed("report", lambda: write_report(out, {**results, **manifest}))
-    return Reproduction(results, manifest, written)
+        results = assemble_results(out, config, size, seeds, bc, learned, experiments)
+        _write_json(out / "results.json", results)
+        manifest = {
+            "command": list(command or []),
+            "revision": _revision(),
+            "machine": _machine(),
+            "wall_time_s": time.perf_counter() - started,
+            "stage_seconds": timings,
+            "recording": recording,
+            "ray": ray_address,
+            "workers": config.workers,
+        }
+        _write_json(out / "manifest.json", manifest)
+        written = None
+        try:
+            from tsrrlca.experiments.report import write_report
+        except ImportError:
+            write_report = None
+        if write_report is not None:
+            written = timed("report", lambda: write_report(out, {**results, **manifest}))
+        return Reproduction(results, manifest, written)
 
 
 def _counter(stage: str, total: int, report: Callable[[str, int, int], None]):
@@ -492,6 +582,7 @@ def assemble_results(
             "seed": config.seed,
             "seeds": config.seeds,
             "size_settings": asdict(size),
+            **config.method(),
         },
         "seeds": seeds,
         "bc": bc,

@@ -63,11 +63,15 @@ def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict
     """
     import numpy as np
 
-    from tsrrlca.control.similar import most_similar
     from tsrrlca.learning.actions import STANDSTILL
     from tsrrlca.learning.curves import RunDir
     from tsrrlca.learning.episodes import RelationalEnv, Rewards
-    from tsrrlca.learning.evaluation import HeldOutTask, UnknownHandler, evaluate
+    from tsrrlca.learning.evaluation import (
+        HeldOutTask,
+        UnknownHandler,
+        evaluate,
+        similar_handler,
+    )
     from tsrrlca.learning.policy import load_policy
     from tsrrlca.relational.prolog import bridge
     from tsrrlca.relational.rstate import RActionKey
@@ -109,12 +113,6 @@ def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict
     env = RelationalEnv(building, noise, prolog, rewards=rewards)
     qtable = policy.qtable
 
-    def similar(_state: Hashable) -> RActionKey | None:
-        found = most_similar(env.rstate, min_shared=min_shared, prolog=prolog)
-        if found is None or found.key not in qtable:
-            return None
-        return qtable.best(found.key)[0]
-
     def teacher(_state: Hashable) -> RActionKey | None:
         pair = env.teacher_pair()
         if pair is None or pair[1].key == STANDSTILL:
@@ -123,7 +121,7 @@ def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict
 
     handlers: dict[str, UnknownHandler | None] = {
         "random": None,
-        "similar": similar,
+        "similar": similar_handler(env, qtable, prolog, min_shared),
         "teacher": teacher,
     }
     if unknown == "similar":

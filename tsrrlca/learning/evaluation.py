@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -35,6 +35,10 @@ from tsrrlca.sim.maps import Map
 from tsrrlca.sim.world import SimConfig, World
 from tsrrlca.traces.demonstrator import Demonstrator, HumanStyle, PlanningError
 from tsrrlca.traces.recording import TaskSampler
+
+if TYPE_CHECKING:
+    from tsrrlca.learning.episodes import RelationalEnv
+    from tsrrlca.relational.prolog import PrologBridge
 
 #: A training task this close (m) to a held-out one at both ends is not used for training.
 HELDOUT_RADIUS = 1.0
@@ -244,3 +248,21 @@ def evaluate(
         if on_task is not None:
             on_task(i, result)
     return evaluation
+
+
+def similar_handler(
+    env: RelationalEnv, qtable: QTable, prolog: PrologBridge, min_shared: int = 1
+) -> UnknownHandler:
+    """An ``unknown`` answer for :func:`evaluate`: the best action of the most similar r-state
+    of the open trace DB (``prolog/similar.pl``: same place, goal position and goal reached,
+    most shared landmark descriptions, at least ``min_shared``) to ``env``'s current r-state,
+    when the Q-table holds it; None (a random draw) otherwise."""
+    from tsrrlca.control.similar import most_similar
+
+    def answer(_state: Hashable) -> RActionKey | None:
+        found = most_similar(env.rstate, min_shared=min_shared, prolog=prolog)
+        if found is None or found.key not in qtable:
+            return None
+        return qtable.best(found.key)[0]
+
+    return answer

@@ -62,6 +62,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="seed of the held-out tasks (default %(default)s)",
     )
     learn.add_argument(
+        "--eval-unknown",
+        choices=("random", "similar"),
+        default="random",
+        help="the evaluation, an r-state the policy does not hold: a random r-action (default) "
+        "or, tsrrlca, the best of the most similar r-state of the run's DB",
+    )
+    learn.add_argument(
         "--checkpoint-every",
         type=positive_int,
         default=1000,
@@ -142,6 +149,7 @@ def _command_line(args: argparse.Namespace) -> list[str]:
     argv += ["--checkpoint-every", str(args.checkpoint_every)]
     if args.method == "tsrrlca":
         argv += ["--unknown", args.unknown] + (["--standstill"] if args.standstill else [])
+        argv += ["--eval-unknown", args.eval_unknown]
     if args.method == "rl":
         if args.goal is not None:
             argv += ["--goal", args.goal]
@@ -171,6 +179,8 @@ def _learn(args: argparse.Namespace) -> int:
     }
     if args.method != "rl" and (args.goal is not None or args.heading_sectors != 8):
         raise TsrrlcaError("--goal and --heading-sectors are settings of --method rl")
+    if args.method == "rl" and args.eval_unknown != "random":
+        raise TsrrlcaError("--eval-unknown similar: the grid baseline (rl) has no r-states")
     console = Console(stderr=True)
     with Progress(
         TextColumn(f"[bold]{args.method} {args.task}"),
@@ -215,6 +225,7 @@ def _learn(args: argparse.Namespace) -> int:
                 task=args.task,
                 unknown=args.unknown,
                 standstill=args.standstill,
+                eval_unknown=args.eval_unknown,
                 **common,
             )
             result = learn(

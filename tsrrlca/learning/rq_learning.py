@@ -69,6 +69,7 @@ from tsrrlca.learning.evaluation import (
     HeldOutTask,
     evaluate,
     heldout_tasks,
+    similar_handler,
 )
 from tsrrlca.learning.policy import (
     POLICY_NAME,
@@ -89,6 +90,8 @@ from tsrrlca.traces.recording import TaskSampler
 
 RELATIONAL_METHODS = ("tsrrlca", "rrl")
 UNKNOWN_RULES = ("teacher", "all")
+#: What the held-out evaluation does in an r-state the policy does not hold.
+EVAL_UNKNOWN = ("random", "similar")
 #: ``progress(iteration, total, status)``: called after every iteration.
 Progress = Callable[[int, int, dict[str, Any]], None]
 
@@ -137,6 +140,9 @@ class RQConfig:
     """held-out tasks per evaluation"""
     eval_seed: int = HELDOUT_SEED
     """seed of the held-out tasks (the same for every method and seed)"""
+    eval_unknown: str = "random"
+    """the evaluation, an r-state the policy does not hold: random (one of the 8 r-actions) or
+    similar (tsrrlca: the best r-action of the most similar r-state of the run's DB)"""
 
     def __post_init__(self) -> None:
         if self.method not in RELATIONAL_METHODS:
@@ -148,6 +154,13 @@ class RQConfig:
         if self.unknown not in UNKNOWN_RULES:
             raise TsrrlcaError(
                 f"--unknown: expected one of {', '.join(UNKNOWN_RULES)}, got {self.unknown!r}"
+            )
+        if self.eval_unknown not in EVAL_UNKNOWN or (
+            self.eval_unknown == "similar" and self.method != "tsrrlca"
+        ):
+            raise TsrrlcaError(
+                f"--eval-unknown: expected random, or similar with --method tsrrlca (a trace DB "
+                f"to match in), got {self.eval_unknown!r} with --method {self.method}"
             )
         check_schedule(self.iterations, self.checkpoint_every, self.eval_every, self.eval_tasks)
         for name in ("alpha", "gamma", "epsilon"):
@@ -311,7 +324,9 @@ def learn(
     if resume:
         saved = files.read_json(files.checkpoint)
         manifest = files.read_json(files.manifest)
-        check_resumable(manifest["config"], asdict(config), files.path)
+        # runs saved before a setting existed were learnt with its default
+        saved_config = {"eval_unknown": "random", **manifest["config"]}
+        check_resumable(saved_config, asdict(config), files.path)
         manifest["config"] = asdict(config)
         manifest.setdefault("resumed", []).append(run_creation(command))
         policy = policy_from_json(saved["policy"], str(files.checkpoint))
@@ -452,7 +467,12 @@ def learn(
                 t0 = time.perf_counter()
                 noise, draws = np.random.default_rng(config.eval_seed).spawn(2)
                 eval_env = RelationalEnv(building, noise, prolog, rewards=config.rewards())
-                result = evaluate(eval_env, heldout, qtable, draws)
+                unknown = (
+                    similar_handler(eval_env, qtable, prolog)
+                    if config.eval_unknown == "similar"
+                    else None
+                )
+                result = evaluate(eval_env, heldout, qtable, draws, unknown=unknown)
                 counters.evaluation_time += time.perf_counter() - t0
                 row.update(
                     success=result.success,
