@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
-from tsrrlca.learning.policy import atomic_write_text
+from tsrrlca.learning.policy import POLICY_NAME, Policy, atomic_write_text, save_policy
 
 CURVES_NAME = "curves.csv"
 MANIFEST_NAME = "manifest.json"
@@ -348,6 +348,13 @@ class RunDir:
 
     def write_json(self, path: Path, data: dict[str, Any]) -> None:
         atomic_write_text(path, json.dumps(data, indent=1, allow_nan=False) + "\n")
+
+    def save(self, rows: Sequence[dict[str, Any]], policy: Policy, state: dict[str, Any]) -> None:
+        """A checkpoint: the curves, the policy, and ``checkpoint.json`` holding ``state``
+        (counters, generator states) with the policy, each file written atomically."""
+        write_curves(self.curves, list(rows))
+        save_policy(policy, self.path / POLICY_NAME)
+        self.write_json(self.checkpoint, {**state, "policy": policy.to_json()})
 
 
 def check_resumable(saved: dict[str, Any], config: dict[str, Any], where: Path) -> None:

@@ -187,6 +187,15 @@ class Evaluation:
         steps = self.steps
         return sum(t.answered_steps for t in self.tasks) / steps if steps else 0.0
 
+    def curve_values(self) -> dict[str, Any]:
+        """The evaluation's columns of a ``curves.csv`` row."""
+        return {
+            "success": self.success,
+            "hits_per_task": self.hits,
+            "unknown_fraction": self.unknown_fraction,
+            "eval_steps": self.steps,
+        }
+
     def to_json(self) -> dict[str, Any]:
         return {
             "success": self.success,

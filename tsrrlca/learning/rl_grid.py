@@ -35,10 +35,10 @@ import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import ALL_RACTIONS
-from tsrrlca.learning.curves import CURVE_FIELDS, RunDir, check_resumable, read_curves, write_curves
+from tsrrlca.learning.curves import CURVE_FIELDS, RunDir, check_resumable, read_curves
 from tsrrlca.learning.episodes import Rewards, TaskWorld, step_limit
 from tsrrlca.learning.evaluation import HELDOUT_SEED, HeldOutTask, evaluate, heldout_tasks
-from tsrrlca.learning.policy import POLICY_NAME, Policy, policy_from_json, save_policy
+from tsrrlca.learning.policy import Policy, policy_from_json
 from tsrrlca.learning.qtable import QTable
 from tsrrlca.learning.rq_learning import (
     Counters,
@@ -332,25 +332,15 @@ def learn_grid(
                 GridEnv(building, noise, grid, rewards=config.rewards()), heldout, qtable, draws
             )
             counters.evaluation_time += time.perf_counter() - t0
-            row.update(
-                success=result.success,
-                hits_per_task=result.hits,
-                unknown_fraction=result.unknown_fraction,
-                eval_steps=result.steps,
-            )
+            row.update(result.curve_values())
         counters.wall_time = base_wall + time.perf_counter() - started
         row["wall_time"] = counters.wall_time
         rows.append(row)
         policy = make_policy()
-        write_curves(files.curves, rows)
-        save_policy(policy, files.path / POLICY_NAME)
-        files.write_json(
-            files.checkpoint,
-            {
-                "counters": asdict(counters),
-                "generators": generator_states(generators),
-                "policy": policy.to_json(),
-            },
+        files.save(
+            rows,
+            policy,
+            {"counters": asdict(counters), "generators": generator_states(generators)},
         )
 
     # ------------------------------------------------------------------ Q-learning

@@ -60,7 +60,6 @@ from tsrrlca.learning.curves import (
     final_success,
     iterations_to,
     read_curves,
-    write_curves,
 )
 from tsrrlca.learning.episodes import TASKS, RelationalEnv, Rewards, Task, draw_task, step_limit
 from tsrrlca.learning.evaluation import (
@@ -72,11 +71,9 @@ from tsrrlca.learning.evaluation import (
     similar_handler,
 )
 from tsrrlca.learning.policy import (
-    POLICY_NAME,
     Policy,
     policy_from_json,
     relational_representation,
-    save_policy,
 )
 from tsrrlca.learning.qtable import QTable
 from tsrrlca.relational.prolog import PrologBridge
@@ -474,25 +471,15 @@ def learn(
                 )
                 result = evaluate(eval_env, heldout, qtable, draws, unknown=unknown)
                 counters.evaluation_time += time.perf_counter() - t0
-                row.update(
-                    success=result.success,
-                    hits_per_task=result.hits,
-                    unknown_fraction=result.unknown_fraction,
-                    eval_steps=result.steps,
-                )
+                row.update(result.curve_values())
             counters.wall_time = base_wall + time.perf_counter() - started
             row["wall_time"] = counters.wall_time
             rows.append(row)
             policy = make_policy()
-            write_curves(files.curves, rows)
-            save_policy(policy, files.path / POLICY_NAME)
-            files.write_json(
-                files.checkpoint,
-                {
-                    "counters": asdict(counters),
-                    "generators": generator_states(generators),
-                    "policy": policy.to_json(),
-                },
+            files.save(
+                rows,
+                policy,
+                {"counters": asdict(counters), "generators": generator_states(generators)},
             )
 
         # ------------------------------------------------------------------ Algorithm 2
