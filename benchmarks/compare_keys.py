@@ -39,6 +39,11 @@ KEYS = {
         "obstacles@hit",
     ),
     "place, doors, walls within 1.5 m, goal": ("doors", "walls@close"),
+    "place, doors, walls and obstacles within 1.5 m, goal": (
+        "doors",
+        "walls@close",
+        "obstacles@close",
+    ),
     "place, goal": (),
 }
 #: Demonstrations: (map, traces, seed).
