@@ -16,13 +16,10 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import json
-import os
-import platform
 import subprocess
 import sys
 import time
 from datetime import UTC, datetime
-from importlib import metadata
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -30,11 +27,11 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from tsrrlca.machine import machine_info
+
 BENCH_DIR = Path(__file__).resolve().parent
 RESULTS_FILE = BENCH_DIR / "results.json"
 PREFIX = "bench_"
-#: Distributions whose versions each entry records (those not installed are left out).
-PACKAGES = ("numpy", "pymunk", "gymnasium", "opencv-python-headless", "shapely", "janus-swi")
 ROW_FIELDS = {"benchmark": str, "value": float, "unit": str, "note": str}
 
 
@@ -73,28 +70,6 @@ def check_rows(name: str, rows: Any) -> list[dict[str, Any]]:
     return checked
 
 
-def cpu_model() -> str:
-    """The CPU's model name from /proc/cpuinfo, else what :mod:`platform` knows."""
-    try:
-        text = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        text = ""
-    for line in text.splitlines():
-        if line.lower().startswith("model name"):
-            return line.split(":", 1)[1].strip()
-    return platform.processor() or platform.machine()
-
-
-def package_versions() -> dict[str, str]:
-    versions = {}
-    for name in PACKAGES:
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            continue
-    return versions
-
-
 def git_revision() -> str | None:
     """The checkout's commit (with ``+changes`` if the tree differs), or None outside git."""
     try:
@@ -111,19 +86,6 @@ def git_revision() -> str | None:
     except (OSError, subprocess.CalledProcessError):
         return None
     return head + ("+changes" if dirty else "")
-
-
-def machine_info() -> dict[str, Any]:
-    """Where the figures come from: CPU, cores, OS, Python and library versions."""
-    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
-    return {
-        "cpu": cpu_model(),
-        "cores": os.cpu_count(),
-        "usable_cores": usable,
-        "os": platform.platform(),
-        "python": platform.python_version(),
-        "packages": package_versions(),
-    }
 
 
 def run_one(name: str, path: Path, quick: bool) -> dict[str, Any]:

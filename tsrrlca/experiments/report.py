@@ -355,7 +355,13 @@ def _provenance(ctx: _Context) -> list[Block]:
         items.append(f"wall time: {fmt_seconds(r['wall_time_s'])} ({r['wall_time_s']:.0f} s)")
     machine = r.get("machine") or {}
     if machine:
-        items.append("machine: " + "; ".join(f"{k} {v}" for k, v in machine.items()))
+        described = (
+            f"{k} {', '.join(f'{n} {v}' for n, v in value.items())}"
+            if isinstance(value, dict)
+            else f"{k} {value}"
+            for k, value in machine.items()
+        )
+        items.append("machine: " + "; ".join(described))
     blocks: list[Block] = [Heading(2, "How these results were made"), Bullets(items)]
     stages = r.get("stage_seconds") or {}
     if stages:

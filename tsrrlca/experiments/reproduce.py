@@ -25,9 +25,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import platform
 import shutil
-import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -39,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
+from tsrrlca.machine import machine_info
 from tsrrlca.relational.rstate import KEY_ELEMENTS, check_key_elements
 
 TASKS = ("navigate", "follow")
@@ -517,7 +516,7 @@ def reproduce(
         manifest = {
             "command": list(command or []),
             "revision": _revision(),
-            "machine": _machine(),
+            "machine": machine_info(),
             "wall_time_s": time.perf_counter() - started,
             "stage_seconds": timings,
             "recording": recording,
@@ -628,21 +627,3 @@ def _revision() -> str:
     from tsrrlca.traces.format import creation_info
 
     return str(creation_info(None).get("git_revision", "unknown"))
-
-
-def _machine() -> dict[str, Any]:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "usable_cores": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-        "python": sys.version.split()[0],
-        "platform": platform.platform(),
-    }
