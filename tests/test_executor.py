@@ -317,3 +317,54 @@ def test_bad_policies_and_tasks_are_refused(fresh_db, box_map) -> None:
     executor = PolicyExecutor(box_map, empty_policy("follow"), fresh_db)
     with pytest.raises(TsrrlcaError, match="learned for 'follow'"):
         executor.run(NAVIGATE, np.random.default_rng(0))
+
+
+class SpinTeacher:
+    """Teaches turning on the spot, (nil, left), wherever it is asked."""
+
+    name = "spin"
+
+    def guide(self, request: GuidanceRequest) -> RAction | None:
+        from tsrrlca.control.guidance import executed_raction
+        from tsrrlca.relational.rstate import RActionKey
+
+        return executed_raction(RActionKey("nil", "left"))
+
+
+def test_a_run_that_spins_on_the_spot_asks_when_stuck(fresh_db, box_map) -> None:
+    from tsrrlca.control.stuck import StuckRule
+
+    # Every r-state met while spinning at the start is known, with (nil, left) only.
+    spinner = PolicyExecutor(box_map, empty_policy(), fresh_db, teacher=SpinTeacher())
+    spun = spinner.run(NAVIGATE, np.random.default_rng(3), max_steps=16)
+    assert not spun.success and spun.guidance_count >= 1
+    assert np.ptp(spun.poses[:, 0]) < 1e-6  # it never moved
+    known = len(fresh_db)
+
+    def run(stuck: StuckRule | None) -> RunResult:
+        teacher = RecordingTeacher(box_map)
+        executor = PolicyExecutor(
+            box_map,
+            empty_policy(),
+            fresh_db,
+            teacher=teacher,
+            options=ExecutorOptions(stuck=stuck),
+        )
+        return executor.run(NAVIGATE, np.random.default_rng(3), max_steps=40)
+
+    alone = run(None)  # the paper's rule: nobody is asked in a known r-state
+    assert alone.guidance_count == 0 and not alone.success
+    assert np.ptp(alone.poses[:, 0]) < 1e-6
+
+    rule = StuckRule(window=12, stretch=4)
+    helped = run(rule)
+    stuck = [g for g in helped.guidance if g.reason == "stuck"]
+    assert helped.stuck_count >= 1 and stuck[0].step == rule.window
+    # a stretch is one request: its first step asks, the next three continue
+    assert [g.continued for g in stuck[:4]] == [False, True, True, True]
+    assert helped.guidance_count == helped.stuck_count + sum(
+        1 for g in helped.guidance if g.reason == "unknown" and g.action is not None
+    )
+    assert len(fresh_db) == known + helped.taught_count  # every taught step is stored
+    assert np.ptp(helped.poses[:, 0]) > 0.3  # the teacher drove it off the spot
+    assert helped.summary()["stuck"] == helped.stuck_count

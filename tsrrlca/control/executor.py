@@ -48,7 +48,7 @@ import json
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
@@ -59,6 +59,7 @@ from tsrrlca.control.guidance import GuidanceRequest, GuidanceStore, Teacher, gu
 from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
 from tsrrlca.control.metrics import RunMetrics, proximity_penalty, run_metrics, surface_clearance
 from tsrrlca.control.similar import SimilarRState, most_similar
+from tsrrlca.control.stuck import StuckDetector, StuckRule
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import (
     ALL_RACTIONS,
@@ -78,6 +79,8 @@ from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.world import SimConfig, World
 from tsrrlca.traces.demonstrator import FOLLOW_BAND, Demonstrator, HumanStyle
+from tsrrlca.traces.planner import Planner
+from tsrrlca.traces.route import GoalRelation, GoalView, Route
 
 RUN_FORMAT = "tsrrlca-run"
 RUN_VERSION = 1
@@ -117,6 +120,8 @@ class ExecutorOptions:
             straight (navigation: Manhattan distance in 0.25 m steps; following: the target's
             path at its speed) plus ``step_extra``.
         goal_tolerance: the success distance (m; see the module docstring).
+        stuck: ask the teacher also when the run makes no progress (:mod:`tsrrlca.control.stuck`),
+            and let it drive for a short stretch; None: only in unknown r-states (the paper).
     """
 
     continuous: bool = False
@@ -127,6 +132,7 @@ class ExecutorOptions:
     step_factor: float = 3.0
     step_extra: int = 40
     goal_tolerance: float = 0.5
+    stuck: StuckRule | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "recompute", Recompute(self.recompute))
@@ -162,7 +168,14 @@ class Decision:
 
 @dataclass(frozen=True)
 class GuidanceEvent:
-    """One request for guidance and its answer."""
+    """One step the teacher answered, and why it was asked.
+
+    Attributes:
+        reason: ``unknown`` (an r-state the DB does not hold) or ``stuck`` (the run made no
+            progress, :mod:`tsrrlca.control.stuck`).
+        continued: a later step of a stuck stretch: the teacher still drives, nobody is asked
+            again (a request is counted once, at its first step).
+    """
 
     step: int
     key: RStateKey
@@ -170,6 +183,8 @@ class GuidanceEvent:
     trace: str | None
     frame: int | None
     seconds: float
+    reason: str = "unknown"
+    continued: bool = False
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -178,6 +193,8 @@ class GuidanceEvent:
             "raction": None if self.action is None else list(self.action),
             "register": None if self.trace is None else [self.trace, self.frame],
             "seconds": self.seconds,
+            "reason": self.reason,
+            "continued": self.continued,
         }
 
 
@@ -240,7 +257,18 @@ class RunResult:
 
     @property
     def guidance_count(self) -> int:
-        """Requests the teacher answered (the paper's Table 3 counts these)."""
+        """Requests the teacher answered (the paper's Table 3 counts these): one per unknown
+        r-state asked about, one per stuck stretch."""
+        return sum(1 for g in self.guidance if g.action is not None and not g.continued)
+
+    @property
+    def stuck_count(self) -> int:
+        """Stuck stretches in which the teacher drove."""
+        return sum(1 for g in self.guidance if g.reason == "stuck" and not g.continued)
+
+    @property
+    def taught_count(self) -> int:
+        """Pairs the teacher taught (every step it answered)."""
         return sum(1 for g in self.guidance if g.action is not None)
 
     @property
@@ -276,6 +304,8 @@ class RunResult:
             "penalty": m.penalty,
             "hits": m.hits,
             "guidance": self.guidance_count,
+            "stuck": self.stuck_count,
+            "taught": self.taught_count,
             "similar_steps": self.similar_steps,
             "unknown_steps": self.unknown_steps,
             "steps": self.steps,
@@ -354,6 +384,15 @@ def _plain(value: Any) -> Any:
     return [_plain(v) for v in value] if isinstance(value, tuple) else value
 
 
+def policy_goal_relation(policy: Policy) -> GoalRelation:
+    """The goal a policy's navigation r-states relate to (``far`` for policies learned before
+    the setting existed)."""
+    return GoalRelation.parse(
+        str(policy.parameters.get("goal_relation", GoalRelation.FAR.value)),
+        "policy parameter 'goal_relation'",
+    )
+
+
 def run_step_limit(task: Task, options: ExecutorOptions, dt: float = 0.5) -> int:
     """The step limit of a run of ``task`` (see :class:`ExecutorOptions`)."""
     return step_limit(task, options.step_factor, dt, options.step_extra)
@@ -375,6 +414,8 @@ class PolicyExecutor:
         options: discrete or continuous, recomputation, similar r-states, step limit.
         sim_config: the simulator's numbers.
         classifier: perception's place classifier (default: perception's own).
+        planner: the map's planner, for a policy whose navigation r-states relate to the
+            route's sub-goal (default: the demonstrator's planner on ``map``).
     """
 
     def __init__(
@@ -388,6 +429,7 @@ class PolicyExecutor:
         options: ExecutorOptions | None = None,
         sim_config: SimConfig | None = None,
         classifier: PlaceClassifier | None = None,
+        planner: Planner | None = None,
     ) -> None:
         if policy.state_kind != "rstate":
             raise TsrrlcaError(
@@ -402,6 +444,11 @@ class PolicyExecutor:
         self.options = options or ExecutorOptions()
         self.sim_config = sim_config or SimConfig()
         self.classifier = classifier
+        relation = policy_goal_relation(policy)
+        if relation is GoalRelation.ROUTE and planner is None:
+            planner = Demonstrator(map, sim_config=self.sim_config).planner()
+        #: What the robot perceives of its goal: the policy's goal relation on this map.
+        self.goal_view = GoalView(relation, planner=planner)
         #: The known r-states and their r-actions, most demonstrated first.
         self.offered: dict[RStateKey, tuple[RActionKey, ...]] = {
             key: demonstrated_order(db.ractions(key)) for key in db.rstate_keys()
@@ -443,7 +490,14 @@ class PolicyExecutor:
             )
         return self._similar[key]
 
-    def teach(self, rstate: RState, request: GuidanceRequest) -> GuidanceEvent:
+    def teach(
+        self,
+        rstate: RState,
+        request: GuidanceRequest,
+        *,
+        reason: str = "unknown",
+        continued: bool = False,
+    ) -> GuidanceEvent:
         """Ask the teacher about ``rstate``; store and remember an answer."""
         assert self.teacher is not None and self.store is not None
         started = time.perf_counter()
@@ -467,6 +521,8 @@ class PolicyExecutor:
             trace,
             frame,
             time.perf_counter() - started,
+            reason,
+            continued,
         )
 
     # ------------------------------------------------------------------ commands
@@ -522,12 +578,18 @@ class PolicyExecutor:
             noise,
             sim_config=self.sim_config,
             rewards=Rewards(goal_tolerance=self.options.goal_tolerance),
+            goal_view=self.goal_view,
         )
         env.reset(task)
         log = RunLog(env.world, task.kind == "follow")
         reached = False
         speed_now = 0.0
         last: tuple[RStateKey, Decision, tuple[float, float, int]] | None = None
+        rule = self.options.stuck if self.teacher is not None else None
+        detector = None if rule is None else StuckDetector(rule, following=task.kind == "follow")
+        takeover = 0  # steps the teacher still drives in a stuck stretch
+        if detector is not None:
+            detector.update(self.distance_to_go(env, task), hit=False)  # where the run starts
         for step in range(limit):
             started = time.perf_counter()
             scan = env.world.scan()
@@ -536,7 +598,18 @@ class PolicyExecutor:
             key = obs.rstate.key
             known = self.known(key)
             guidance_seconds = 0.0
-            if (
+            if takeover:
+                assert rule is not None
+                decision, event = self._take_over(
+                    obs, env, task, distance, bearing, speed_now, step, choices,
+                    continued=takeover < rule.stretch,
+                )
+                takeover -= 1
+                log.guidance.append(event)
+                guidance_seconds = event.seconds
+                command = self.command(obs.rstate, decision)
+                last = (key, decision, command)
+            elif (
                 last is not None
                 and self.options.recompute is Recompute.RSTATE
                 and last[0] == key
@@ -561,6 +634,10 @@ class PolicyExecutor:
             if env.reached():
                 reached = True
                 break
+            if detector is not None and not takeover:
+                assert rule is not None
+                if detector.update(self.distance_to_go(env, task), result.hit):
+                    takeover = rule.stretch
         return log.result(
             self.map,
             task,
@@ -573,7 +650,9 @@ class PolicyExecutor:
                 "teacher": None if self.teacher is None else self.teacher.name,
                 "similar": self.options.similar,
                 "min_shared": self.options.min_shared,
+                "goal_relation": self.goal_view.relation.value,
                 "recompute": self.options.recompute.value,
+                "stuck": None if rule is None else asdict(rule),
                 "lwr": {
                     "kernel": self.options.lwr.kernel.value,
                     "combination": self.options.lwr.combination.value,
@@ -621,6 +700,60 @@ class PolicyExecutor:
                 return Decision(event.action, Source.GUIDANCE, key), event
             return self._random(key, choices), event
         return self._random(key, choices), None
+
+    def _take_over(
+        self,
+        obs: Observation,
+        env: TaskWorld,
+        task: Task,
+        distance: float,
+        bearing: float,
+        speed: float,
+        step: int,
+        choices: np.random.Generator,
+        *,
+        continued: bool,
+    ) -> tuple[Decision, GuidanceEvent]:
+        """A step of a stuck stretch: the teacher's r-action, taught and stored, whether the
+        r-state is known or not (the policy's choice when the teacher has no answer)."""
+        request = GuidanceRequest(
+            rstate=obs.rstate,
+            percept=obs.percept,
+            task=task,
+            pose=env.world.pose,
+            goal_distance=distance,
+            goal_bearing=bearing,
+            target_pose=env.world.target_pose,
+            speed=speed,
+            step=step,
+        )
+        event = self.teach(obs.rstate, request, reason="stuck", continued=continued)
+        if event.action is not None:
+            return Decision(event.action, Source.GUIDANCE, obs.rstate.key), event
+        key = obs.rstate.key
+        if self.known(key):
+            action, source = self.known_choice(key)
+            return Decision(action, source, key), event
+        return self._random(key, choices), event
+
+    def distance_to_go(self, env: TaskWorld, task: Task) -> float:
+        """What the stuck detector watches: navigation, the route's cost to the goal on the
+        map (m); following, the distance to the target (m)."""
+        pose = env.world.pose
+        if task.kind == "follow":
+            target = env.world.target_pose
+            assert target is not None
+            return math.hypot(target.x - pose.x, target.y - pose.y)
+        assert task.goal is not None
+        return self.route().to_go((pose.x, pose.y), task.goal)
+
+    def route(self) -> Route:
+        """Routes on this map (the goal view's, or made once from the demonstrator's planner)."""
+        if self.goal_view.route is None:
+            planner = Demonstrator(self.map, sim_config=self.sim_config).planner()
+            self.goal_view = GoalView(self.goal_view.relation, Route(planner))
+        assert self.goal_view.route is not None
+        return self.goal_view.route
 
     @staticmethod
     def _random(key: RStateKey, choices: np.random.Generator) -> Decision:

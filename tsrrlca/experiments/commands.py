@@ -54,6 +54,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="in an unknown r-state, act as the most similar known one: in the held-out "
         "evaluations and before asking for guidance (not the paper's method)",
     )
+    parser.add_argument(
+        "--goal-relation",
+        choices=("far", "route"),
+        default="far",
+        help="navigation: the goal the r-states relate to: the task's goal (far, the paper's) "
+        "or the next sub-goal in sight on the route planned on the map (route)",
+    )
+    parser.add_argument(
+        "--stuck",
+        action="store_true",
+        help="the experiments ask the teacher also when a run makes no progress (a cycle, "
+        "no gain towards the goal, repeated hits) and let it drive for 2 s",
+    )
     parser.set_defaults(func=_reproduce)
 
 
@@ -81,6 +94,8 @@ def _reproduce(args: argparse.Namespace) -> int:
         workers=args.workers,
         key_elements=args.key_elements,
         similar=args.similar,
+        goal_relation=args.goal_relation,
+        stuck=args.stuck,
     )
     console = Console(stderr=True)
     tasks: dict[str, int] = {}

@@ -177,7 +177,22 @@ def run_measures(
         "penalty": float(penalties.sum()),
         "penalty_per_step": float(penalties.mean()) if len(penalties) else 0.0,
         "hits": int(np.count_nonzero(steps["hit"])),
-        "guidance": sum(1 for g in run.get("guidance", []) if g.get("raction") is not None),
+        "guidance": sum(
+            1
+            for g in run.get("guidance", [])
+            if g.get("raction") is not None and not g.get("continued", False)
+        ),
+        "stuck": sum(
+            1
+            for g in run.get("guidance", [])
+            if g.get("reason") == "stuck" and not g.get("continued", False)
+        ),
+        "taught": sum(1 for g in run.get("guidance", []) if g.get("raction") is not None),
+        "unknown_fraction": (
+            float(1.0 - np.mean(np.asarray(steps["known"], dtype=bool)))
+            if steps.get("known")
+            else 0.0
+        ),
         "steps": len(steps["hit"]),
         "quadratic_error": error,
         "smoothness": smoothness(executed[:, 0], executed[:, 1]).turn_change_deg,

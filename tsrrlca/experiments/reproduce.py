@@ -27,6 +27,7 @@ import json
 import os
 import shutil
 import time
+import zlib
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, replace
@@ -42,6 +43,22 @@ from tsrrlca.relational.rstate import KEY_ELEMENTS, check_key_elements
 
 TASKS = ("navigate", "follow")
 MAPS = ("map1", "map2", "map3")
+#: The policy rows of an experiment: stage 1 and stage 2 with the teacher on call, stage 2 with
+#: no teacher at all (run before anything is taught on the map), and the two references.
+POLICIES = ("discrete", "continuous", "alone", "demonstrator", "flat")
+
+
+def map_index(map_name: str) -> int:
+    """A stable number for a map (its place in :data:`MAPS`, else from its file name), used
+    to seed the tasks and the noise of its experiments."""
+    if map_name in MAPS:
+        return MAPS.index(map_name)
+    return len(MAPS) + zlib.crc32(map_label(map_name).encode()) % 1_000_000
+
+
+def map_label(map_name: str) -> str:
+    """A map's name in directory names and tables: a bundled name as it is, a file's stem."""
+    return Path(map_name).stem if map_name.endswith((".yaml", ".yml")) else map_name
 #: (task, method) pairs learned, as in the paper's Figure 7.
 LEARNED = (
     ("navigate", "tsrrlca"),
@@ -106,8 +123,17 @@ class ReproduceConfig:
     similar: bool = False
     """act in an unknown r-state as the most similar known one: in the held-out evaluations
     of TS-RRLCA, and in the experiments before asking for guidance (not the paper's method)"""
+    goal_relation: str = "far"
+    """navigation: the goal the r-states relate to, far (the paper's) or route (the next
+    sub-goal in sight on the route, :mod:`tsrrlca.traces.route`)"""
+    stuck: bool = False
+    """the experiments ask the teacher also when a run makes no progress, and let it drive
+    for a short stretch (:mod:`tsrrlca.control.stuck`; not the paper's method)"""
 
     def __post_init__(self) -> None:
+        from tsrrlca.traces.route import GoalRelation
+
+        GoalRelation.parse(self.goal_relation)
         if self.key_elements is not None:
             try:
                 check_key_elements(self.key_elements)
@@ -119,6 +145,8 @@ class ReproduceConfig:
         return {
             "key_elements": list(self.key_elements or KEY_ELEMENTS),
             "similar": self.similar,
+            "goal_relation": self.goal_relation,
+            "stuck": self.stuck,
         }
 
     def resolved(self) -> Size:
@@ -203,13 +231,15 @@ def record_stage(out: Path, size: Size, seed: int) -> dict[str, Any]:
     return summaries
 
 
-def clone_stage(out: Path) -> dict[str, Any]:
+def clone_stage(out: Path, goal_relation: str = "far") -> dict[str, Any]:
     """Stage 2: Algorithm 1 for each task's traces."""
     from tsrrlca.learning.cloning import clone_traces
 
     bc = {}
     for task in TASKS:
-        summary = clone_traces(out / "traces" / task, out / "db" / task)
+        summary = clone_traces(
+            out / "traces" / task, out / "db" / task, goal_relation=goal_relation
+        )
         bc[task] = {
             "frames": summary.frames,
             "rstates": summary.rstates,
@@ -275,7 +305,13 @@ def learn_job(
             learn_grid(RLConfig(**schedule), run)
         else:
             similar = "similar" if variant["similar"] and method == "tsrrlca" else "random"
-            config = RQConfig(method=method, task=task, eval_unknown=similar, **schedule)
+            config = RQConfig(
+                method=method,
+                task=task,
+                eval_unknown=similar,
+                goal_relation=variant.get("goal_relation", "far"),
+                **schedule,
+            )
             learn(config, run, root / "db" / task)
     rows = read_curves(run / "curves.csv")
     return {
@@ -299,7 +335,7 @@ def experiment_tasks(map_name: str, kind: str, count: int, seed: int) -> list[An
 
     world = bundled_map(map_name)
     sampler = TaskSampler(world, Demonstrator(world).planner())
-    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(MAPS.index(map_name),)))
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(map_index(map_name),)))
     candidates = [draw_task(sampler, kind, rng) for _ in range(max(6 * count, 12))]
     lengths = np.array([t.path_length() for t in candidates])
     lo = max(TASK_LENGTHS[0], float(lengths.min()))
@@ -313,7 +349,7 @@ def experiment_tasks(map_name: str, kind: str, count: int, seed: int) -> list[An
 
 
 def experiment_dir(out: Path, map_name: str, task: str, seed: int) -> Path:
-    return out / "experiments" / f"{map_name}-{task}-s{seed}"
+    return out / "experiments" / f"{map_label(map_name)}-{task}-s{seed}"
 
 
 def experiment_job(
@@ -334,6 +370,7 @@ def experiment_job(
         save_run,
     )
     from tsrrlca.control.guidance import AutomaticTeacher
+    from tsrrlca.control.stuck import StuckRule
     from tsrrlca.experiments.baseline import flat_run
     from tsrrlca.experiments.metrics import run_measures
     from tsrrlca.learning.flat_bc import FlatPolicy
@@ -360,39 +397,59 @@ def experiment_job(
     demonstrator = Demonstrator(world)
     prolog = bridge()
     tasks = experiment_tasks(map_name, task, size.tasks_per_map, task_seed)
-    noise = np.random.SeedSequence(seed, spawn_key=(MAPS.index(map_name), TASKS.index(task)))
+    noise = np.random.SeedSequence(seed, spawn_key=(map_index(map_name), TASKS.index(task)))
     rows: list[dict[str, Any]] = []
+    noises = noise.spawn(len(tasks))
+    similar = bool(variant["similar"])
+    stuck = StuckRule() if variant.get("stuck") else None
+    runs: dict[int, dict[str, Any]] = {index: {} for index in range(len(tasks))}
     with TraceDB(here / "db", prolog) as db:
-        # One executor for both policies: they share the DB, its guidance trace and what was
-        # taught, the discrete run of a task going first as in the paper.
-        executor = PolicyExecutor(
-            world, policy, db, prolog=prolog, teacher=AutomaticTeacher(demonstrator, prolog)
+        # No teacher at all: the continuous policy on every task with the learned DB alone,
+        # before anything is taught on this map (a run without a teacher stores nothing).
+        alone = PolicyExecutor(
+            world,
+            policy,
+            db,
+            prolog=prolog,
+            options=ExecutorOptions(continuous=True, similar=similar),
+            planner=demonstrator.planner(),
         )
-        noises = noise.spawn(len(tasks))
         for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
-            runs = {}
+            runs[index]["alone"] = alone.run(spec, np.random.default_rng(task_noise))
+        # One executor for both policies with the teacher: they share the DB, its guidance
+        # trace and what was taught, the discrete run of a task going first as in the paper.
+        executor = PolicyExecutor(
+            world,
+            policy,
+            db,
+            prolog=prolog,
+            teacher=AutomaticTeacher(demonstrator, prolog),
+            planner=demonstrator.planner(),
+        )
+        for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
             for mode in ("discrete", "continuous"):
                 executor.options = ExecutorOptions(
-                    continuous=mode == "continuous", similar=variant["similar"]
+                    continuous=mode == "continuous", similar=similar, stuck=stuck
                 )
-                runs[mode] = executor.run(spec, np.random.default_rng(task_noise))
-            runs["demonstrator"] = demonstrator_run(
+                runs[index][mode] = executor.run(spec, np.random.default_rng(task_noise))
+            runs[index]["demonstrator"] = demonstrator_run(
                 world, spec, np.random.default_rng(task_noise), demonstrator=demonstrator
             )
-            runs["flat"] = flat_run(world, spec, flat, np.random.default_rng(task_noise))
-            for mode, result in runs.items():
-                path = save_run(result, here / "runs" / f"{index:02d}-{mode}.json")
-                rows.append(
-                    {
-                        "map": map_name,
-                        "task": task,
-                        "index": index,
-                        "seed": seed,
-                        "policy": mode,
-                        "run": str(path.relative_to(root)),
-                        **run_measures(load_run_json(path)),
-                    }
-                )
+            runs[index]["flat"] = flat_run(world, spec, flat, np.random.default_rng(task_noise))
+    for index in range(len(tasks)):
+        for mode in POLICIES:
+            path = save_run(runs[index][mode], here / "runs" / f"{index:02d}-{mode}.json")
+            rows.append(
+                {
+                    "map": map_label(map_name),
+                    "task": task,
+                    "index": index,
+                    "seed": seed,
+                    "policy": mode,
+                    "run": str(path.relative_to(root)),
+                    **run_measures(load_run_json(path)),
+                }
+            )
     done.write_text(json.dumps(rows))
     return rows
 
@@ -482,7 +539,7 @@ def reproduce(
             return value
 
         recording = timed("record demonstrations", lambda: record_stage(out, size, config.seed))
-        bc = timed("behavioural cloning", lambda: clone_stage(out))
+        bc = timed("behavioural cloning", lambda: clone_stage(out, variant["goal_relation"]))
         timed("flat baseline", lambda: baseline_stage(out))
 
         learn_jobs: list[Job] = [

@@ -59,8 +59,12 @@ from tsrrlca.pipeline import observe
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.prolog import bridge as default_bridge
 from tsrrlca.relational.trace_db import Register, TraceDB
+from tsrrlca.sim.geometry import Pose
+from tsrrlca.sim.mapfile import load_map, resolve_map_path
 from tsrrlca.sim.sensors import Scan
+from tsrrlca.traces.demonstrator import Demonstrator
 from tsrrlca.traces.format import TRACE_SUFFIX, Trace, read_trace, trace_files
+from tsrrlca.traces.route import GoalRelation, GoalView
 
 #: The r-actions the paper counts per r-state for its RRL baseline (Section 6): a state-action
 #: space of r-states x 8.
@@ -133,6 +137,45 @@ def frame_scan(trace: Trace, j: int) -> Scan:
     )
 
 
+def trace_goal(
+    trace: Trace, relation: GoalRelation, views: dict[str, GoalView] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The goal the robot relates to in every frame of ``trace``: distance (m) and bearing
+    (rad, robot frame), each ``(N,)``.
+
+    Under ``far``, and for following, the trace's own goal columns. Under ``route`` a
+    navigation trace's frames relate to the sub-goal on the route from the robot's localised
+    pose to the trace's goal, on the map the trace was recorded on (``views`` caches one
+    :class:`GoalView` per map file).
+
+    Raises:
+        TraceError: the trace's map cannot be found or loaded.
+    """
+    if relation is GoalRelation.FAR or trace.header.task != "navigate":
+        return trace.goal_distance, trace.goal_bearing
+    views = {} if views is None else views
+    where = trace.header.map_file or trace.header.map_name
+    view = views.get(where)
+    if view is None:
+        try:
+            building = load_map(resolve_map_path(where))
+        except (TsrrlcaError, OSError) as exc:
+            raise TraceError(
+                f"{trace.source or trace.task}: header field 'map': the route goal relation "
+                f"needs the map the trace was recorded on: {exc}"
+            ) from None
+        view = views[where] = GoalView(
+            GoalRelation.ROUTE, planner=Demonstrator(building).planner()
+        )
+    poses, goals = trace.truth.poses, trace.truth.goals  # the robot's localisation
+    polar = [
+        view.polar(Pose(*poses[j]), (float(goals[j, 0]), float(goals[j, 1])), "navigate")
+        for j in range(len(trace))
+    ]
+    out = np.array(polar, dtype=float).reshape(-1, 2)
+    return out[:, 0], out[:, 1]
+
+
 def clone_trace(
     trace: Trace,
     trace_name: str,
@@ -140,11 +183,14 @@ def clone_trace(
     *,
     classifier: PlaceClassifier | None = None,
     on_frame: Callable[[int], None] | None = None,
+    goal_relation: GoalRelation = GoalRelation.FAR,
+    views: dict[str, GoalView] | None = None,
 ) -> list[Register]:
     """The register of every frame of ``trace``, in frame order (nothing is written).
 
     Each frame goes through :func:`tsrrlca.pipeline.observe` with its stored readings, goal
-    distance (m) and bearing (rad) and odometry (m/s, rad): one Prolog call per frame.
+    distance (m) and bearing (rad) (:func:`trace_goal` under ``goal_relation``) and odometry
+    (m/s, rad): one Prolog call per frame.
 
     Args:
         trace: the demonstration.
@@ -152,16 +198,19 @@ def clone_trace(
         bridge: the Prolog bridge (default: the process's).
         classifier: the place classifier (default: perception's, trained on Map 1).
         on_frame: called with the frame number after each frame.
+        goal_relation: the goal the r-states relate to (the far goal, or the route's sub-goal).
+        views: cache of the maps' goal views, shared between traces.
     """
     prolog = bridge or default_bridge()
+    distances, bearings = trace_goal(trace, goal_relation, views)
     registers = []
     for j in range(len(trace)):
         scan = frame_scan(trace, j)
         seen = observe(
             prolog,
             scan,
-            float(trace.goal_distance[j]),
-            float(trace.goal_bearing[j]),
+            float(distances[j]),
+            float(bearings[j]),
             float(trace.odometry_speed[j]),
             float(trace.odometry_turn[j]),
             classifier=classifier,
@@ -233,6 +282,8 @@ class CloneRecord:
     path: Path
     state: dict[str, str] = field(default_factory=dict)
     cut_bytes: int = 0
+    #: The goal relation each trace was cloned with (``far`` for records that predate it).
+    relations: dict[str, str] = field(default_factory=dict)
 
     @classmethod
     def read(cls, db_dir: Path) -> CloneRecord:
@@ -261,7 +312,24 @@ class CloneRecord:
                     f"begin, done or removed, got {event!r}"
                 )
             record.state[str(trace)] = event
+            if event == "begin":
+                record.relations[str(trace)] = str(entry.get("goal_relation", GoalRelation.FAR))
         return record
+
+    def goal_relation(self) -> GoalRelation | None:
+        """The goal relation of the traces the DB holds (None for an empty record).
+
+        Raises:
+            DatabaseError: traces were cloned with different goal relations.
+        """
+        held = {self.relations.get(t, GoalRelation.FAR.value) for t, e in self.state.items()
+                if e == "done"}
+        if len(held) > 1:
+            raise DatabaseError(
+                f"clone record {self.path}: traces cloned with different goal relations "
+                f"({', '.join(sorted(held))}); clone them into separate DBs"
+            )
+        return GoalRelation(held.pop()) if held else None
 
     def write(self, event: str, trace: str, **details: Any) -> None:
         """Append one entry and sync it to disk before returning."""
@@ -408,6 +476,7 @@ def clone_traces(
     *,
     append: bool = False,
     classifier: PlaceClassifier | None = None,
+    goal_relation: GoalRelation | str = GoalRelation.FAR,
 ) -> CloneSummary:
     """Algorithm 1: add the r-state/r-action pair of every frame of every trace to ``db``.
 
@@ -419,6 +488,8 @@ def clone_traces(
         progress: ``progress(frames_done, frames_total, trace_id)`` after every frame.
         append: allow a DB that already holds traces not among these.
         classifier: the place classifier (default: perception's, trained on Map 1).
+        goal_relation: the goal navigation r-states relate to (:mod:`tsrrlca.traces.route`);
+            a DB holds traces of one relation only, and its clone record says which.
 
     Traces already in the DB are skipped; an interrupted clone is repaired first (module
     docstring). Every trace is read and checked before the DB is touched.
@@ -429,11 +500,12 @@ def clone_traces(
         DatabaseError: the DB cannot be opened or its clone record is damaged.
     """
     prolog = bridge or default_bridge()
+    relation = GoalRelation.parse(str(goal_relation))
     traces = load_traces(traces_or_dir)
     if isinstance(db, TraceDB):
-        return _clone_into(traces, db, prolog, progress, append, classifier)
+        return _clone_into(traces, db, prolog, progress, append, classifier, relation)
     with TraceDB(db, prolog=prolog) as opened:
-        return _clone_into(traces, opened, prolog, progress, append, classifier)
+        return _clone_into(traces, opened, prolog, progress, append, classifier, relation)
 
 
 def _clone_into(
@@ -443,10 +515,17 @@ def _clone_into(
     progress: Progress | None,
     append: bool,
     classifier: PlaceClassifier | None,
+    relation: GoalRelation,
 ) -> CloneSummary:
     digests = [frames_digest(t) for t in traces]
     ids = [trace_id(t, d) for t, d in zip(traces, digests, strict=True)]
     record = CloneRecord.read(db.path)
+    held = record.goal_relation()
+    if held is not None and held is not relation:
+        raise TsrrlcaError(
+            f"trace DB {db.path}: its traces were cloned with the goal relation {held.value}, "
+            f"not {relation.value}; clone into a new DB (--goal-relation {held.value} to add here)"
+        )
     in_db = registers_per_trace(prolog)
     interrupted = record.interrupted()
     present = {id_digest(t): t for t in in_db if id_digest(t) and t not in interrupted}
@@ -489,6 +568,7 @@ def _clone_into(
     done_frames = 0
     started = time.perf_counter()
     added = []
+    views: dict[str, GoalView] = {}
     for trace, digest, name in todo:
 
         def on_frame(_j: int, name: str = name) -> None:
@@ -497,8 +577,16 @@ def _clone_into(
             if progress is not None:
                 progress(done_frames, total, name)
 
-        record.write("begin", name, **_provenance(trace, digest))
-        registers = clone_trace(trace, name, prolog, classifier=classifier, on_frame=on_frame)
+        record.write("begin", name, goal_relation=relation.value, **_provenance(trace, digest))
+        registers = clone_trace(
+            trace,
+            name,
+            prolog,
+            classifier=classifier,
+            on_frame=on_frame,
+            goal_relation=relation,
+            views=views,
+        )
         db.add(registers)
         record.write("done", name, frames=len(registers))
         added.append(name)

@@ -38,6 +38,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     clone.add_argument(
         "--append", action="store_true", help="add to a DB that already holds other traces"
     )
+    clone.add_argument(
+        "--goal-relation",
+        choices=("far", "route"),
+        default="far",
+        help="navigation traces: the goal the r-states relate to: the trace's goal (far, the "
+        "paper's; default) or the next sub-goal in sight on the route to it, planned on the "
+        "trace's map (route)",
+    )
     clone.add_argument("--json", action="store_true", help="print the summary as JSON")
     clone.add_argument("--quiet", action="store_true", help="no progress bar")
     clone.set_defaults(func=_clone)
@@ -76,7 +84,13 @@ def _clone(args: argparse.Namespace) -> int:
         def on_frame(done: int, total: int, trace: str) -> None:
             progress.update(bar, completed=done, total=total, description=trace)
 
-        summary = clone_traces(traces, args.output, progress=on_frame, append=args.append)
+        summary = clone_traces(
+            traces,
+            args.output,
+            progress=on_frame,
+            append=args.append,
+            goal_relation=args.goal_relation,
+        )
         progress.update(bar, description="cloned")
     if args.json:
         print(json.dumps(summary.to_json(), indent=1))

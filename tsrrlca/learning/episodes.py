@@ -54,6 +54,7 @@ from tsrrlca.sim.maps import Map
 from tsrrlca.sim.world import SimConfig, StepResult, World
 from tsrrlca.traces.demonstrator import Demonstrator, PlanningError, TaskState
 from tsrrlca.traces.recording import TaskSampler, manhattan
+from tsrrlca.traces.route import GoalView
 
 #: The tasks of the paper.
 TASKS = ("navigate", "follow")
@@ -201,6 +202,8 @@ class TaskWorld:
         rng: the sensor noise generator (the world's only source of randomness).
         sim_config: the simulator's numbers.
         rewards: rewards and goal tolerance.
+        goal_view: which goal the robot relates to (:mod:`tsrrlca.traces.route`): the far goal
+            (default, the paper's) or the next sub-goal on its route.
     """
 
     def __init__(
@@ -210,10 +213,12 @@ class TaskWorld:
         *,
         sim_config: SimConfig | None = None,
         rewards: Rewards | None = None,
+        goal_view: GoalView | None = None,
     ) -> None:
         self.map = map
         self.sim_config = sim_config or SimConfig()
         self.rewards = rewards or Rewards()
+        self.goal_view = goal_view or GoalView()
         self.world = World(map, rng=rng, config=self.sim_config)
         self.task: Task | None = None
         self.last: StepResult | None = None
@@ -260,13 +265,14 @@ class TaskWorld:
         return target.x, target.y
 
     def goal_polar(self) -> tuple[float, float]:
-        """The goal as the robot perceives it: distance (m) and bearing (rad, robot frame)."""
-        return goal_in_robot_frame(self.world.pose, self.goal_xy())
+        """The goal as the robot perceives it, under the world's goal relation: distance (m)
+        and bearing (rad, robot frame) of the goal, or of the sub-goal on the route."""
+        return self.goal_view.polar(self.world.pose, self.goal_xy(), self._task().kind)
 
     def reached(self) -> bool:
-        """Whether the task is reached now (module docstring)."""
+        """Whether the task is reached now (module docstring): always the task's own goal."""
         task = self._task()
-        distance = self.goal_polar()[0]
+        distance = goal_in_robot_frame(self.world.pose, self.goal_xy())[0]
         if task.kind == "navigate":
             return distance <= self.rewards.goal_tolerance
         radii = self.sim_config.robot_radius + self.sim_config.target_radius
@@ -287,7 +293,7 @@ class RelationalEnv(TaskWorld):
     (:meth:`TaskWorld.goal_polar`).
 
     Args:
-        map, rng, sim_config, rewards: as :class:`TaskWorld`.
+        map, rng, sim_config, rewards, goal_view: as :class:`TaskWorld`.
         bridge: the Prolog bridge.
         demonstrator: the automatic teacher for :meth:`teacher_pair` (built on ``map`` if
             not given).
@@ -304,8 +310,9 @@ class RelationalEnv(TaskWorld):
         rewards: Rewards | None = None,
         demonstrator: Demonstrator | None = None,
         classifier: PlaceClassifier | None = None,
+        goal_view: GoalView | None = None,
     ) -> None:
-        super().__init__(map, rng, sim_config=sim_config, rewards=rewards)
+        super().__init__(map, rng, sim_config=sim_config, rewards=rewards, goal_view=goal_view)
         self.bridge = bridge
         self.classifier = classifier
         self.demonstrator = demonstrator

@@ -77,6 +77,8 @@ def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict
     from tsrrlca.relational.rstate import RActionKey
     from tsrrlca.relational.trace_db import TraceDB
     from tsrrlca.sim.mapfile import load_map, resolve_map_path
+    from tsrrlca.traces.demonstrator import Demonstrator
+    from tsrrlca.traces.route import GoalRelation, GoalView
 
     if unknown not in UNKNOWN_CHOICES:
         raise TsrrlcaError(f"--unknown: expected one of {', '.join(UNKNOWN_CHOICES)}")
@@ -110,7 +112,16 @@ def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict
         goal_tolerance=config["goal_tolerance"],
     )
     noise, draws = np.random.default_rng(config["eval_seed"]).spawn(2)
-    env = RelationalEnv(building, noise, prolog, rewards=rewards)
+    demonstrator = Demonstrator(building)
+    relation = GoalRelation.parse(str(config.get("goal_relation", "far")), "run config")
+    env = RelationalEnv(
+        building,
+        noise,
+        prolog,
+        rewards=rewards,
+        demonstrator=demonstrator,
+        goal_view=GoalView(relation, planner=demonstrator.planner()),
+    )
     qtable = policy.qtable
 
     def teacher(_state: Hashable) -> RActionKey | None:

@@ -69,6 +69,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "or, tsrrlca, the best of the most similar r-state of the run's DB",
     )
     learn.add_argument(
+        "--goal-relation",
+        choices=("far", "route"),
+        default="far",
+        help="navigation: the goal the r-states relate to: the task's goal (far, the paper's; "
+        "default) or the next sub-goal in sight on the route planned on the map (route); the "
+        "DB must be cloned with the same",
+    )
+    learn.add_argument(
         "--checkpoint-every",
         type=positive_int,
         default=1000,
@@ -150,6 +158,8 @@ def _command_line(args: argparse.Namespace) -> list[str]:
     if args.method == "tsrrlca":
         argv += ["--unknown", args.unknown] + (["--standstill"] if args.standstill else [])
         argv += ["--eval-unknown", args.eval_unknown]
+    if args.method != "rl":
+        argv += ["--goal-relation", args.goal_relation]
     if args.method == "rl":
         if args.goal is not None:
             argv += ["--goal", args.goal]
@@ -226,6 +236,7 @@ def _learn(args: argparse.Namespace) -> int:
                 unknown=args.unknown,
                 standstill=args.standstill,
                 eval_unknown=args.eval_unknown,
+                goal_relation=args.goal_relation,
                 **common,
             )
             result = learn(

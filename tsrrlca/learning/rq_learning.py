@@ -84,6 +84,7 @@ from tsrrlca.sim.mapfile import load_map, resolve_map_path
 from tsrrlca.traces.demonstrator import Demonstrator
 from tsrrlca.traces.format import creation_info, file_sha256
 from tsrrlca.traces.recording import TaskSampler
+from tsrrlca.traces.route import GoalRelation, GoalView
 
 RELATIONAL_METHODS = ("tsrrlca", "rrl")
 UNKNOWN_RULES = ("teacher", "all")
@@ -140,6 +141,9 @@ class RQConfig:
     eval_unknown: str = "random"
     """the evaluation, an r-state the policy does not hold: random (one of the 8 r-actions) or
     similar (tsrrlca: the best r-action of the most similar r-state of the run's DB)"""
+    goal_relation: str = "far"
+    """navigation: the goal the r-state relates to: far (the task's goal, the paper) or route
+    (the next sub-goal in sight on the route planned on the map); a DB cloned with the same"""
 
     def __post_init__(self) -> None:
         if self.method not in RELATIONAL_METHODS:
@@ -159,6 +163,7 @@ class RQConfig:
                 f"--eval-unknown: expected random, or similar with --method tsrrlca (a trace DB "
                 f"to match in), got {self.eval_unknown!r} with --method {self.method}"
             )
+        GoalRelation.parse(self.goal_relation)
         check_schedule(self.iterations, self.checkpoint_every, self.eval_every, self.eval_tasks)
         for name in ("alpha", "gamma", "epsilon"):
             value = getattr(self, name)
@@ -167,6 +172,10 @@ class RQConfig:
 
     def rewards(self) -> Rewards:
         return Rewards(self.goal_reward, self.hit_reward, self.step_reward, self.goal_tolerance)
+
+    def goal_view(self, demonstrator: Demonstrator) -> GoalView:
+        """What the robot perceives of its goal, on the demonstrator's map and planner."""
+        return GoalView(GoalRelation(self.goal_relation), planner=demonstrator.planner())
 
 
 def check_schedule(iterations: int, checkpoint_every: int, eval_every: int, tasks: int) -> None:
@@ -322,7 +331,7 @@ def learn(
         saved = files.read_json(files.checkpoint)
         manifest = files.read_json(files.manifest)
         # runs saved before a setting existed were learnt with its default
-        saved_config = {"eval_unknown": "random", **manifest["config"]}
+        saved_config = {"eval_unknown": "random", "goal_relation": "far", **manifest["config"]}
         check_resumable(saved_config, asdict(config), files.path)
         manifest["config"] = asdict(config)
         manifest.setdefault("resumed", []).append(run_creation(command))
@@ -363,6 +372,7 @@ def learn(
     try:
         if trace_db is not None:
             check_db_keys(trace_db, prolog, Path(db) if db is not None else files.db)
+            check_db_goal_relation(files.db, config, Path(db) if db is not None else files.db)
             if not resume:
                 everything = DemonstratedActions.from_db(trace_db)
                 db_info.update(
@@ -378,12 +388,14 @@ def learn(
         else:
             actions = AllActions()
         files.write_json(files.manifest, manifest)
+        goal_view = config.goal_view(demonstrator)
         env = RelationalEnv(
             building,
             generators["noise"],
             prolog,
             rewards=config.rewards(),
             demonstrator=demonstrator,
+            goal_view=goal_view,
         )
         guidance_trace = f"guidance-{config.method}-seed{config.seed}-s{counters.sessions}"
 
@@ -463,7 +475,9 @@ def learn(
             if counters.iteration % config.eval_every == 0 or final:
                 t0 = time.perf_counter()
                 noise, draws = np.random.default_rng(config.eval_seed).spawn(2)
-                eval_env = RelationalEnv(building, noise, prolog, rewards=config.rewards())
+                eval_env = RelationalEnv(
+                    building, noise, prolog, rewards=config.rewards(), goal_view=goal_view
+                )
                 unknown = (
                     similar_handler(eval_env, qtable, prolog)
                     if config.eval_unknown == "similar"
@@ -563,6 +577,20 @@ def check_db_keys(db: TraceDB, prolog: PrologBridge, where: Path, sample: int = 
                 f"again (register {register.trace}/{register.frame}: stored key {key}, "
                 f"now {now})"
             )
+
+
+def check_db_goal_relation(db_dir: Path, config: RQConfig, where: Path) -> None:
+    """Raise TsrrlcaError unless the DB's navigation r-states relate to the goal the run's do
+    (the DB's clone record says which relation its traces were cloned with)."""
+    from tsrrlca.learning.cloning import CloneRecord
+
+    held = CloneRecord.read(db_dir).goal_relation()
+    if config.task == "navigate" and held is not None and held.value != config.goal_relation:
+        raise TsrrlcaError(
+            f"--db {where}: its traces were cloned with the goal relation {held.value}, the run "
+            f"asks for {config.goal_relation}; clone them with --goal-relation "
+            f"{config.goal_relation} (or learn with --goal-relation {held.value})"
+        )
 
 
 def draw_training_task(

@@ -92,28 +92,41 @@ def build_map(document: Any, source: str | Path = "<document>") -> Map:
         raise MapError(f"{source}: {problem}") from None
 
 
+#: The validation buildings (``val1``, ``val2``), for choosing designs without Maps 2 and 3.
+VALIDATION_DIR = MAPS_DIR / "validation"
+
+
 def bundled_maps() -> list[str]:
     """Names of the maps shipped in ``maps/`` (``map1``, ``map2``, ``map3``)."""
     return sorted(p.stem for p in MAPS_DIR.glob("*.yaml"))
 
 
+def validation_maps() -> list[str]:
+    """Names of the validation maps shipped in ``maps/validation/`` (``val1``, ``val2``)."""
+    return sorted(p.stem for p in VALIDATION_DIR.glob("*.yaml"))
+
+
 def resolve_map_path(spec: str | Path) -> Path:
-    """A map file path: ``spec`` itself if it exists, else the bundled map of that name.
+    """A map file path: ``spec`` itself if it exists, else the bundled or validation map of that
+    name.
 
     Raises:
-        MapError: neither a file nor a bundled map.
+        MapError: neither a file nor a bundled or validation map.
     """
     path = Path(spec)
     if path.exists():
         return path
-    bundled = MAPS_DIR / f"{spec}.yaml"
-    if bundled.exists():
-        return bundled
-    raise MapError(f"{spec}: no such map file, and not a bundled map ({', '.join(bundled_maps())})")
+    for folder in (MAPS_DIR, VALIDATION_DIR):
+        bundled = folder / f"{spec}.yaml"
+        if bundled.exists():
+            return bundled
+    names = ", ".join(bundled_maps() + validation_maps())
+    raise MapError(f"{spec}: no such map file, and not a bundled map ({names})")
 
 
 def bundled_map(name: str) -> Map:
-    """Load one of the bundled maps by name, e.g. ``bundled_map("map1")``."""
+    """Load one of the bundled maps by name, e.g. ``bundled_map("map1")``; the validation maps
+    load the same way (``bundled_map("val1")``)."""
     return load_map(resolve_map_path(name))
 
 
