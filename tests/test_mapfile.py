@@ -18,7 +18,13 @@ import yaml
 from tsrrlca import PROJECT_ROOT
 from tsrrlca.cli import main
 from tsrrlca.errors import MapError
-from tsrrlca.sim.mapfile import load_map, parse_map, resolve_map_path
+from tsrrlca.sim.mapfile import (
+    bundled_maps,
+    load_map,
+    parse_map,
+    resolve_map_path,
+    validation_maps,
+)
 from tsrrlca.vocabulary import Place
 
 VALID_TEXT = """\
@@ -126,6 +132,26 @@ def test_missing_file_is_a_map_error(tmp_path: Path) -> None:
         load_map(tmp_path / "nowhere.yaml")
     with pytest.raises(MapError, match="not a bundled map"):
         resolve_map_path("no-such-map")
+
+
+def test_bundled_and_validation_maps_resolve_by_name() -> None:
+    maps = PROJECT_ROOT / "maps"
+    assert resolve_map_path("map1") == maps / "map1.yaml"
+    assert resolve_map_path("val1") == maps / "validation" / "val1.yaml"
+    assert resolve_map_path("val2") == maps / "validation" / "val2.yaml"
+    assert {"val1", "val2"} <= set(validation_maps())
+    assert not set(validation_maps()) & set(bundled_maps())  # the demo drives only bundled maps
+    with pytest.raises(MapError, match=r"not a bundled map \(.*map3.*val1, val2"):
+        resolve_map_path("val9")
+
+
+@pytest.mark.parametrize("name", ["map1", "map2", "map3", "val1", "val2"])
+def test_every_shipped_map_passes_check_map(name: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check-map", name]) == 0
+    (line,) = capsys.readouterr().out.strip().splitlines()
+    assert f": {name} " in line
+    world = load_map(resolve_map_path(name))
+    assert {r.place for r in world.regions} >= {Place.ROOM, Place.CORRIDOR, Place.DOOR}
 
 
 # --- broken documents, one kind each ---------------------------------------------------------
