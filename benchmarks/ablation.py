@@ -68,6 +68,21 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         {"key_elements": CLOSE_KEY, "similar": True, "goal_relation": "route", "stuck": True},
         "route + similar + stuck, walls within 1.5 m in the key",
     ),
+    "route-progress": (
+        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": False,
+         "progress_reward": 4.0},
+        "route + similar + a reward of 4 per metre of route gained",
+    ),
+    "route-progress-stuck": (
+        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
+         "progress_reward": 4.0},
+        "route + similar + progress reward + stuck",
+    ),
+    "route-learn-similar": (
+        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": False,
+         "progress_reward": 4.0, "learn_unknown": "similar", "min_updates": 20},
+        "route + similar while learning too + progress reward + baseline bootstrapping (20)",
+    ),
     "similar-close": (
         {"key_elements": CLOSE_KEY, "similar": True, "goal_relation": "far", "stuck": False},
         "the earlier variant: far goal, similar, walls within 1.5 m",

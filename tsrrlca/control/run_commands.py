@@ -54,7 +54,7 @@ RUN_COLOURS = {"discrete": "#1f5fbf", "continuous": "#e07b00", "demonstrator": "
 
 
 def _common_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--map", required=True, help="map file or bundled map name (map1..3)")
+    parser.add_argument("--map", required=True, help="map file or bundled map name (map1..3, val1, val2)")
     parser.add_argument("--task", required=True, choices=("navigate", "follow"))
     parser.add_argument(
         "--policy", required=True, type=Path, metavar="RUN", help="run directory or policy.json"
@@ -82,6 +82,12 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         type=nonnegative_int,
         default=1,
         help="landmark descriptions a similar r-state must share (default %(default)s)",
+    )
+    parser.add_argument(
+        "--stuck",
+        action="store_true",
+        help="also ask the teacher when the run makes no progress (a cycle of r-states, no "
+        "gain towards the goal, repeated hits) and let it drive for 2 s",
     )
     parser.add_argument(
         "--recompute",
@@ -252,12 +258,14 @@ def make_teacher(name: str, demonstrator: Demonstrator, prolog: PrologBridge) ->
 
 def executor_options(args: argparse.Namespace, continuous: bool) -> ExecutorOptions:
     from tsrrlca.control.executor import ExecutorOptions
+    from tsrrlca.control.stuck import StuckRule
 
     return ExecutorOptions(
         continuous=continuous,
         recompute=args.recompute,
         similar=args.similar,
         min_shared=args.min_shared,
+        stuck=StuckRule() if args.stuck else None,
     )
 
 

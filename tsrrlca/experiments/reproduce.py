@@ -302,7 +302,8 @@ def learn_job(
         if run.exists():
             shutil.rmtree(run)
         if method == "rl":
-            learn_grid(RLConfig(**schedule), run)
+            progress = variant.get("progress_reward", 0.0)
+            learn_grid(RLConfig(progress_reward=progress, **schedule), run)
         else:
             similar = "similar" if variant["similar"] and method == "tsrrlca" else "random"
             config = RQConfig(
@@ -310,6 +311,9 @@ def learn_job(
                 task=task,
                 eval_unknown=similar,
                 goal_relation=variant.get("goal_relation", "far"),
+                progress_reward=variant.get("progress_reward", 0.0),
+                unknown=variant.get("learn_unknown", "teacher") if method == "tsrrlca" else "teacher",
+                min_updates=variant.get("min_updates", 0) if method == "tsrrlca" else 0,
                 **schedule,
             )
             learn(config, run, root / "db" / task)

@@ -72,18 +72,26 @@ class Rewards:
         step: reward on every other step.
         goal_tolerance: navigate: centre within this distance of the goal (m); follow: gap
             between the discs at most this (m).
+        progress: reward per metre the robot comes closer to the end of its task in a step
+            (negative when it falls back): navigation, along the route planned on the map (the
+            planner's cost to go); following, the distance to the target. 0 is the paper's
+            rewards; a positive value makes a cycle that goes nowhere worth less than a step
+            towards the goal, which the far +100 alone hardly does at gamma 0.9.
     """
 
     goal: float = 100.0
     hit: float = -20.0
     step: float = 0.0
     goal_tolerance: float = 0.5
+    progress: float = 0.0
 
-    def of(self, reached: bool, hit: bool) -> float:
-        """The reward of a step."""
+    def of(self, reached: bool, hit: bool, gained: float = 0.0) -> float:
+        """The reward of a step that brought the robot ``gained`` metres closer to the end of
+        its task (negative: farther)."""
+        shaping = self.progress * gained
         if reached:
-            return self.goal
-        return self.hit if hit else self.step
+            return self.goal + shaping
+        return (self.hit if hit else self.step) + shaping
 
 
 @dataclass(frozen=True)
@@ -239,6 +247,7 @@ class TaskWorld:
         self.task = task
         self.last = None
         self.steps = 0
+        self._to_go = self.to_go() if self.rewards.progress else 0.0
 
     def execute(self, action: RActionKey) -> tuple[float, bool, bool]:
         """Execute ``action`` for one control step; ``(reward, reached, hit)``."""
@@ -248,7 +257,22 @@ class TaskWorld:
         self.simulation_time += time.perf_counter() - started
         self.steps += 1
         reached = self.reached()
-        return self.rewards.of(reached, self.last.hit), reached, self.last.hit
+        gained = 0.0
+        if self.rewards.progress:
+            before, self._to_go = self._to_go, self.to_go()
+            gained = before - self._to_go if math.isfinite(before - self._to_go) else 0.0
+        return self.rewards.of(reached, self.last.hit, gained), reached, self.last.hit
+
+    def to_go(self) -> float:
+        """How far the robot is from the end of its task (m): navigation, the route's cost to
+        the goal on the map (Euclidean when the world has no planner); following, the distance
+        to the target."""
+        task, pose = self._task(), self.world.pose
+        goal = self.goal_xy()
+        route = self.goal_view.route
+        if task.kind == "navigate" and route is not None:
+            return route.to_go((pose.x, pose.y), goal)
+        return math.hypot(goal[0] - pose.x, goal[1] - pose.y)
 
     @property
     def pose(self) -> Pose:

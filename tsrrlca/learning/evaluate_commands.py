@@ -23,7 +23,7 @@ import json
 from collections.abc import Hashable
 from typing import Any
 
-from tsrrlca.cli import positive_int
+from tsrrlca.cli import nonnegative_int, positive_int
 from tsrrlca.errors import TsrrlcaError
 
 #: What the robot does in an r-state the policy does not hold.
@@ -50,13 +50,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=1,
         help="similar: landmark descriptions a similar r-state must share (default %(default)s)",
     )
+    parser.add_argument(
+        "--min-updates",
+        type=nonnegative_int,
+        help="bootstrap the greedy choice on the most demonstrated r-action below this many "
+        "updates of another (default: the run's own setting)",
+    )
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.set_defaults(func=_evaluate)
 
 
-def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict[str, Any]:
+def evaluate_run(
+    run: str, unknown: str = "random", min_shared: int = 1, min_updates: int | None = None
+) -> dict[str, Any]:
     """The greedy policy of learning run ``run`` on its held-out tasks (see the module
-    docstring); a JSON-ready dict with the evaluation and per-task results.
+    docstring); a JSON-ready dict with the evaluation and per-task results. ``min_updates``
+    (default: the run's own) bootstraps the greedy choice on the demonstrated r-action.
 
     Raises:
         TsrrlcaError: not a relational run, or one learned with another r-state key.
@@ -123,6 +132,7 @@ def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict
         goal_view=GoalView(relation, planner=demonstrator.planner()),
     )
     qtable = policy.qtable
+    bootstrap = int(config.get("min_updates", 0)) if min_updates is None else min_updates
 
     def teacher(_state: Hashable) -> RActionKey | None:
         pair = env.teacher_pair()
@@ -132,7 +142,7 @@ def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict
 
     handlers: dict[str, UnknownHandler | None] = {
         "random": None,
-        "similar": similar_handler(env, qtable, prolog, min_shared),
+        "similar": similar_handler(env, qtable, prolog, min_shared, min_updates=bootstrap),
         "teacher": teacher,
     }
     if unknown == "similar":
@@ -141,15 +151,20 @@ def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict
                 f"--unknown similar: {files.path} has no trace DB ({files.db.name}/)"
             )
         with TraceDB(files.db, prolog):
-            result = evaluate(env, heldout, qtable, draws, unknown=handlers[unknown])
+            result = evaluate(
+                env, heldout, qtable, draws, unknown=handlers[unknown], min_updates=bootstrap
+            )
     else:
-        result = evaluate(env, heldout, qtable, draws, unknown=handlers[unknown])
+        result = evaluate(
+            env, heldout, qtable, draws, unknown=handlers[unknown], min_updates=bootstrap
+        )
     return {
         "run": str(files.path),
         "method": policy.method,
         "task": policy.task,
         "unknown": unknown,
         "min_shared": min_shared if unknown == "similar" else None,
+        "min_updates": bootstrap,
         "tasks": len(heldout),
         **result.to_json(),
         "per_task": [
@@ -167,7 +182,7 @@ def evaluate_run(run: str, unknown: str = "random", min_shared: int = 1) -> dict
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    result = evaluate_run(args.run, args.unknown, args.min_shared)
+    result = evaluate_run(args.run, args.unknown, args.min_shared, args.min_updates)
     if args.json:
         print(json.dumps(result, indent=1))
         return 0

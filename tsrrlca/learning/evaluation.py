@@ -213,12 +213,13 @@ UnknownHandler = Callable[[Hashable], RActionKey | None]
 
 
 def greedy_action(
-    qtable: QTable, state: Hashable, rng: np.random.Generator
+    qtable: QTable, state: Hashable, rng: np.random.Generator, min_updates: int = 0
 ) -> tuple[RActionKey, bool]:
-    """The greedy policy's action in ``state`` and whether the table holds the state (if not,
+    """The greedy policy's action in ``state`` (bootstrapped on the demonstrated r-action
+    below ``min_updates``, :meth:`QTable.best`) and whether the table holds the state (if not,
     one of the 8 r-actions uniformly at random from ``rng``)."""
     if state in qtable:
-        return qtable.best(state)[0], True
+        return qtable.best(state, min_updates)[0], True
     return ALL_RACTIONS[int(rng.integers(len(ALL_RACTIONS)))], False
 
 
@@ -230,10 +231,12 @@ def evaluate(
     *,
     on_task: Callable[[int, TaskResult], None] | None = None,
     unknown: UnknownHandler | None = None,
+    min_updates: int = 0,
 ) -> Evaluation:
     """Run the greedy policy of ``qtable`` on every held-out task in ``env``; in a state it
     does not hold, ``unknown(state)`` answers if given, else (or when it answers None) an
-    action is drawn from ``rng``; ``on_task(i, result)`` after each task."""
+    action is drawn from ``rng``; ``on_task(i, result)`` after each task. ``min_updates``
+    bootstraps the greedy choice on the demonstrated r-action (:meth:`QTable.best`)."""
     evaluation = Evaluation()
     for i, heldout in enumerate(tasks):
         state = env.reset(heldout.task)
@@ -244,7 +247,7 @@ def evaluate(
                 action, known = answer, False
                 result.answered_steps += 1
             else:
-                action, known = greedy_action(qtable, state, rng)
+                action, known = greedy_action(qtable, state, rng, min_updates)
             state, reward, reached, hit = env.step(action)
             result.steps += 1
             result.hits += int(hit)
@@ -260,7 +263,12 @@ def evaluate(
 
 
 def similar_handler(
-    env: RelationalEnv, qtable: QTable, prolog: PrologBridge, min_shared: int = 1
+    env: RelationalEnv,
+    qtable: QTable,
+    prolog: PrologBridge,
+    min_shared: int = 1,
+    *,
+    min_updates: int = 0,
 ) -> UnknownHandler:
     """An ``unknown`` answer for :func:`evaluate`: the best action of the most similar r-state
     of the open trace DB (``prolog/similar.pl``: same place, goal position and goal reached,
@@ -272,6 +280,6 @@ def similar_handler(
         found = most_similar(env.rstate, min_shared=min_shared, prolog=prolog)
         if found is None or found.key not in qtable:
             return None
-        return qtable.best(found.key)[0]
+        return qtable.best(found.key, min_updates)[0]
 
     return answer

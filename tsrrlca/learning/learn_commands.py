@@ -77,6 +77,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "DB must be cloned with the same",
     )
     learn.add_argument(
+        "--min-updates",
+        type=nonnegative_int,
+        default=0,
+        help="tsrrlca, the greedy policy: another r-action replaces an r-state's most "
+        "demonstrated one only after this many updates (baseline bootstrapping); 0 (default): "
+        "plain greedy",
+    )
+    learn.add_argument(
+        "--progress-reward",
+        type=float,
+        default=0.0,
+        metavar="R",
+        help="reward per metre gained towards the end of the task in a step (navigation: along "
+        "the route on the map; following: towards the target); 0, the paper's rewards, is the "
+        "default",
+    )
+    learn.add_argument(
         "--checkpoint-every",
         type=positive_int,
         default=1000,
@@ -84,9 +101,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     learn.add_argument(
         "--unknown",
-        choices=("teacher", "all"),
+        choices=("teacher", "all", "similar"),
         default="teacher",
-        help="tsrrlca, an r-state the DB does not hold: ask the teacher (default) or offer all 8",
+        help="tsrrlca, an r-state the DB does not hold: ask the teacher (default), offer all 8, "
+        "or offer the r-actions of the most similar r-state of the DB (the teacher where none is)",
     )
     learn.add_argument(
         "--standstill",
@@ -157,9 +175,10 @@ def _command_line(args: argparse.Namespace) -> list[str]:
     argv += ["--checkpoint-every", str(args.checkpoint_every)]
     if args.method == "tsrrlca":
         argv += ["--unknown", args.unknown] + (["--standstill"] if args.standstill else [])
-        argv += ["--eval-unknown", args.eval_unknown]
+        argv += ["--eval-unknown", args.eval_unknown, "--min-updates", str(args.min_updates)]
     if args.method != "rl":
         argv += ["--goal-relation", args.goal_relation]
+    argv += ["--progress-reward", repr(args.progress_reward)]
     if args.method == "rl":
         if args.goal is not None:
             argv += ["--goal", args.goal]
@@ -237,6 +256,8 @@ def _learn(args: argparse.Namespace) -> int:
                 standstill=args.standstill,
                 eval_unknown=args.eval_unknown,
                 goal_relation=args.goal_relation,
+                progress_reward=args.progress_reward,
+                min_updates=args.min_updates,
                 **common,
             )
             result = learn(

@@ -87,8 +87,12 @@ class Policy:
         return STATE_KINDS[self.method]
 
     def choose(self, state: Hashable) -> RActionKey | None:
-        """The greedy r-action in ``state``, or None for a state the policy does not hold."""
-        return self.qtable.best(state)[0] if state in self.qtable else None
+        """The greedy r-action in ``state``, or None for a state the policy does not hold
+        (bootstrapped on the demonstrated r-action when the learner's parameter
+        ``min_updates`` says so, :meth:`QTable.best`)."""
+        if state not in self.qtable:
+            return None
+        return self.qtable.best(state, int(self.parameters.get("min_updates", 0)))[0]
 
     def to_json(self) -> dict[str, Any]:
         states = []

@@ -77,10 +77,24 @@ class QTable:
         return float(sum(sum(v.values()) for v in self._q.values()))
 
     # ------------------------------------------------------------------ choosing
-    def best(self, state: Hashable) -> tuple[RActionKey, float]:
-        """The greedy action of ``state`` and its value; ties go to the action added first."""
+    def best(self, state: Hashable, min_updates: int = 0) -> tuple[RActionKey, float]:
+        """The greedy action of ``state`` and its value; ties go to the action added first.
+
+        With ``min_updates`` > 0 the choice is bootstrapped on the baseline, the action added
+        first (TS-RRLCA adds the most demonstrated first): another action replaces it only when
+        it has been updated at least ``min_updates`` times and its value is higher. This is
+        safe policy improvement with baseline bootstrapping (SPIBB, Laroche, Trichelair and
+        Tachet des Combes, ICML 2019) in its simplest, deterministic form: where the learner
+        has too few samples to trust an estimate, it keeps the demonstrated behaviour.
+        """
         values = self._q[state]
-        action = max(values, key=values.__getitem__)  # max keeps the first of equal values
+        if min_updates > 0:
+            counts = self._n[state]
+            first = next(iter(values))
+            trusted = [a for a in values if a == first or counts[a] >= min_updates]
+            action = max(trusted, key=values.__getitem__)
+        else:
+            action = max(values, key=values.__getitem__)  # max keeps the first of equal values
         return action, values[action]
 
     def greedy(self, state: Hashable, rng: np.random.Generator) -> RActionKey:

@@ -60,6 +60,7 @@ from tsrrlca.sim.maps import Map
 from tsrrlca.traces.demonstrator import Demonstrator
 from tsrrlca.traces.format import creation_info, file_sha256
 from tsrrlca.traces.recording import TaskSampler
+from tsrrlca.traces.route import GoalView
 
 
 @dataclass(frozen=True)
@@ -126,8 +127,16 @@ class Grid:
 class GridEnv(TaskWorld):
     """The simulator with the grid state: :meth:`reset` and :meth:`step` return cell states."""
 
-    def __init__(self, map: Map, rng: np.random.Generator, grid: Grid, *, rewards: Rewards):
-        super().__init__(map, rng, rewards=rewards)
+    def __init__(
+        self,
+        map: Map,
+        rng: np.random.Generator,
+        grid: Grid,
+        *,
+        rewards: Rewards,
+        goal_view: GoalView | None = None,
+    ):
+        super().__init__(map, rng, rewards=rewards, goal_view=goal_view)
         self.grid = grid
 
     def reset(self, task: Any) -> int:  # type: ignore[override]
@@ -169,6 +178,8 @@ class RLConfig:
     """reward on a step with a hit (the paper: -20)"""
     step_reward: float = 0.0
     """reward on any other step"""
+    progress_reward: float = 0.0
+    """reward per metre of route gained towards the destination in a step (0: the paper's)"""
     goal_tolerance: float = 0.5
     """the goal is reached within this distance (m)"""
     episode_factor: float = 2.0
@@ -197,7 +208,13 @@ class RLConfig:
         check_schedule(self.iterations, self.checkpoint_every, self.eval_every, self.eval_tasks)
 
     def rewards(self) -> Rewards:
-        return Rewards(self.goal_reward, self.hit_reward, self.step_reward, self.goal_tolerance)
+        return Rewards(
+            self.goal_reward,
+            self.hit_reward,
+            self.step_reward,
+            self.goal_tolerance,
+            self.progress_reward,
+        )
 
 
 def destination(map: Map, goal: str | None) -> tuple[str | None, tuple[float, float]]:
@@ -258,7 +275,7 @@ def learn_grid(
     if resume:
         saved = files.read_json(files.checkpoint)
         manifest = files.read_json(files.manifest)
-        check_resumable(manifest["config"], asdict(config), files.path)
+        check_resumable({"progress_reward": 0.0, **manifest["config"]}, asdict(config), files.path)
         manifest["config"] = asdict(config)
         manifest.setdefault("resumed", []).append(run_creation(command))
         qtable = policy_from_json(saved["policy"], str(files.checkpoint)).qtable
@@ -294,7 +311,8 @@ def learn_grid(
             },
         }
     files.write_json(files.manifest, manifest)
-    env = GridEnv(building, generators["noise"], grid, rewards=config.rewards())
+    view = GoalView(planner=demonstrator.planner())  # the route's cost, for the progress reward
+    env = GridEnv(building, generators["noise"], grid, rewards=config.rewards(), goal_view=view)
     representation = {**grid.to_json(), "goal": list(goal), "goal_name": goal_name}
 
     def make_policy() -> Policy:
@@ -329,7 +347,10 @@ def learn_grid(
             t0 = time.perf_counter()
             noise, draws = np.random.default_rng(config.eval_seed).spawn(2)
             result = evaluate(
-                GridEnv(building, noise, grid, rewards=config.rewards()), heldout, qtable, draws
+                GridEnv(building, noise, grid, rewards=config.rewards(), goal_view=view),
+                heldout,
+                qtable,
+                draws,
             )
             counters.evaluation_time += time.perf_counter() - t0
             row.update(result.curve_values())

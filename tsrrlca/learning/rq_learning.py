@@ -75,6 +75,7 @@ from tsrrlca.learning.policy import (
     policy_from_json,
     relational_representation,
 )
+from tsrrlca.control.similar import most_similar
 from tsrrlca.learning.qtable import QTable
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.prolog import bridge as default_bridge
@@ -87,7 +88,7 @@ from tsrrlca.traces.recording import TaskSampler
 from tsrrlca.traces.route import GoalRelation, GoalView
 
 RELATIONAL_METHODS = ("tsrrlca", "rrl")
-UNKNOWN_RULES = ("teacher", "all")
+UNKNOWN_RULES = ("teacher", "all", "similar")
 #: What the held-out evaluation does in an r-state the policy does not hold.
 EVAL_UNKNOWN = ("random", "similar")
 #: ``progress(iteration, total, status)``: called after every iteration.
@@ -122,10 +123,18 @@ class RQConfig:
     """reward on a step with a hit (the paper: -20)"""
     step_reward: float = 0.0
     """reward on any other step (the paper: 0)"""
+    min_updates: int = 0
+    """tsrrlca, the greedy policy: another r-action replaces the most demonstrated one of an
+    r-state only after this many updates (baseline bootstrapping, SPIBB); 0: plain greedy"""
+    progress_reward: float = 0.0
+    """reward per metre gained towards the end of the task in a step (navigation: along the
+    route on the map; following: towards the target); 0: the paper's rewards"""
     goal_tolerance: float = 0.5
     """navigate: within this distance of the goal (m); follow: gap to the target (m)"""
     unknown: str = "teacher"
-    """tsrrlca, an r-state the DB does not hold: teacher (ask, store) or all (8 r-actions)"""
+    """tsrrlca, an r-state the DB does not hold: teacher (ask, store), all (8 r-actions) or
+    similar (the r-actions of the most similar r-state of the DB, in its order; the teacher
+    where there is none): generalization over r-states while learning"""
     standstill: bool = False
     """tsrrlca: also offer the demonstrated (nil, nil) r-action, standing still"""
     episode_factor: float = 2.0
@@ -171,7 +180,13 @@ class RQConfig:
                 raise TsrrlcaError(f"--{name}: expected a number in [0, 1], got {value}")
 
     def rewards(self) -> Rewards:
-        return Rewards(self.goal_reward, self.hit_reward, self.step_reward, self.goal_tolerance)
+        return Rewards(
+            self.goal_reward,
+            self.hit_reward,
+            self.step_reward,
+            self.goal_tolerance,
+            self.progress_reward,
+        )
 
     def goal_view(self, demonstrator: Demonstrator) -> GoalView:
         """What the robot perceives of its goal, on the demonstrator's map and planner."""
@@ -207,6 +222,7 @@ class Counters:
     guidance: int = 0
     guidance_failed: int = 0
     teacher_standstill: int = 0
+    similar_offered: int = 0
     all_offered: int = 0
     wall_time: float = 0.0
     simulation_time: float = 0.0
@@ -246,6 +262,7 @@ class LearnResult:
             "guidance": c.guidance,
             "guidance_failed": c.guidance_failed,
             "teacher_standstill": c.teacher_standstill,
+            "similar_offered": c.similar_offered,
             "all_offered": c.all_offered,
             "wall_time": c.wall_time,
             "iterations_per_second": c.iteration / c.wall_time if c.wall_time else None,
@@ -331,7 +348,13 @@ def learn(
         saved = files.read_json(files.checkpoint)
         manifest = files.read_json(files.manifest)
         # runs saved before a setting existed were learnt with its default
-        saved_config = {"eval_unknown": "random", "goal_relation": "far", **manifest["config"]}
+        saved_config = {
+            "eval_unknown": "random",
+            "goal_relation": "far",
+            "progress_reward": 0.0,
+            "min_updates": 0,
+            **manifest["config"],
+        }
         check_resumable(saved_config, asdict(config), files.path)
         manifest["config"] = asdict(config)
         manifest.setdefault("resumed", []).append(run_creation(command))
@@ -406,13 +429,25 @@ def learn(
             offered = actions.offered(key)
             if offered is None:  # an r-state the DB does not hold (tsrrlca only)
                 counters.unknown_rstates += 1
-                offered = ask_teacher(key) if config.unknown == "teacher" else None
+                offered = similar_offer() if config.unknown == "similar" else None
+                if offered is None and config.unknown in ("teacher", "similar"):
+                    offered = ask_teacher(key)
                 if offered is None:
                     counters.all_offered += 1
                     offered = ALL_RACTIONS
                 assert isinstance(actions, DemonstratedActions)
                 actions.add(key, offered)
             qtable.add(key, offered)
+
+        def similar_offer() -> tuple[RActionKey, ...] | None:
+            """The r-actions of the DB's r-state most similar to the current one (most
+            demonstrated first); None when there is none."""
+            found = most_similar(env.rstate, prolog=prolog)
+            offered = None if found is None else actions.offered(found.key)
+            if offered:
+                counters.similar_offered += 1
+                return offered
+            return None
 
         def ask_teacher(key: RStateKey) -> tuple[RActionKey, ...] | None:
             """The teacher's r-action in the current frame, stored in the DB; None if the
@@ -479,11 +514,18 @@ def learn(
                     building, noise, prolog, rewards=config.rewards(), goal_view=goal_view
                 )
                 unknown = (
-                    similar_handler(eval_env, qtable, prolog)
+                    similar_handler(eval_env, qtable, prolog, min_updates=config.min_updates)
                     if config.eval_unknown == "similar"
                     else None
                 )
-                result = evaluate(eval_env, heldout, qtable, draws, unknown=unknown)
+                result = evaluate(
+                    eval_env,
+                    heldout,
+                    qtable,
+                    draws,
+                    unknown=unknown,
+                    min_updates=config.min_updates,
+                )
                 counters.evaluation_time += time.perf_counter() - t0
                 row.update(result.curve_values())
             counters.wall_time = base_wall + time.perf_counter() - started

@@ -255,6 +255,7 @@ class Planner:
             corner = (dr * w, dc) if dr and dc else None
             self._moves.append((dr * w + dc, length * res, corner))
         self._fields: dict[tuple[float, float], CostToGo] = {}
+        self._graph = None  # the grid as a sparse graph, made on the first cost_to_go
 
     @property
     def map(self) -> Map:
@@ -314,6 +315,43 @@ class Planner:
                     heapq.heappush(heap, (nd + h(v), nd, v))
         return dist, parent
 
+    def _dijkstra_from(self, source: int) -> tuple[np.ndarray, np.ndarray]:
+        """Dijkstra from padded cell ``source`` over the whole grid, the same moves and costs
+        as :meth:`_search`, in compiled code (scipy's csgraph): the cost of every padded cell
+        (inf where unreached) and its predecessor towards ``source`` (-1 for none)."""
+        from scipy.sparse.csgraph import dijkstra
+
+        if self._graph is None:
+            self._graph = self._sparse_graph()
+        dist, parent = dijkstra(
+            self._graph, directed=True, indices=source, return_predecessors=True
+        )
+        parent = parent.astype(np.int64)
+        parent[parent < 0] = -1
+        return dist, parent
+
+    def _sparse_graph(self):  # -> scipy.sparse.csr_array
+        """The 8-connected moves between free cells as a sparse matrix of step costs."""
+        from scipy.sparse import csr_array
+
+        free = np.asarray(self._free, dtype=bool)
+        cost = np.asarray(self._cost, dtype=float)
+        n = len(free)
+        u_all = np.flatnonzero(free)
+        rows, cols, weights = [], [], []
+        for off, length, corner in self._moves:
+            v = u_all + off
+            ok = free[v]
+            if corner is not None:
+                ok &= free[u_all + corner[0]] & free[u_all + corner[1]]
+            u, v = u_all[ok], v[ok]
+            rows.append(u)
+            cols.append(v)
+            weights.append(length * 0.5 * (cost[u] + cost[v]))
+        return csr_array(
+            (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
+        )
+
     def _endpoint_cell(self, xy: np.ndarray, what: str) -> tuple[int, int]:
         try:
             return self.grid.nearest_free_cell(xy)
@@ -354,9 +392,9 @@ class Planner:
         g = self.grid
         goal = np.asarray(goal, dtype=float)
         t_cell = self._endpoint_cell(goal, "goal")
-        dist, parent = self._search(self._flat(t_cell), None)
-        cost = np.asarray(dist).reshape(g.rows + 2, g.cols + 2)[1:-1, 1:-1].copy()
-        nxt = np.asarray(parent).reshape(g.rows + 2, g.cols + 2)[1:-1, 1:-1].copy()
+        dist, parent = self._dijkstra_from(self._flat(t_cell))
+        cost = dist.reshape(g.rows + 2, g.cols + 2)[1:-1, 1:-1].copy()
+        nxt = parent.reshape(g.rows + 2, g.cols + 2)[1:-1, 1:-1].copy()
         field_ = CostToGo(goal=goal, goal_cell=t_cell, cost=cost, next_cell=nxt, width=self._width)
         if len(self._fields) >= 32:
             self._fields.pop(next(iter(self._fields)))
