@@ -69,19 +69,68 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         "route + similar + stuck, walls within 1.5 m in the key",
     ),
     "route-progress": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": False,
-         "progress_reward": 4.0},
+        {
+            "key_elements": PAPER_KEY,
+            "similar": True,
+            "goal_relation": "route",
+            "stuck": False,
+            "progress_reward": 4.0,
+        },
         "route + similar + a reward of 4 per metre of route gained",
     ),
     "route-progress-stuck": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
-         "progress_reward": 4.0},
+        {
+            "key_elements": PAPER_KEY,
+            "similar": True,
+            "goal_relation": "route",
+            "stuck": True,
+            "progress_reward": 4.0,
+        },
         "route + similar + progress reward + stuck",
     ),
     "route-learn-similar": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": False,
-         "progress_reward": 4.0, "learn_unknown": "similar", "min_updates": 20},
+        {
+            "key_elements": PAPER_KEY,
+            "similar": True,
+            "goal_relation": "route",
+            "stuck": False,
+            "progress_reward": 4.0,
+            "learn_unknown": "similar",
+            "min_updates": 20,
+        },
         "route + similar while learning too + progress reward + baseline bootstrapping (20)",
+    ),
+    "step-cost": (
+        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
+         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
+         "min_updates": 0},
+        "route + similar while learning + progress reward + a step cost of -1, plain greedy",
+    ),
+    "tsrrlca": (
+        {
+            "key_elements": PAPER_KEY,
+            "similar": True,
+            "goal_relation": "route",
+            "stuck": True,
+            "progress_reward": 4.0,
+            "learn_unknown": "similar",
+            "min_updates": 1000,
+        },
+        "the chosen default: route, similar while learning and running, progress reward, "
+        "the demonstrated choice kept below 1,000 updates, ask when stuck",
+    ),
+    "tsrrlca-nostuck": (
+        {
+            "key_elements": PAPER_KEY,
+            "similar": True,
+            "goal_relation": "route",
+            "stuck": False,
+            "progress_reward": 4.0,
+            "learn_unknown": "similar",
+            "min_updates": 1000,
+            "learn_from": "tsrrlca",
+        },
+        "the default without asking when stuck (same learning runs)",
     ),
     "similar-close": (
         {"key_elements": CLOSE_KEY, "similar": True, "goal_relation": "far", "stuck": False},
@@ -100,6 +149,11 @@ def prepare(work: Path, name: str, variant: dict[str, Any]) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     if not (out / "traces").exists():
         (out / "traces").symlink_to((common / "traces").resolve())
+    source = variant.get("learn_from")
+    if source is not None:  # the same learning runs as another variant
+        for part in ("db", "learning"):
+            if not (out / part).exists():
+                (out / part).symlink_to((work / source / part).resolve())
     rp.use_key(variant["key_elements"])
     if not all((out / "db" / task / "trace_db.journal").exists() for task in rp.TASKS):
         rp.clone_stage(out, variant["goal_relation"])
@@ -199,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
             for group in rp.run_jobs(jobs, args.workers, None, lambda i, r: None):
                 rows.extend(group)
         table = summarise(learning, rows, [] if args.learn_only else maps)
-        table["variant"] = variant
+        table["variant"] = {k: v for k, v in variant.items() if k != "learn_from"}
         table["what"] = what
         table["seconds"] = time.perf_counter() - started
         results[name] = table

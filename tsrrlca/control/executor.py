@@ -601,7 +601,14 @@ class PolicyExecutor:
             if takeover:
                 assert rule is not None
                 decision, event = self._take_over(
-                    obs, env, task, distance, bearing, speed_now, step, choices,
+                    obs,
+                    env,
+                    task,
+                    distance,
+                    bearing,
+                    speed_now,
+                    step,
+                    choices,
                     continued=takeover < rule.stretch,
                 )
                 takeover -= 1

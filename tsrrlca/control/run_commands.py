@@ -54,7 +54,9 @@ RUN_COLOURS = {"discrete": "#1f5fbf", "continuous": "#e07b00", "demonstrator": "
 
 
 def _common_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--map", required=True, help="map file or bundled map name (map1..3, val1, val2)")
+    parser.add_argument(
+        "--map", required=True, help="map file or bundled map name (map1..3, val1, val2)"
+    )
     parser.add_argument("--task", required=True, choices=("navigate", "follow"))
     parser.add_argument(
         "--policy", required=True, type=Path, metavar="RUN", help="run directory or policy.json"

@@ -49,23 +49,46 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "doors,walls@hit,obstacles@hit; e.g. doors,walls@close)",
     )
     parser.add_argument(
+        "--setup",
+        choices=("tsrrlca", "paper"),
+        default="tsrrlca",
+        help="tsrrlca (default): this project's method, chosen on Map 1's held-out tasks and "
+        "validation buildings (docs/ablation.md); paper: the paper's method as written",
+    )
+    parser.add_argument(
+        "--paper",
+        dest="setup",
+        action="store_const",
+        const="paper",
+        help="the paper's set-up: the same as --setup paper",
+    )
+    parser.add_argument(
+        "--with-paper",
+        action="store_true",
+        help="also run the paper's set-up into DIR/paper (same size and seeds) and put it "
+        "beside this one in the report",
+    )
+    parser.add_argument(
         "--similar",
         action="store_true",
+        default=None,
         help="in an unknown r-state, act as the most similar known one: in the held-out "
-        "evaluations and before asking for guidance (not the paper's method)",
+        "evaluations and before asking for guidance (default: the set-up's)",
     )
     parser.add_argument(
         "--goal-relation",
         choices=("far", "route"),
-        default="far",
         help="navigation: the goal the r-states relate to: the task's goal (far, the paper's) "
-        "or the next sub-goal in sight on the route planned on the map (route)",
+        "or the next sub-goal in sight on the route planned on the map (route; default: the "
+        "set-up's)",
     )
     parser.add_argument(
         "--stuck",
         action="store_true",
+        default=None,
         help="the experiments ask the teacher also when a run makes no progress (a cycle, "
-        "no gain towards the goal, repeated hits) and let it drive for 2 s",
+        "no gain towards the goal, repeated hits) and let it drive for 2 s (default: the "
+        "set-up's)",
     )
     parser.set_defaults(func=_reproduce)
 
@@ -80,6 +103,8 @@ def _key_elements(text: str) -> tuple[str, ...]:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -94,6 +119,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         workers=args.workers,
         key_elements=args.key_elements,
         similar=args.similar,
+        setup=args.setup,
         goal_relation=args.goal_relation,
         stuck=args.stuck,
     )
@@ -115,6 +141,15 @@ def _reproduce(args: argparse.Namespace) -> int:
                     print(f"reproduce: {stage} ...", file=sys.stderr, flush=True)
             progress.update(tasks[stage], completed=done, total=total)
 
+        if args.with_paper and config.setup != "paper":
+            # first, so that this set-up's report finds it beside (DIR/paper)
+            reproduce(
+                args.output / "paper",
+                replace(config, setup="paper"),
+                ray_address=args.ray,
+                command=args.argv,
+                status=lambda stage, done, total: status(f"paper: {stage}", done, total),
+            )
         result = reproduce(
             args.output,
             config,

@@ -55,6 +55,9 @@ FIGURES_DIR = "figures"
 MANIFEST_FIELDS = ("command", "revision", "machine", "wall_time_s", "stage_seconds")
 VERDICTS = {True: "held", False: "did not hold", None: "not decided"}
 TASK_NAMES = {"navigate": "navigation", "follow": "following"}
+TASKS = tuple(TASK_NAMES)
+#: Where ``reproduce --with-paper`` puts the paper's set-up, inside the reproduction.
+PAPER_SETUP_DIR = "paper"
 METHOD_NAMES = {"tsrrlca": "TS-RRLCA", "rrl": "RRL", "rl": "RL"}
 #: Number format of each measure.
 FORMATS = {
@@ -393,6 +396,82 @@ def _claims_section(ctx: _Context, stored: bool) -> list[Block]:
         ),
         Table(["claim", "paper", "ours", "verdict"], rows),
     ]
+
+
+def _setups_section(ctx: _Context, paper: Mapping[str, Any]) -> list[Block]:
+    """This set-up beside the paper's (``DIR/paper``, made by ``reproduce --with-paper``)."""
+    from tsrrlca.experiments.metrics import aggregate, compute_claims
+
+    theirs = {**compute_claims(paper), **(paper.get("claims") or {})}
+    rows = []
+    for name, claim in ctx.claims.items():
+        other = theirs.get(name, {})
+        rows.append(
+            [
+                claim["claim"],
+                claim["paper"],
+                f"{claim['ours']} (**{VERDICTS[claim.get('held')]}**)",
+                f"{other.get('ours', '-')} (**{VERDICTS[other.get('held')]}**)",
+            ]
+        )
+    blocks: list[Block] = [
+        Heading(2, "Beside the paper's set-up"),
+        Para(
+            "The same reproduction (size, seeds, demonstrations, tasks and noise) with the "
+            "paper's method as written (`tsrrlca reproduce --paper`, in `paper/`): the far goal "
+            "in the r-state, the teacher asked only in unknown r-states, the plain greedy "
+            "choice and the paper's rewards. The project's set-up is explained in "
+            "`docs/ablation.md`."
+        ),
+        Table(["claim", "paper", "tsrrlca (this run)", "paper's set-up"], rows),
+    ]
+    learning = []
+    for task in TASKS:
+        ours = ((ctx.results.get("learning") or {}).get(task) or {}).get("tsrrlca") or {}
+        them = ((paper.get("learning") or {}).get(task) or {}).get("tsrrlca") or {}
+        learning.append(
+            [
+                TASK_NAMES.get(task, task),
+                ", ".join(_pct(v) for v in ours.get("final_success", [])),
+                ", ".join(_pct(v) for v in them.get("final_success", [])),
+            ]
+        )
+    blocks.append(
+        Table(
+            ["stage 1, final greedy success on held-out Map 1 tasks", "tsrrlca", "paper's set-up"],
+            learning,
+        )
+    )
+    measures = ("hits", "guidance")
+    mine = {
+        tuple(g.key.values()): g for g in aggregate(ctx.rows, ("map", "task", "policy"), measures)
+    }
+    their_rows = list(paper.get("experiments") or [])
+    other = {
+        tuple(g.key.values()): g for g in aggregate(their_rows, ("map", "task", "policy"), measures)
+    }
+    table = []
+    for key in sorted(mine.keys() | other.keys()):
+        if key[2] not in ("discrete", "continuous", "alone"):
+            continue
+        cells = []
+        for groups in (mine, other):
+            g = groups.get(key)
+            cells.append(
+                "-"
+                if g is None
+                else f"{g.success_rate:.0%}, {g.measures['hits'].mean or 0:.1f} hits, "
+                f"{g.measures['guidance'].mean or 0:.1f} guidance"
+            )
+        table.append([key[0], TASK_NAMES.get(key[1], key[1]), key[2], *cells])
+    blocks.append(
+        Para(
+            "Success, hits and guidance requests per run (means over tasks and seeds); `alone` "
+            "is the continuous policy with no teacher at all."
+        )
+    )
+    blocks.append(Table(["map", "task", "policy", "tsrrlca", "paper's set-up"], table))
+    return blocks
 
 
 def _bc_section(ctx: _Context) -> list[Block]:
@@ -989,6 +1068,9 @@ def build_report(out_dir: Path, results: Mapping[str, Any]) -> list[Block]:
     ctx = _Context(Path(out_dir), results, list(results.get("experiments") or []), claims)
     blocks = _intro(ctx)
     blocks += _claims_section(ctx, bool(stored))
+    beside = Path(out_dir) / PAPER_SETUP_DIR / "results.json"
+    if beside.is_file() and (results.get("config") or {}).get("setup") != "paper":
+        blocks += _setups_section(ctx, load_results(beside.parent))
     for section in (
         _bc_section,
         _learning_section,

@@ -59,6 +59,8 @@ def map_index(map_name: str) -> int:
 def map_label(map_name: str) -> str:
     """A map's name in directory names and tables: a bundled name as it is, a file's stem."""
     return Path(map_name).stem if map_name.endswith((".yaml", ".yml")) else map_name
+
+
 #: (task, method) pairs learned, as in the paper's Figure 7.
 LEARNED = (
     ("navigate", "tsrrlca"),
@@ -67,7 +69,6 @@ LEARNED = (
     ("follow", "tsrrlca"),
     ("follow", "rrl"),
 )
-POLICIES = ("discrete", "continuous", "demonstrator", "flat")
 #: Shortest and longest task (Manhattan distance, m), as in the paper.
 TASK_LENGTHS = (2.0, 18.0)
 
@@ -110,6 +111,33 @@ SIZES = {
 }
 
 
+#: The named set-ups a reproduction runs (``--setup``). ``paper`` is the paper's method as
+#: written; ``tsrrlca`` is this project's default, chosen on Map 1's held-out tasks and the
+#: validation buildings (``docs/ablation.md``): the goal relation is the next sub-goal in sight
+#: on the route, unknown r-states act as the most similar known one (while learning, in the
+#: evaluations and when running), the greedy choice keeps the demonstrated r-action until a
+#: pair has been updated 1,000 times, learning adds a reward of 4 per metre of route gained,
+#: and the experiments ask the teacher when a run is stuck, not only in unknown r-states.
+SETUPS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "similar": False,
+        "goal_relation": "far",
+        "stuck": False,
+        "learn_unknown": "teacher",
+        "min_updates": 0,
+        "progress_reward": 0.0,
+    },
+    "tsrrlca": {
+        "similar": True,
+        "goal_relation": "route",
+        "stuck": True,
+        "learn_unknown": "similar",
+        "min_updates": 1000,
+        "progress_reward": 4.0,
+    },
+}
+
+
 @dataclass(frozen=True)
 class ReproduceConfig:
     """Everything a reproduction depends on (``results.json`` records it)."""
@@ -118,22 +146,27 @@ class ReproduceConfig:
     seed: int = 2010
     seeds: int | None = None
     workers: int = 2
+    setup: str = "tsrrlca"
+    """the named set-up (:data:`SETUPS`): this project's default, or the paper's"""
     key_elements: tuple[str, ...] | None = None
     """the r-state key (``RelationalSettings.key_elements``); None: the relational default"""
-    similar: bool = False
+    similar: bool | None = None
     """act in an unknown r-state as the most similar known one: in the held-out evaluations
-    of TS-RRLCA, and in the experiments before asking for guidance (not the paper's method)"""
-    goal_relation: str = "far"
+    of TS-RRLCA, and in the experiments before asking for guidance; None: the set-up's"""
+    goal_relation: str | None = None
     """navigation: the goal the r-states relate to, far (the paper's) or route (the next
-    sub-goal in sight on the route, :mod:`tsrrlca.traces.route`)"""
-    stuck: bool = False
+    sub-goal in sight on the route, :mod:`tsrrlca.traces.route`); None: the set-up's"""
+    stuck: bool | None = None
     """the experiments ask the teacher also when a run makes no progress, and let it drive
-    for a short stretch (:mod:`tsrrlca.control.stuck`; not the paper's method)"""
+    for a short stretch (:mod:`tsrrlca.control.stuck`); None: the set-up's"""
 
     def __post_init__(self) -> None:
         from tsrrlca.traces.route import GoalRelation
 
-        GoalRelation.parse(self.goal_relation)
+        if self.setup not in SETUPS:
+            raise TsrrlcaError(f"--setup: expected one of {', '.join(SETUPS)}, got {self.setup!r}")
+        if self.goal_relation is not None:
+            GoalRelation.parse(self.goal_relation)
         if self.key_elements is not None:
             try:
                 check_key_elements(self.key_elements)
@@ -141,12 +174,15 @@ class ReproduceConfig:
                 raise TsrrlcaError(f"--key-elements: {exc}") from None
 
     def method(self) -> dict[str, Any]:
-        """What the results depend on besides the size: the key and the unknown-r-state rule."""
+        """What the results depend on besides the size: the set-up with its overrides."""
+        chosen = dict(SETUPS[self.setup])
+        for name in ("similar", "goal_relation", "stuck"):
+            if getattr(self, name) is not None:
+                chosen[name] = getattr(self, name)
         return {
+            "setup": self.setup,
             "key_elements": list(self.key_elements or KEY_ELEMENTS),
-            "similar": self.similar,
-            "goal_relation": self.goal_relation,
-            "stuck": self.stuck,
+            **chosen,
         }
 
     def resolved(self) -> Size:
@@ -302,18 +338,23 @@ def learn_job(
         if run.exists():
             shutil.rmtree(run)
         if method == "rl":
-            progress = variant.get("progress_reward", 0.0)
-            learn_grid(RLConfig(progress_reward=progress, **schedule), run)
+            rewards = {
+                "progress_reward": variant.get("progress_reward", 0.0),
+                "step_reward": variant.get("step_reward", 0.0),
+            }
+            learn_grid(RLConfig(**rewards, **schedule), run)
         else:
-            similar = "similar" if variant["similar"] and method == "tsrrlca" else "random"
+            relational = method == "tsrrlca"  # the method with a trace DB
+            similar = "similar" if variant["similar"] and relational else "random"
             config = RQConfig(
                 method=method,
                 task=task,
                 eval_unknown=similar,
                 goal_relation=variant.get("goal_relation", "far"),
                 progress_reward=variant.get("progress_reward", 0.0),
-                unknown=variant.get("learn_unknown", "teacher") if method == "tsrrlca" else "teacher",
-                min_updates=variant.get("min_updates", 0) if method == "tsrrlca" else 0,
+                step_reward=variant.get("step_reward", 0.0),
+                unknown=variant.get("learn_unknown", "teacher") if relational else "teacher",
+                min_updates=variant.get("min_updates", 0) if relational else 0,
                 **schedule,
             )
             learn(config, run, root / "db" / task)

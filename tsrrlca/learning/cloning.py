@@ -164,9 +164,7 @@ def trace_goal(
                 f"{trace.source or trace.task}: header field 'map': the route goal relation "
                 f"needs the map the trace was recorded on: {exc}"
             ) from None
-        view = views[where] = GoalView(
-            GoalRelation.ROUTE, planner=Demonstrator(building).planner()
-        )
+        view = views[where] = GoalView(GoalRelation.ROUTE, planner=Demonstrator(building).planner())
     poses, goals = trace.truth.poses, trace.truth.goals  # the robot's localisation
     polar = [
         view.polar(Pose(*poses[j]), (float(goals[j, 0]), float(goals[j, 1])), "navigate")
@@ -322,8 +320,11 @@ class CloneRecord:
         Raises:
             DatabaseError: traces were cloned with different goal relations.
         """
-        held = {self.relations.get(t, GoalRelation.FAR.value) for t, e in self.state.items()
-                if e == "done"}
+        held = {
+            self.relations.get(t, GoalRelation.FAR.value)
+            for t, e in self.state.items()
+            if e == "done"
+        }
         if len(held) > 1:
             raise DatabaseError(
                 f"clone record {self.path}: traces cloned with different goal relations "

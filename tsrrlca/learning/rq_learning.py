@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from tsrrlca import PROLOG_DIR
+from tsrrlca.control.similar import most_similar
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import (
     ALL_RACTIONS,
@@ -75,7 +76,6 @@ from tsrrlca.learning.policy import (
     policy_from_json,
     relational_representation,
 )
-from tsrrlca.control.similar import most_similar
 from tsrrlca.learning.qtable import QTable
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.prolog import bridge as default_bridge
