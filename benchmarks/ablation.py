@@ -106,31 +106,35 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
          "min_updates": 0},
         "route + similar while learning + progress reward + a step cost of -1, plain greedy",
     ),
+    "route-nodoors": (
+        {"key_elements": ["walls@hit", "obstacles@hit"], "similar": True,
+         "goal_relation": "route", "stuck": True, "progress_reward": 4.0,
+         "step_reward": -1.0, "learn_unknown": "similar", "min_updates": 0},
+        "step-cost, with no doors in the key (the sub-goal leads through them)",
+    ),
+    "route-trail": (
+        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
+         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
+         "min_updates": 0},
+        "step-cost, following the target's trail round corners",
+    ),
+    "nodoors-trail": (
+        {"key_elements": ["walls@hit", "obstacles@hit"], "similar": True,
+         "goal_relation": "route", "stuck": True, "progress_reward": 4.0,
+         "step_reward": -1.0, "learn_unknown": "similar", "min_updates": 0},
+        "route-nodoors, following the target's trail round corners",
+    ),
     "tsrrlca": (
-        {
-            "key_elements": PAPER_KEY,
-            "similar": True,
-            "goal_relation": "route",
-            "stuck": True,
-            "progress_reward": 4.0,
-            "learn_unknown": "similar",
-            "min_updates": 1000,
-        },
-        "the chosen default: route, similar while learning and running, progress reward, "
-        "the demonstrated choice kept below 1,000 updates, ask when stuck",
+        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
+         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
+         "min_updates": 1000},
+        "the chosen default: step-cost, with the demonstrated choice kept below 1,000 updates",
     ),
     "tsrrlca-nostuck": (
-        {
-            "key_elements": PAPER_KEY,
-            "similar": True,
-            "goal_relation": "route",
-            "stuck": False,
-            "progress_reward": 4.0,
-            "learn_unknown": "similar",
-            "min_updates": 1000,
-            "learn_from": "tsrrlca",
-        },
-        "the default without asking when stuck (same learning runs)",
+        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": False,
+         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
+         "min_updates": 1000, "learn_from": "tsrrlca"},
+        "the default without asking when stuck (the same learning runs)",
     ),
     "similar-close": (
         {"key_elements": CLOSE_KEY, "similar": True, "goal_relation": "far", "stuck": False},
@@ -165,7 +169,7 @@ def summarise(
     learning: list[dict[str, Any]], rows: list[dict[str, Any]], maps: list[str]
 ) -> dict[str, Any]:
     table: dict[str, Any] = {"stage1": {}, "maps": {}}
-    for task in rp.TASKS:
+    for task in sorted({r["task"] for r in learning}):
         runs = [r for r in learning if r["task"] == task]
         table["stage1"][task] = {
             "final_success": [r["final_success"] for r in runs],
@@ -218,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tasks-per-map", type=int, default=10)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--learn-only", action="store_true")
+    parser.add_argument("--tasks", default=",".join(rp.TASKS), help="tasks to learn and run")
     parser.add_argument("--list", action="store_true")
     args = parser.parse_args(argv)
     if args.list:
@@ -236,9 +241,10 @@ def main(argv: list[str] | None = None) -> int:
         variant, what = VARIANTS[name]
         started = time.perf_counter()
         out = prepare(args.work, name, variant)
+        tasks = [t for t in args.tasks.split(",") if t]
         jobs = [
             (rp.learn_job, (str(out), task, "tsrrlca", seed, size, variant))
-            for task in rp.TASKS
+            for task in tasks
             for seed in seeds
         ]
         learning = rp.run_jobs(jobs, args.workers, None, lambda i, r: None)
@@ -247,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
             jobs = [
                 (rp.experiment_job, (str(out), m, task, seed, size, 2010, variant))
                 for m in maps
-                for task in rp.TASKS
+                for task in tasks
                 for seed in seeds
             ]
             for group in rp.run_jobs(jobs, args.workers, None, lambda i, r: None):

@@ -276,3 +276,40 @@ def test_bad_trace_file_named_before_the_db_is_touched(nav_traces, tmp_path) -> 
     with pytest.raises(TraceError, match=r"navigate-001\.npz"):
         clone_traces(traces, tmp_path / "db")
     assert not (tmp_path / "db").exists()
+
+
+def test_route_relation_relates_each_frame_to_a_subgoal_in_reach(nav_traces) -> None:
+    from tsrrlca.learning.cloning import trace_goal
+    from tsrrlca.traces.route import LOOKAHEAD, GoalRelation
+
+    trace = nav_traces[0]
+    far = trace_goal(trace, GoalRelation.FAR)
+    assert far[0] is trace.goal_distance and far[1] is trace.goal_bearing
+    distance, bearing = trace_goal(trace, GoalRelation.ROUTE)
+    assert distance.shape == bearing.shape == (len(trace),)
+    # never farther than the goal itself, and never beyond the lookahead unless it is the goal
+    assert np.all(distance <= trace.goal_distance + 1e-9)
+    assert np.all((distance <= LOOKAHEAD + 0.2) | np.isclose(distance, trace.goal_distance))
+    # the demonstrator ends at the goal: there the sub-goal is the goal
+    np.testing.assert_allclose(distance[-1], trace.goal_distance[-1], atol=1e-9)
+    np.testing.assert_allclose(bearing[-1], trace.goal_bearing[-1], atol=1e-9)
+    assert np.any(distance < trace.goal_distance - 0.5)  # somewhere a nearer sub-goal
+
+
+def test_following_traces_keep_the_target_under_the_route_relation(follow_dir) -> None:
+    from tsrrlca.learning.cloning import trace_goal
+    from tsrrlca.traces.route import GoalRelation
+
+    trace = read_traces(follow_dir)[0]
+    distance, bearing = trace_goal(trace, GoalRelation.ROUTE)
+    assert distance is trace.goal_distance and bearing is trace.goal_bearing
+
+
+def test_a_db_holds_one_goal_relation(nav_dir, tmp_path) -> None:
+    db = tmp_path / "db"
+    clone_traces(nav_dir, db, goal_relation="route")
+    assert CloneRecord.read(db).goal_relation().value == "route"
+    with pytest.raises(TsrrlcaError, match="cloned with the goal relation route, not far"):
+        clone_traces(nav_dir, db, goal_relation="far")
+    with pytest.raises(TsrrlcaError, match="--goal-relation: expected one of far, route"):
+        clone_traces(nav_dir, tmp_path / "other", goal_relation="nearest")

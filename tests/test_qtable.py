@@ -177,3 +177,16 @@ def test_demonstrated_actions_most_demonstrated_first_then_a_fixed_order() -> No
     assert offered.add("t", [RIGHT]) == (RIGHT,)
     assert offered.add("t", [RIGHT, FRONT]) == (RIGHT, FRONT)
     assert list(offered) == ["s", "t"] and len(offered) == 2 and offered.pairs() == 6
+
+
+def test_baseline_bootstrapping_keeps_the_demonstrated_choice_until_trusted() -> None:
+    demonstrated, other = RActionKey("front", "nil"), RActionKey("nil", "left")
+    table = QTable()
+    table.add("s", [demonstrated, other])  # the most demonstrated first
+    table.set("s", demonstrated, -1.0, updates=3)
+    table.set("s", other, 5.0, updates=9)
+    assert table.best("s")[0] == other  # plain greedy: the higher value
+    assert table.best("s", min_updates=10)[0] == demonstrated  # 9 updates: not trusted yet
+    assert table.best("s", min_updates=9)[0] == other
+    table.set("s", other, -2.0, updates=50)
+    assert table.best("s", min_updates=10)[0] == demonstrated  # trusted, but worse

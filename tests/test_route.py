@@ -98,3 +98,4 @@ def test_every_subgoal_is_in_sight_ahead_and_within_the_lookahead(map1_route, st
         # resolution / sqrt(2) of it)
         assert exact_line_clearance(map1_route, start, sub) >= ROBOT_RADIUS - 0.04
         assert map1_route.to_go(sub, goal) <= map1_route.to_go(start, goal)
+

@@ -116,24 +116,29 @@ SIZES = {
 #: validation buildings (``docs/ablation.md``): the goal relation is the next sub-goal in sight
 #: on the route, unknown r-states act as the most similar known one (while learning, in the
 #: evaluations and when running), the greedy choice keeps the demonstrated r-action until a
-#: pair has been updated 1,000 times, learning adds a reward of 4 per metre of route gained,
-#: and the experiments ask the teacher when a run is stuck, not only in unknown r-states.
+#: pair has been updated 1,000 times, learning adds a reward of 4 per metre gained towards the
+#: end of the task and a cost of 1 per step, and the experiments ask the teacher when a run is
+#: stuck, not only in unknown r-states.
 SETUPS: dict[str, dict[str, Any]] = {
     "paper": {
+        "key_elements": list(KEY_ELEMENTS),
         "similar": False,
         "goal_relation": "far",
         "stuck": False,
         "learn_unknown": "teacher",
         "min_updates": 0,
         "progress_reward": 0.0,
+        "step_reward": 0.0,
     },
     "tsrrlca": {
+        "key_elements": list(KEY_ELEMENTS),
         "similar": True,
         "goal_relation": "route",
         "stuck": True,
         "learn_unknown": "similar",
         "min_updates": 1000,
         "progress_reward": 4.0,
+        "step_reward": -1.0,
     },
 }
 
@@ -179,11 +184,9 @@ class ReproduceConfig:
         for name in ("similar", "goal_relation", "stuck"):
             if getattr(self, name) is not None:
                 chosen[name] = getattr(self, name)
-        return {
-            "setup": self.setup,
-            "key_elements": list(self.key_elements or KEY_ELEMENTS),
-            **chosen,
-        }
+        if self.key_elements is not None:
+            chosen["key_elements"] = list(self.key_elements)
+        return {"setup": self.setup, **chosen}
 
     def resolved(self) -> Size:
         size = SIZES[self.size]

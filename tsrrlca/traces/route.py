@@ -197,6 +197,11 @@ class Route:
 class GoalView:
     """What the robot perceives of its goal: distance (m) and bearing (rad, robot frame).
 
+    Under ``route`` navigation relates to the sub-goal on the planned route
+    (:meth:`Route.subgoal`); following relates to the target itself under both relations (a
+    relation to the target's trail round corners was measured and did no better on Map 1's
+    held-out tasks: ``docs/ablation.md``).
+
     Args:
         relation: the goal relation.
         route: the map's :class:`Route` (needed by ``route``; made from ``planner`` if absent).
