@@ -136,6 +136,18 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
          "min_updates": 1000, "learn_from": "tsrrlca"},
         "the default without asking when stuck (the same learning runs)",
     ),
+    "tsrrlca-safety": (
+        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
+         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
+         "min_updates": 1000, "safety": True, "learn_from": "tsrrlca"},
+        "the default with the laser safety layer under the policy",
+    ),
+    "tsrrlca-safety-nostuck": (
+        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": False,
+         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
+         "min_updates": 1000, "safety": True, "learn_from": "tsrrlca"},
+        "the default with the safety layer and without asking when stuck",
+    ),
     "similar-close": (
         {"key_elements": CLOSE_KEY, "similar": True, "goal_relation": "far", "stuck": False},
         "the earlier variant: far goal, similar, walls within 1.5 m",

@@ -128,3 +128,13 @@ def test_similarity_counts() -> None:
 def test_no_db_open_finds_nothing() -> None:
     bridge().query_once("trace_db:trace_db_close")
     assert most_similar(QUERY, min_shared=0) is None
+
+
+@pytest.mark.parametrize("held", [TWO, THREE])
+def test_an_rstate_the_db_holds_is_its_own_most_similar(db, held: RState) -> None:
+    # generalization answers a known r-state as the table does: with the r-state itself,
+    # every one of its descriptions shared
+    found = most_similar(held)
+    assert found is not None and found.key == held.key
+    assert found.shared == similarity(held, held)[0]
+    assert db.ractions(found.key) == db.ractions(held.key)

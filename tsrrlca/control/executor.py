@@ -58,6 +58,7 @@ import numpy as np
 from tsrrlca.control.guidance import GuidanceRequest, GuidanceStore, Teacher, guidance_trace
 from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
 from tsrrlca.control.metrics import RunMetrics, proximity_penalty, run_metrics, surface_clearance
+from tsrrlca.control.safety import safe_speed
 from tsrrlca.control.similar import SimilarRState, most_similar
 from tsrrlca.control.stuck import StuckDetector, StuckRule
 from tsrrlca.errors import TsrrlcaError
@@ -122,6 +123,8 @@ class ExecutorOptions:
         goal_tolerance: the success distance (m; see the module docstring).
         stuck: ask the teacher also when the run makes no progress (:mod:`tsrrlca.control.stuck`),
             and let it drive for a short stretch; None: only in unknown r-states (the paper).
+        safety: slow the forward speed down before the laser says the step would touch
+            something (:mod:`tsrrlca.control.safety`); off: the command as the policy gives it.
     """
 
     continuous: bool = False
@@ -133,6 +136,7 @@ class ExecutorOptions:
     step_extra: int = 40
     goal_tolerance: float = 0.5
     stuck: StuckRule | None = None
+    safety: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "recompute", Recompute(self.recompute))
@@ -506,12 +510,16 @@ class PolicyExecutor:
         if raction is not None:
             register = self.store.add(rstate, raction)
             trace, frame = register.trace, register.frame
+            was_known = rstate.key in self.offered
             known = self.offered.get(rstate.key, ())
             self.offered[rstate.key] = (
                 *known,
                 *((raction.key,) if raction.key not in known else ()),
             )
-            self.taught[rstate.key] = raction.key
+            if not (reason == "stuck" and was_known):
+                # a known r-state keeps the policy's choice: the stretch got the robot out of
+                # one pose of it, and the pair it taught joins the DB for the regression
+                self.taught[rstate.key] = raction.key
             self._registers.pop(rstate.key, None)
             self._similar.clear()
         return GuidanceEvent(
@@ -632,6 +640,9 @@ class PolicyExecutor:
                     guidance_seconds = event.seconds
                 command = self.command(obs.rstate, decision)
                 last = (key, decision, command)
+            if self.options.safety:
+                speed = safe_speed(scan, command[0], command[1], self.sim_config.dt)
+                command = (speed, command[1], command[2])
             decided = time.perf_counter() - started - guidance_seconds
             if on_step is not None:
                 on_step(step, decision)
@@ -660,6 +671,7 @@ class PolicyExecutor:
                 "goal_relation": self.goal_view.relation.value,
                 "recompute": self.options.recompute.value,
                 "stuck": None if rule is None else asdict(rule),
+                "safety": self.options.safety,
                 "lwr": {
                     "kernel": self.options.lwr.kernel.value,
                     "combination": self.options.lwr.combination.value,
@@ -691,17 +703,7 @@ class PolicyExecutor:
                 action, _ = self.known_choice(found.key)
                 return Decision(action, Source.SIMILAR, found.key, found.shared), None
         if self.teacher is not None:
-            request = GuidanceRequest(
-                rstate=obs.rstate,
-                percept=obs.percept,
-                task=task,
-                pose=env.world.pose,
-                goal_distance=distance,
-                goal_bearing=bearing,
-                target_pose=env.world.target_pose,
-                speed=speed,
-                step=step,
-            )
+            request = _request(obs, env, task, distance, bearing, speed, step)
             event = self.teach(obs.rstate, request)
             if event.action is not None:
                 return Decision(event.action, Source.GUIDANCE, key), event
@@ -723,17 +725,7 @@ class PolicyExecutor:
     ) -> tuple[Decision, GuidanceEvent]:
         """A step of a stuck stretch: the teacher's r-action, taught and stored, whether the
         r-state is known or not (the policy's choice when the teacher has no answer)."""
-        request = GuidanceRequest(
-            rstate=obs.rstate,
-            percept=obs.percept,
-            task=task,
-            pose=env.world.pose,
-            goal_distance=distance,
-            goal_bearing=bearing,
-            target_pose=env.world.target_pose,
-            speed=speed,
-            step=step,
-        )
+        request = _request(obs, env, task, distance, bearing, speed, step)
         event = self.teach(obs.rstate, request, reason="stuck", continued=continued)
         if event.action is not None:
             return Decision(event.action, Source.GUIDANCE, obs.rstate.key), event
@@ -766,6 +758,29 @@ class PolicyExecutor:
     def _random(key: RStateKey, choices: np.random.Generator) -> Decision:
         action = ALL_RACTIONS[int(choices.integers(len(ALL_RACTIONS)))]
         return Decision(action, Source.UNKNOWN, key)
+
+
+def _request(
+    obs: Observation,
+    env: TaskWorld,
+    task: Task,
+    distance: float,
+    bearing: float,
+    speed: float,
+    step: int,
+) -> GuidanceRequest:
+    """What the teacher is asked about the current frame."""
+    return GuidanceRequest(
+        rstate=obs.rstate,
+        percept=obs.percept,
+        task=task,
+        pose=env.world.pose,
+        goal_distance=distance,
+        goal_bearing=bearing,
+        target_pose=env.world.target_pose,
+        speed=speed,
+        step=step,
+    )
 
 
 class RunLog:

@@ -450,6 +450,7 @@ def experiment_job(
     noises = noise.spawn(len(tasks))
     similar = bool(variant["similar"])
     stuck = StuckRule() if variant.get("stuck") else None
+    safety = bool(variant.get("safety", False))
     runs: dict[int, dict[str, Any]] = {index: {} for index in range(len(tasks))}
     with TraceDB(here / "db", prolog) as db:
         # No teacher at all: the continuous policy on every task with the learned DB alone,
@@ -459,7 +460,7 @@ def experiment_job(
             policy,
             db,
             prolog=prolog,
-            options=ExecutorOptions(continuous=True, similar=similar),
+            options=ExecutorOptions(continuous=True, similar=similar, safety=safety),
             planner=demonstrator.planner(),
         )
         for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
@@ -477,7 +478,7 @@ def experiment_job(
         for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
             for mode in ("discrete", "continuous"):
                 executor.options = ExecutorOptions(
-                    continuous=mode == "continuous", similar=similar, stuck=stuck
+                    continuous=mode == "continuous", similar=similar, stuck=stuck, safety=safety
                 )
                 runs[index][mode] = executor.run(spec, np.random.default_rng(task_noise))
             runs[index]["demonstrator"] = demonstrator_run(

@@ -94,6 +94,18 @@ class Rewards:
         return (self.hit if hit else self.step) + shaping
 
 
+def rewards_of(config: Any) -> Rewards:
+    """The :class:`Rewards` of a learner's configuration (its ``goal_reward``, ``hit_reward``,
+    ``step_reward``, ``goal_tolerance`` and ``progress_reward`` fields)."""
+    return Rewards(
+        config.goal_reward,
+        config.hit_reward,
+        config.step_reward,
+        config.goal_tolerance,
+        config.progress_reward,
+    )
+
+
 @dataclass(frozen=True)
 class Task:
     """One episode's task.

@@ -94,6 +94,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "default",
     )
     learn.add_argument(
+        "--step-reward",
+        type=float,
+        default=0.0,
+        metavar="R",
+        help="reward of a step that neither reaches the task nor hits (the paper: 0, the "
+        "default; the project's set-up: -1)",
+    )
+    learn.add_argument(
         "--checkpoint-every",
         type=positive_int,
         default=1000,
@@ -179,6 +187,7 @@ def _command_line(args: argparse.Namespace) -> list[str]:
     if args.method != "rl":
         argv += ["--goal-relation", args.goal_relation]
     argv += ["--progress-reward", repr(args.progress_reward)]
+    argv += ["--step-reward", repr(args.step_reward)]
     if args.method == "rl":
         if args.goal is not None:
             argv += ["--goal", args.goal]
@@ -205,6 +214,8 @@ def _learn(args: argparse.Namespace) -> int:
         "eval_every": args.eval_every,
         "eval_tasks": args.eval_tasks,
         "eval_seed": args.eval_seed,
+        "progress_reward": args.progress_reward,
+        "step_reward": args.step_reward,
     }
     if args.method != "rl" and (args.goal is not None or args.heading_sectors != 8):
         raise TsrrlcaError("--goal and --heading-sectors are settings of --method rl")
@@ -256,7 +267,6 @@ def _learn(args: argparse.Namespace) -> int:
                 standstill=args.standstill,
                 eval_unknown=args.eval_unknown,
                 goal_relation=args.goal_relation,
-                progress_reward=args.progress_reward,
                 min_updates=args.min_updates,
                 **common,
             )

@@ -36,7 +36,7 @@ import numpy as np
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import ALL_RACTIONS
 from tsrrlca.learning.curves import CURVE_FIELDS, RunDir, check_resumable, read_curves
-from tsrrlca.learning.episodes import Rewards, TaskWorld, step_limit
+from tsrrlca.learning.episodes import Rewards, TaskWorld, rewards_of, step_limit
 from tsrrlca.learning.evaluation import HELDOUT_SEED, HeldOutTask, evaluate, heldout_tasks
 from tsrrlca.learning.policy import Policy, policy_from_json
 from tsrrlca.learning.qtable import QTable
@@ -208,13 +208,7 @@ class RLConfig:
         check_schedule(self.iterations, self.checkpoint_every, self.eval_every, self.eval_tasks)
 
     def rewards(self) -> Rewards:
-        return Rewards(
-            self.goal_reward,
-            self.hit_reward,
-            self.step_reward,
-            self.goal_tolerance,
-            self.progress_reward,
-        )
+        return rewards_of(self)
 
 
 def destination(map: Map, goal: str | None) -> tuple[str | None, tuple[float, float]]:

@@ -62,7 +62,15 @@ from tsrrlca.learning.curves import (
     iterations_to,
     read_curves,
 )
-from tsrrlca.learning.episodes import TASKS, RelationalEnv, Rewards, Task, draw_task, step_limit
+from tsrrlca.learning.episodes import (
+    TASKS,
+    RelationalEnv,
+    Rewards,
+    Task,
+    draw_task,
+    rewards_of,
+    step_limit,
+)
 from tsrrlca.learning.evaluation import (
     HELDOUT_RADIUS,
     HELDOUT_SEED,
@@ -180,13 +188,7 @@ class RQConfig:
                 raise TsrrlcaError(f"--{name}: expected a number in [0, 1], got {value}")
 
     def rewards(self) -> Rewards:
-        return Rewards(
-            self.goal_reward,
-            self.hit_reward,
-            self.step_reward,
-            self.goal_tolerance,
-            self.progress_reward,
-        )
+        return rewards_of(self)
 
     def goal_view(self, demonstrator: Demonstrator) -> GoalView:
         """What the robot perceives of its goal, on the demonstrator's map and planner."""
