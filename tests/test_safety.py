@@ -23,7 +23,7 @@ def test_a_step_into_the_wall_is_slowed_until_it_keeps_the_margin(box_map) -> No
     scan = scan_at(box_map, 6.0 - ROBOT_RADIUS - 0.15, 2.0, 0.0)  # surface 0.15 m from the wall
     # centre to wall after the step: 0.5 m/s 0.15 m, 0.25 m/s 0.275 m, 0.125 m/s 0.3375 m,
     # the first at least the robot's radius plus the margin (0.30 m)
-    assert ROBOT_RADIUS + MARGIN == pytest.approx(0.30)
+    assert pytest.approx(0.30) == ROBOT_RADIUS + MARGIN
     assert safe_speed(scan, 0.5, 0.0, 0.5) == pytest.approx(0.125)
 
 
