@@ -418,9 +418,35 @@ def test_the_flat_baseline_claim_compares_success_on_unseen_maps() -> None:
     assert compute_claims(results_with())["flat_baseline"]["held"] is None
 
 
+def test_the_no_teacher_claim_wants_80_percent_and_few_unknown_steps_everywhere() -> None:
+    rows = [
+        row(1, i, "alone", map=m, task=t, unknown_fraction=0.05, success=i != 0)
+        for m in ("map2", "map3")
+        for t in ("navigate", "follow")
+        for i in range(5)
+    ]  # 4 of 5 everywhere: 80%
+    claim = compute_claims(results_with(experiments=rows))["alone"]
+    assert claim["held"] is True
+    assert "map2 navigate 80% (5% of steps unknown)" in claim["ours"]
+    rows[-1] = rows[-1] | {"success": False}  # map3 following: 3 of 5
+    assert compute_claims(results_with(experiments=rows))["alone"]["held"] is False
+    rows = [r | {"success": True, "unknown_fraction": 0.2} for r in rows]
+    assert compute_claims(results_with(experiments=rows))["alone"]["held"] is False
+    assert compute_claims(results_with())["alone"]["held"] is None
+
+
+def test_the_hits_claim_is_the_mean_over_the_continuous_runs() -> None:
+    rows = [row(1, i, "continuous", hits=h) for i, h in enumerate((0, 1, 0, 0))]
+    rows += [row(1, 9, "discrete", hits=50)]  # not counted
+    claim = compute_claims(results_with(experiments=rows))["hits"]
+    assert claim["held"] is True and claim["ours"] == "0.25 hits per run over 4 runs"
+    rows[0] = rows[0] | {"hits": 2}
+    assert compute_claims(results_with(experiments=rows))["hits"]["held"] is False
+
+
 def test_every_claim_has_its_fields() -> None:
     claims = compute_claims({})
-    assert len(claims) == 11
+    assert len(claims) == 13
     for claim in claims.values():
         assert set(claim) == {"claim", "paper", "ours", "held"}
         assert claim["held"] is None

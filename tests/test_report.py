@@ -306,6 +306,8 @@ def test_the_claims_are_shown_with_their_verdicts(example, written) -> None:
         "guidance_unseen_maps": True,
         "guidance_decreases": True,
         "flat_baseline": True,  # the flat runs fail on Maps 2 and 3
+        "alone": None,  # no runs without a teacher in this example
+        "hits": True,  # the offset copies of the demonstrator never touch anything
     }
     assert md.count("**Verdict: held.**") >= 8
     assert "**Verdict: not decided.**" in md

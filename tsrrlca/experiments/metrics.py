@@ -639,6 +639,46 @@ def flat_claim(rows: Sequence[Row]) -> dict[str, Any]:
     return _claim(claim, paper, ours, bool(c > f))
 
 
+def alone_claim(rows: Sequence[Row]) -> dict[str, Any]:
+    """With no teacher at all, the continuous policy completes at least 80% of the tasks on
+    each of the unseen maps and task kinds (the ``alone`` runs), and under 10% of its steps
+    there fall in r-states the DB never met. None without alone runs on the unseen maps."""
+    claim = (
+        "With no teacher at all the continuous policy completes >= 80% of the tasks on Maps 2 "
+        "and 3, under 10% of its steps in r-states never met"
+    )
+    paper = "not in the paper: its robot always had its user"
+    parts, verdicts = [], []
+    for map_name in UNSEEN_MAPS:
+        for task in ("navigate", "follow"):
+            group = [
+                r
+                for r in rows
+                if r.get("map") == map_name and r.get("task") == task and r.get("policy") == "alone"
+            ]
+            if not group:
+                continue
+            rate = sum(1 for r in group if r.get("success")) / len(group)
+            unknown = float(np.mean([float(r.get("unknown_fraction") or 0.0) for r in group]))
+            verdicts.append(rate >= 0.8 and unknown < 0.1)
+            parts.append(f"{map_name} {task} {rate:.0%} ({unknown:.0%} of steps unknown)")
+    if not verdicts:
+        return _claim(claim, paper, "no runs without a teacher on Maps 2 and 3", None)
+    return _claim(claim, paper, "; ".join(parts), all(verdicts))
+
+
+def hits_claim(rows: Sequence[Row]) -> dict[str, Any]:
+    """The continuous policy's runs with the teacher on call hit something less than 0.5
+    times per run on average, over every map. None without continuous runs."""
+    claim = "The continuous policy hits something less than 0.5 times per run"
+    paper = "not stated; the paper's robot completed its runs"
+    group = [r for r in rows if r.get("policy") == "continuous"]
+    if not group:
+        return _claim(claim, paper, "no continuous runs", None)
+    mean = float(np.mean([float(r.get("hits") or 0) for r in group]))
+    return _claim(claim, paper, f"{mean:.2f} hits per run over {len(group)} runs", mean < 0.5)
+
+
 def compute_claims(results: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     """The verdict on each of the paper's claims (rules in each function's docstring and in
     ``docs/metrics.md``): ``{name: {"claim", "paper", "ours", "held": True | False | None}}``,
@@ -697,4 +737,6 @@ def compute_claims(results: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
         "guidance_unseen_maps": guidance_unseen_claim(results),
         "guidance_decreases": guidance_decreases_claim(rows),
         "flat_baseline": flat_claim(rows),
+        "alone": alone_claim(rows),
+        "hits": hits_claim(rows),
     }
