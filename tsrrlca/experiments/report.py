@@ -327,6 +327,22 @@ def _intro(ctx: _Context) -> list[Block]:
         "the continuous policy, once."
     )
     blocks: list[Block] = [Heading(1, "TS-RRLCA reproduction report"), Para(text)]
+    config = ctx.results.get("config") or {}
+    if config.get("setup") == "paper":
+        blocks.append(Para("Set-up: the paper's method as written (`--setup paper`)."))
+    elif config.get("setup") is not None:
+        blocks.append(
+            Para(
+                "Set-up: the project's (`--setup tsrrlca`): navigation r-states relate to the "
+                f"next sub-goal on the route (goal relation `{config.get('goal_relation')}`), "
+                "unknown r-states act as the most similar known one, learning adds a progress "
+                f"reward of {config.get('progress_reward')} per metre and a step reward of "
+                f"{config.get('step_reward')}, and the greedy choice keeps the demonstrated "
+                f"r-action below {config.get('min_updates')} updates. `alone` rows are the "
+                "continuous policy with no teacher at all. Why: the project's "
+                "`docs/ablation.md`."
+            )
+        )
     blocks.append(
         Para(
             "Spreads are `mean ± standard deviation [min, max]` over all runs of a group "

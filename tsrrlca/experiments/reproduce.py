@@ -116,9 +116,9 @@ SIZES = {
 #: validation buildings (``docs/ablation.md``): the goal relation is the next sub-goal in sight
 #: on the route, unknown r-states act as the most similar known one (while learning, in the
 #: evaluations and when running), the greedy choice keeps the demonstrated r-action until a
-#: pair has been updated 1,000 times, learning adds a reward of 4 per metre gained towards the
-#: end of the task and a cost of 1 per step, and the experiments ask the teacher when a run is
-#: stuck, not only in unknown r-states.
+#: pair has been updated 1,000 times, and learning adds a reward of 4 per metre gained towards
+#: the end of the task and a cost of 1 per step. Asking when stuck (``--stuck``) is measured
+#: there and left off: it made following worse.
 SETUPS: dict[str, dict[str, Any]] = {
     "paper": {
         "key_elements": list(KEY_ELEMENTS),
@@ -134,7 +134,7 @@ SETUPS: dict[str, dict[str, Any]] = {
         "key_elements": list(KEY_ELEMENTS),
         "similar": True,
         "goal_relation": "route",
-        "stuck": True,
+        "stuck": False,
         "learn_unknown": "similar",
         "min_updates": 1000,
         "progress_reward": 4.0,
