@@ -36,7 +36,9 @@ def test_quick_reproduction_writes_every_stage(quick):
         assert row["manhattan_m"] >= 2.0 or row["task"] == "follow"
     demonstrator = [r for r in rows if r["policy"] == "demonstrator"]
     assert all(r["quadratic_error"] == 0.0 for r in demonstrator)
-    assert all(r["guidance"] == 0 for r in rows if r["policy"] in ("demonstrator", "flat"))
+    assert all(
+        r["guidance"] == 0 for r in rows if r["policy"] in ("demonstrator", "flat", "alone")
+    )
     guided = sum(r["guidance"] for r in rows if r["policy"] in ("discrete", "continuous"))
     assert guided == pytest.approx(sum(sum(m.values()) for m in results["table3"].values()))
     manifest = json.loads((quick / "manifest.json").read_text())
@@ -64,7 +66,11 @@ def test_a_variant_keys_every_stage_and_keeps_to_its_directory(quick, tmp_path):
     before = bridge().settings()
     out = tmp_path / "variant"
     config = ReproduceConfig(
-        size="quick", workers=1, key_elements=("doors", "walls@close"), similar=True
+        size="quick",
+        workers=1,
+        setup="paper",
+        key_elements=("doors", "walls@close"),
+        similar=True,
     )
     reproduce(out, config)
     assert bridge().settings() == before
@@ -77,11 +83,13 @@ def test_a_variant_keys_every_stage_and_keeps_to_its_directory(quick, tmp_path):
         (out / "learning" / "navigate-tsrrlca-s2010" / "manifest.json").read_text()
     )
     assert learned["config"]["eval_unknown"] == "similar"
+    assert learned["config"]["goal_relation"] == "far"  # the paper's set-up
     rrl = json.loads((out / "learning" / "navigate-rrl-s2010" / "manifest.json").read_text())
     assert rrl["config"]["eval_unknown"] == "random"  # RRL has no DB to match in
     results = json.loads((out / "results.json").read_text())
     assert results["config"]["key_elements"] == ["doors", "walls@close"]
     assert results["config"]["similar"] is True
+    assert results["config"]["setup"] == "paper"
     runs = [json.loads((out / r["run"]).read_text()) for r in results["experiments"]]
     similar = sum(
         r["summary"]["similar_steps"]
@@ -89,10 +97,36 @@ def test_a_variant_keys_every_stage_and_keeps_to_its_directory(quick, tmp_path):
         if r["mode"] != "demonstrator" and "similar_steps" in r["summary"]
     )
     assert similar > 0
-    default = json.loads((quick / "results.json").read_text())
-    assert default["config"]["key_elements"] == ["doors", "walls@hit", "obstacles@hit"]
-    assert default["config"]["similar"] is False
-    with pytest.raises(TsrrlcaError, match=r"other settings \(key_elements, similar"):
+    with pytest.raises(TsrrlcaError, match=r"other settings \(goal_relation, key_elements"):
         reproduce(out, ReproduceConfig(size="quick", workers=1))
     with pytest.raises(TsrrlcaError, match="--key-elements"):
         ReproduceConfig(key_elements=("doors", "chairs"))
+    with pytest.raises(TsrrlcaError, match="--setup: expected one of paper, tsrrlca"):
+        ReproduceConfig(setup="mine")
+
+
+def test_the_default_is_the_projects_set_up_everywhere(quick) -> None:
+    default = json.loads((quick / "results.json").read_text())
+    config = default["config"]
+    assert config["setup"] == "tsrrlca"
+    assert config["key_elements"] == ["doors", "walls@hit", "obstacles@hit"]
+    assert config["similar"] is True and config["goal_relation"] == "route"
+    learned = json.loads(
+        (quick / "learning" / "navigate-tsrrlca-s2010" / "manifest.json").read_text()
+    )["config"]
+    assert learned["goal_relation"] == "route" and learned["unknown"] == "similar"
+    assert learned["min_updates"] == 1000
+    assert (learned["progress_reward"], learned["step_reward"]) == (4.0, -1.0)
+    rrl = json.loads(
+        (quick / "learning" / "navigate-rrl-s2010" / "manifest.json").read_text()
+    )["config"]
+    # the baselines learn with the same relation and rewards, without the DB's help
+    assert rrl["goal_relation"] == "route" and rrl["min_updates"] == 0
+    assert (rrl["progress_reward"], rrl["step_reward"]) == (4.0, -1.0)
+    rl = json.loads((quick / "learning" / "navigate-rl-s2010" / "manifest.json").read_text())
+    assert (rl["config"]["progress_reward"], rl["config"]["step_reward"]) == (4.0, -1.0)
+    alone = [r for r in default["experiments"] if r["policy"] == "alone"]
+    assert len(alone) == len(MAPS) * len(TASKS) * SIZES["quick"].tasks_per_map
+    for row in alone:
+        run = json.loads((quick / row["run"]).read_text())
+        assert run["info"]["teacher"] is None and run["mode"] == "continuous"
