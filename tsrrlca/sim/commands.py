@@ -71,7 +71,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="validate a map file",
         description="Load and validate a map file; print a one-line summary or the problem.",
     )
-    check.add_argument("file", help="map file (YAML), or a bundled map name: map1, map2, map3, val1, val2")
+    check.add_argument(
+        "file", help="map file (YAML), or a bundled map name: map1, map2, map3, val1, val2"
+    )
     check.set_defaults(func=_check_map)
 
     show = subparsers.add_parser(
@@ -83,7 +85,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Write negative values as --robot=-1,2,90."
         ),
     )
-    show.add_argument("file", help="map file (YAML), or a bundled map name: map1, map2, map3, val1, val2")
+    show.add_argument(
+        "file", help="map file (YAML), or a bundled map name: map1, map2, map3, val1, val2"
+    )
     show.add_argument("-o", "--output", required=True, type=Path, help="picture to write (.png)")
     show.add_argument(
         "--robot",
