@@ -8,7 +8,7 @@ continuous policy with the automatic teacher on call, the continuous policy with
 all, the demonstrator and the flat baseline.
 
     .venv/bin/python benchmarks/ablation.py --work /tmp/ablation --variants paper,route
-    .venv/bin/python benchmarks/ablation.py --work /tmp/ablation --list
+    .venv/bin/python benchmarks/ablation.py --list
 
 Results go to WORK/VARIANT/ (the reproduction's layout) and a table per variant to
 WORK/ablation.json and stdout. Stages already done are not redone.
@@ -34,122 +34,78 @@ from tsrrlca.experiments import reproduce as rp  # noqa: E402
 PAPER_KEY = ["doors", "walls@hit", "obstacles@hit"]
 CLOSE_KEY = ["doors", "walls@close"]
 
-#: name -> (reproduction variant, what it changes)
+PAPER = {"key_elements": PAPER_KEY, "similar": False, "goal_relation": "far", "stuck": False}
+ROUTE = {**PAPER, "goal_relation": "route"}
+#: similar r-states for unknown ones while learning, progress reward, plain greedy
+LEARN_SIMILAR = {**ROUTE, "similar": True, "progress_reward": 4.0, "learn_unknown": "similar"}
+STEP_COST = {**LEARN_SIMILAR, "stuck": True, "step_reward": -1.0, "min_updates": 0}
+NO_DOORS = {**STEP_COST, "key_elements": ["walls@hit", "obstacles@hit"]}
+DEFAULT = {**STEP_COST, "min_updates": 1000}
+
+
+def _v(base: dict[str, Any], **changes: Any) -> dict[str, Any]:
+    return {**base, **changes}
+
+
+#: name -> (reproduction variant, what it changes); in the order they were measured
 VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
     "paper": (
-        {"key_elements": PAPER_KEY, "similar": False, "goal_relation": "far", "stuck": False},
+        PAPER,
         "the paper's set-up: far goal, unknown r-states asked (teacher) or random (alone)",
     ),
-    "stuck": (
-        {"key_elements": PAPER_KEY, "similar": False, "goal_relation": "far", "stuck": True},
-        "+ ask when stuck",
-    ),
-    "similar": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "far", "stuck": False},
-        "+ most similar r-state where one is unknown",
-    ),
-    "route": (
-        {"key_elements": PAPER_KEY, "similar": False, "goal_relation": "route", "stuck": False},
-        "+ the route's next sub-goal as the goal",
-    ),
-    "route-similar": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": False},
-        "route + similar",
-    ),
-    "route-similar-stuck": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True},
-        "route + similar + stuck",
-    ),
+    "stuck": (_v(PAPER, stuck=True), "+ ask when stuck"),
+    "similar": (_v(PAPER, similar=True), "+ most similar r-state where one is unknown"),
+    "route": (ROUTE, "+ the route's next sub-goal as the goal"),
+    "route-similar": (_v(ROUTE, similar=True), "route + similar"),
+    "route-similar-stuck": (_v(ROUTE, similar=True, stuck=True), "route + similar + stuck"),
     "route-similar-close": (
-        {"key_elements": CLOSE_KEY, "similar": True, "goal_relation": "route", "stuck": False},
+        _v(ROUTE, similar=True, key_elements=CLOSE_KEY),
         "route + similar, walls within 1.5 m in the key",
     ),
     "route-similar-close-stuck": (
-        {"key_elements": CLOSE_KEY, "similar": True, "goal_relation": "route", "stuck": True},
+        _v(ROUTE, similar=True, stuck=True, key_elements=CLOSE_KEY),
         "route + similar + stuck, walls within 1.5 m in the key",
     ),
     "route-progress": (
-        {
-            "key_elements": PAPER_KEY,
-            "similar": True,
-            "goal_relation": "route",
-            "stuck": False,
-            "progress_reward": 4.0,
-        },
+        _v(ROUTE, similar=True, progress_reward=4.0),
         "route + similar + a reward of 4 per metre of route gained",
     ),
     "route-progress-stuck": (
-        {
-            "key_elements": PAPER_KEY,
-            "similar": True,
-            "goal_relation": "route",
-            "stuck": True,
-            "progress_reward": 4.0,
-        },
+        _v(ROUTE, similar=True, stuck=True, progress_reward=4.0),
         "route + similar + progress reward + stuck",
     ),
     "route-learn-similar": (
-        {
-            "key_elements": PAPER_KEY,
-            "similar": True,
-            "goal_relation": "route",
-            "stuck": False,
-            "progress_reward": 4.0,
-            "learn_unknown": "similar",
-            "min_updates": 20,
-        },
+        _v(LEARN_SIMILAR, min_updates=20),
         "route + similar while learning too + progress reward + baseline bootstrapping (20)",
     ),
     "step-cost": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
-         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
-         "min_updates": 0},
+        STEP_COST,
         "route + similar while learning + progress reward + a step cost of -1, plain greedy",
     ),
     "route-nodoors": (
-        {"key_elements": ["walls@hit", "obstacles@hit"], "similar": True,
-         "goal_relation": "route", "stuck": True, "progress_reward": 4.0,
-         "step_reward": -1.0, "learn_unknown": "similar", "min_updates": 0},
+        NO_DOORS,
         "step-cost, with no doors in the key (the sub-goal leads through them)",
     ),
-    "route-trail": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
-         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
-         "min_updates": 0},
-        "step-cost, following the target's trail round corners",
-    ),
-    "nodoors-trail": (
-        {"key_elements": ["walls@hit", "obstacles@hit"], "similar": True,
-         "goal_relation": "route", "stuck": True, "progress_reward": 4.0,
-         "step_reward": -1.0, "learn_unknown": "similar", "min_updates": 0},
-        "route-nodoors, following the target's trail round corners",
-    ),
+    "route-trail": (STEP_COST, "step-cost, following the target's trail round corners"),
+    "nodoors-trail": (NO_DOORS, "route-nodoors, following the target's trail round corners"),
     "tsrrlca": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
-         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
-         "min_updates": 1000},
-        "the chosen default: step-cost, with the demonstrated choice kept below 1,000 updates",
+        DEFAULT,
+        "step-cost with the demonstrated choice kept below 1,000 updates (then asking when stuck)",
     ),
     "tsrrlca-nostuck": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": False,
-         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
-         "min_updates": 1000, "learn_from": "tsrrlca"},
-        "the default without asking when stuck (the same learning runs)",
+        _v(DEFAULT, stuck=False, learn_from="tsrrlca"),
+        "the chosen default: tsrrlca without asking when stuck (the same learning runs)",
     ),
     "tsrrlca-safety": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": True,
-         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
-         "min_updates": 1000, "safety": True, "learn_from": "tsrrlca"},
-        "the default with the laser safety layer under the policy",
+        _v(DEFAULT, safety=True, learn_from="tsrrlca"),
+        "tsrrlca with the laser safety layer under the policy",
     ),
     "tsrrlca-safety-nostuck": (
-        {"key_elements": PAPER_KEY, "similar": True, "goal_relation": "route", "stuck": False,
-         "progress_reward": 4.0, "step_reward": -1.0, "learn_unknown": "similar",
-         "min_updates": 1000, "safety": True, "learn_from": "tsrrlca"},
-        "the default with the safety layer and without asking when stuck",
+        _v(DEFAULT, stuck=False, safety=True, learn_from="tsrrlca"),
+        "the default with the safety layer (and without asking when stuck)",
     ),
     "similar-close": (
-        {"key_elements": CLOSE_KEY, "similar": True, "goal_relation": "far", "stuck": False},
+        _v(PAPER, similar=True, key_elements=CLOSE_KEY),
         "the earlier variant: far goal, similar, walls within 1.5 m",
     ),
 }
@@ -227,7 +183,7 @@ def summarise(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--work", type=Path, required=True)
+    parser.add_argument("--work", type=Path, help="where the runs go (needed unless --list)")
     parser.add_argument("--variants", default="paper,route-similar-stuck")
     parser.add_argument("--maps", default=",".join(VALIDATION))
     parser.add_argument("--seeds", type=int, default=3)
@@ -241,6 +197,8 @@ def main(argv: list[str] | None = None) -> int:
         for name, (variant, what) in VARIANTS.items():
             print(f"{name:28} {what}  {variant}")
         return 0
+    if args.work is None:
+        parser.error("--work is needed to run variants")
     maps = [m for m in args.maps.split(",") if m]
     if any(rp.map_label(m) in ("map2", "map3") for m in maps):
         print("ablation: Maps 2 and 3 are for the final figures, not for choosing", file=sys.stderr)
