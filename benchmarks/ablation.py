@@ -104,6 +104,10 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         _v(DEFAULT, stuck=False, safety=True, learn_from="tsrrlca"),
         "the default with the safety layer (and without asking when stuck)",
     ),
+    "safety-learned": (
+        _v(DEFAULT, stuck=False, safety=True),
+        "the default with the safety layer in the loop while learning too",
+    ),
     "similar-close": (
         _v(PAPER, similar=True, key_elements=CLOSE_KEY),
         "the earlier variant: far goal, similar, walls within 1.5 m",

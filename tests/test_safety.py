@@ -51,3 +51,19 @@ def test_the_slowed_arc_never_ends_inside_the_margin(box_map, theta: float) -> N
     gap = min(end[0], 6.0 - end[0], end[1], 4.0 - end[1]) - ROBOT_RADIUS
     now = min(x, 6.0 - x, y, 4.0 - y) - ROBOT_RADIUS
     assert speed == 0.0 or gap >= min(MARGIN, now) - 1e-6
+
+
+def test_the_learners_world_executes_through_the_layer_when_asked(box_map) -> None:
+    from tsrrlca.learning.episodes import Task, TaskWorld
+    from tsrrlca.relational.rstate import RActionKey
+
+    def moved(safety: bool) -> float:
+        env = TaskWorld(box_map, np.random.default_rng(0), safety=safety)
+        start = Pose(6.0 - ROBOT_RADIUS - 0.15, 2.0, 0.0)
+        env.reset(Task("navigate", start, goal=(1.0, 2.0)))
+        env.scan_now = read_scan(start, box_map.segments)
+        env.execute(RActionKey("front", "nil"))
+        return env.pose.x - start.x
+
+    assert moved(safety=True) == pytest.approx(0.0625, abs=0.01)  # 0.125 m/s for 0.5 s
+    assert moved(safety=False) > 0.1  # into the wall as far as the physics lets it

@@ -358,6 +358,7 @@ def learn_job(
                 step_reward=variant.get("step_reward", 0.0),
                 unknown=variant.get("learn_unknown", "teacher") if relational else "teacher",
                 min_updates=variant.get("min_updates", 0) if relational else 0,
+                safety=bool(variant.get("safety", False)),
                 **schedule,
             )
             learn(config, run, root / "db" / task)

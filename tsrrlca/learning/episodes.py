@@ -51,6 +51,7 @@ from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.rstate import RAction, RActionKey, RState, RStateKey
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import Map
+from tsrrlca.sim.sensors import Scan
 from tsrrlca.sim.world import SimConfig, StepResult, World
 from tsrrlca.traces.demonstrator import Demonstrator, PlanningError, TaskState
 from tsrrlca.traces.recording import TaskSampler, manhattan
@@ -234,11 +235,17 @@ class TaskWorld:
         sim_config: SimConfig | None = None,
         rewards: Rewards | None = None,
         goal_view: GoalView | None = None,
+        safety: bool = False,
     ) -> None:
         self.map = map
         self.sim_config = sim_config or SimConfig()
         self.rewards = rewards or Rewards()
         self.goal_view = goal_view or GoalView()
+        #: Slow the forward speed down before the last scan says the step would touch
+        #: something (:mod:`tsrrlca.control.safety`), as the executor does with the option.
+        self.safety = safety
+        #: The scan of the current frame (RelationalEnv keeps it; the safety layer reads it).
+        self.scan_now: Scan | None = None
         self.world = World(map, rng=rng, config=self.sim_config)
         self.task: Task | None = None
         self.last: StepResult | None = None
@@ -264,6 +271,10 @@ class TaskWorld:
     def execute(self, action: RActionKey) -> tuple[float, bool, bool]:
         """Execute ``action`` for one control step; ``(reward, reached, hit)``."""
         speed, turn = command_of(action)
+        if self.safety and self.scan_now is not None:
+            from tsrrlca.control.safety import safe_speed
+
+            speed = safe_speed(self.scan_now, speed, turn, self.sim_config.dt)
         started = time.perf_counter()
         self.last = self.world.step(speed, turn)
         self.simulation_time += time.perf_counter() - started
@@ -347,8 +358,11 @@ class RelationalEnv(TaskWorld):
         demonstrator: Demonstrator | None = None,
         classifier: PlaceClassifier | None = None,
         goal_view: GoalView | None = None,
+        safety: bool = False,
     ) -> None:
-        super().__init__(map, rng, sim_config=sim_config, rewards=rewards, goal_view=goal_view)
+        super().__init__(
+            map, rng, sim_config=sim_config, rewards=rewards, goal_view=goal_view, safety=safety
+        )
         self.bridge = bridge
         self.classifier = classifier
         self.demonstrator = demonstrator
@@ -406,7 +420,7 @@ class RelationalEnv(TaskWorld):
 
     def _observe(self) -> None:
         started = time.perf_counter()
-        scan = self.world.scan()
+        scan = self.scan_now = self.world.scan()
         scanned = time.perf_counter()
         distance, bearing = self.goal_polar()
         self.observation = observe(self.bridge, scan, distance, bearing, classifier=self.classifier)

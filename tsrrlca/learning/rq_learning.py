@@ -134,6 +134,9 @@ class RQConfig:
     min_updates: int = 0
     """tsrrlca, the greedy policy: another r-action replaces the most demonstrated one of an
     r-state only after this many updates (baseline bootstrapping, SPIBB); 0: plain greedy"""
+    safety: bool = False
+    """execute every r-action through the laser safety layer (:mod:`tsrrlca.control.safety`),
+    while learning and in the evaluations, as the executor does with the option"""
     progress_reward: float = 0.0
     """reward per metre gained towards the end of the task in a step (navigation: along the
     route on the map; following: towards the target); 0: the paper's rewards"""
@@ -355,6 +358,7 @@ def learn(
             "goal_relation": "far",
             "progress_reward": 0.0,
             "min_updates": 0,
+            "safety": False,
             **manifest["config"],
         }
         check_resumable(saved_config, asdict(config), files.path)
@@ -421,6 +425,7 @@ def learn(
             rewards=config.rewards(),
             demonstrator=demonstrator,
             goal_view=goal_view,
+            safety=config.safety,
         )
         guidance_trace = f"guidance-{config.method}-seed{config.seed}-s{counters.sessions}"
 
@@ -513,7 +518,12 @@ def learn(
                 t0 = time.perf_counter()
                 noise, draws = np.random.default_rng(config.eval_seed).spawn(2)
                 eval_env = RelationalEnv(
-                    building, noise, prolog, rewards=config.rewards(), goal_view=goal_view
+                    building,
+                    noise,
+                    prolog,
+                    rewards=config.rewards(),
+                    goal_view=goal_view,
+                    safety=config.safety,
                 )
                 unknown = (
                     similar_handler(eval_env, qtable, prolog, min_updates=config.min_updates)
