@@ -86,8 +86,6 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         NO_DOORS,
         "step-cost, with no doors in the key (the sub-goal leads through them)",
     ),
-    "route-trail": (STEP_COST, "step-cost, following the target's trail round corners"),
-    "nodoors-trail": (NO_DOORS, "route-nodoors, following the target's trail round corners"),
     "tsrrlca": (
         DEFAULT,
         "step-cost with the demonstrated choice kept below 1,000 updates (then asking when stuck)",
