@@ -33,6 +33,7 @@ from tsrrlca.experiments import reproduce as rp  # noqa: E402
 
 PAPER_KEY = ["doors", "walls@hit", "obstacles@hit"]
 CLOSE_KEY = ["doors", "walls@close"]
+NEAR_DOORS_KEY = ["doors@close", "walls@hit", "obstacles@hit"]
 
 PAPER = {"key_elements": PAPER_KEY, "similar": False, "goal_relation": "far", "stuck": False}
 ROUTE = {**PAPER, "goal_relation": "route"}
@@ -95,16 +96,34 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         "the chosen default: tsrrlca without asking when stuck (the same learning runs)",
     ),
     "tsrrlca-safety": (
-        _v(DEFAULT, safety=True, learn_from="tsrrlca"),
+        _v(DEFAULT, safety="slow", learn_from="tsrrlca"),
         "tsrrlca with the laser safety layer under the policy",
     ),
     "tsrrlca-safety-nostuck": (
-        _v(DEFAULT, stuck=False, safety=True, learn_from="tsrrlca"),
+        _v(DEFAULT, stuck=False, safety="slow", learn_from="tsrrlca"),
         "the default with the safety layer (and without asking when stuck)",
     ),
     "safety-learned": (
-        _v(DEFAULT, stuck=False, safety=True),
+        _v(DEFAULT, stuck=False, safety="slow"),
         "the default with the safety layer in the loop while learning too",
+    ),
+    "tsrrlca-steer": (
+        _v(DEFAULT, stuck=False, safety="steer", learn_from="tsrrlca"),
+        "the default with the steering safety layer (swerve, not stop) under the policy",
+    ),
+    "doors-close": (
+        _v(DEFAULT, stuck=False, key_elements=NEAR_DOORS_KEY),
+        "the default with only the doors within 1.5 m in the key",
+    ),
+    "doors-close-steer": (
+        _v(
+            DEFAULT,
+            stuck=False,
+            key_elements=NEAR_DOORS_KEY,
+            safety="steer",
+            learn_from="doors-close",
+        ),
+        "doors-close with the steering safety layer under the policy",
     ),
     "similar-close": (
         _v(PAPER, similar=True, key_elements=CLOSE_KEY),

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from tsrrlca.control.safety import MARGIN, safe_speed
+from tsrrlca.control.safety import MARGIN, MAX_TURN, Safety, safe_command, safe_speed, steer
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import ROBOT_RADIUS
 from tsrrlca.sim.sensors import read_scan
@@ -53,11 +53,58 @@ def test_the_slowed_arc_never_ends_inside_the_margin(box_map, theta: float) -> N
     assert speed == 0.0 or gap >= min(MARGIN, now) - 1e-6
 
 
+def test_steer_leaves_a_clear_command_alone(box_map) -> None:
+    free = scan_at(box_map, 2.0, 2.0, 0.0)
+    assert steer(free, 0.5, math.radians(30.0), 0.5) == (0.5, math.radians(30.0))
+    assert safe_command(Safety.OFF, free, 0.5, 0.1, 0.5) == (0.5, 0.1)
+    assert safe_command("steer", None, 0.5, 0.1, 0.5) == (0.5, 0.1)  # no scan at hand
+
+
+def test_steer_swerves_away_from_a_wall_met_at_an_angle(box_map) -> None:
+    # heading 30 degrees into the wall y = 4 with 0.10 m between surface and wall: straight on
+    # would touch it, turning right along it keeps the whole speed
+    y = 4.0 - ROBOT_RADIUS - 0.10
+    scan = scan_at(box_map, 3.0, y, math.radians(30.0))
+    speed, turn = steer(scan, 0.5, 0.0, 0.5)
+    assert turn < 0.0
+    assert speed > 0.0
+
+
+def test_steer_turns_on_the_spot_when_no_arc_is_clear(box_map) -> None:
+    # in the corner (5.75, 3.75) facing it, 0.02 m from both walls
+    scan = scan_at(box_map, 6.0 - ROBOT_RADIUS - 0.02, 4.0 - ROBOT_RADIUS - 0.02, math.radians(45))
+    speed, turn = steer(scan, 0.5, 0.0, 0.5)
+    assert speed == 0.0
+    assert turn != 0.0
+    assert abs(turn) <= MAX_TURN
+
+
+@pytest.mark.parametrize("theta", np.linspace(-math.pi, math.pi, 13))
+@pytest.mark.parametrize("asked", [-0.6, 0.0, 0.6])
+def test_the_steered_arc_never_ends_inside_the_margin(box_map, theta: float, asked: float) -> None:
+    from tsrrlca.traces.demonstrator import arc_points
+
+    x, y = 5.3, 0.65
+    scan = scan_at(box_map, x, y, theta)
+    speed, turn = steer(scan, 0.5, asked, 0.5)
+    assert abs(turn) <= MAX_TURN + 1e-9
+    points = arc_points(Pose(x, y, theta), speed, turn, 0.5)
+    gap = (
+        min(
+            float(min(points[:, 0].min(), 6.0 - points[:, 0].max())),
+            float(min(points[:, 1].min(), 4.0 - points[:, 1].max())),
+        )
+        - ROBOT_RADIUS
+    )
+    now = min(x, 6.0 - x, y, 4.0 - y) - ROBOT_RADIUS
+    assert speed == 0.0 or gap >= min(MARGIN, now) - 1e-6
+
+
 def test_the_learners_world_executes_through_the_layer_when_asked(box_map) -> None:
     from tsrrlca.learning.episodes import Task, TaskWorld
     from tsrrlca.relational.rstate import RActionKey
 
-    def moved(safety: bool) -> float:
+    def moved(safety: str) -> float:
         env = TaskWorld(box_map, np.random.default_rng(0), safety=safety)
         start = Pose(6.0 - ROBOT_RADIUS - 0.15, 2.0, 0.0)
         env.reset(Task("navigate", start, goal=(1.0, 2.0)))
@@ -65,5 +112,5 @@ def test_the_learners_world_executes_through_the_layer_when_asked(box_map) -> No
         env.execute(RActionKey("front", "nil"))
         return env.pose.x - start.x
 
-    assert moved(safety=True) == pytest.approx(0.0625, abs=0.01)  # 0.125 m/s for 0.5 s
-    assert moved(safety=False) > 0.1  # into the wall as far as the physics lets it
+    assert moved(safety="slow") == pytest.approx(0.0625, abs=0.01)  # 0.125 m/s for 0.5 s
+    assert moved(safety="off") > 0.1  # into the wall as far as the physics lets it

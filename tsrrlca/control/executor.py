@@ -58,7 +58,7 @@ import numpy as np
 from tsrrlca.control.guidance import GuidanceRequest, GuidanceStore, Teacher, guidance_trace
 from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
 from tsrrlca.control.metrics import RunMetrics, proximity_penalty, run_metrics, surface_clearance
-from tsrrlca.control.safety import safe_speed
+from tsrrlca.control.safety import Safety, safe_command
 from tsrrlca.control.similar import SimilarRState, most_similar
 from tsrrlca.control.stuck import StuckDetector, StuckRule
 from tsrrlca.errors import TsrrlcaError
@@ -123,8 +123,9 @@ class ExecutorOptions:
         goal_tolerance: the success distance (m; see the module docstring).
         stuck: ask the teacher also when the run makes no progress (:mod:`tsrrlca.control.stuck`),
             and let it drive for a short stretch; None: only in unknown r-states (the paper).
-        safety: slow the forward speed down before the laser says the step would touch
-            something (:mod:`tsrrlca.control.safety`); off: the command as the policy gives it.
+        safety: the safety layer under the policy (:mod:`tsrrlca.control.safety`): ``slow``
+            the forward speed or ``steer`` around what the laser says the step would touch;
+            ``off``: the command as the policy gives it.
     """
 
     continuous: bool = False
@@ -136,10 +137,11 @@ class ExecutorOptions:
     step_extra: int = 40
     goal_tolerance: float = 0.5
     stuck: StuckRule | None = None
-    safety: bool = False
+    safety: Safety = Safety.OFF
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "recompute", Recompute(self.recompute))
+        object.__setattr__(self, "safety", Safety(self.safety))
         if not isinstance(self.min_shared, int) or self.min_shared < 0:
             raise ValueError(f"min_shared: expected an integer >= 0, got {self.min_shared!r}")
         if not (self.step_factor > 0.0 and self.step_extra >= 0):
@@ -640,9 +642,11 @@ class PolicyExecutor:
                     guidance_seconds = event.seconds
                 command = self.command(obs.rstate, decision)
                 last = (key, decision, command)
-            if self.options.safety:
-                speed = safe_speed(scan, command[0], command[1], self.sim_config.dt)
-                command = (speed, command[1], command[2])
+            if self.options.safety is not Safety.OFF:
+                speed, turn = safe_command(
+                    self.options.safety, scan, command[0], command[1], self.sim_config.dt
+                )
+                command = (speed, turn, command[2])
             decided = time.perf_counter() - started - guidance_seconds
             if on_step is not None:
                 on_step(step, decision)
@@ -671,7 +675,7 @@ class PolicyExecutor:
                 "goal_relation": self.goal_view.relation.value,
                 "recompute": self.options.recompute.value,
                 "stuck": None if rule is None else asdict(rule),
-                "safety": self.options.safety,
+                "safety": self.options.safety.value,
                 "lwr": {
                     "kernel": self.options.lwr.kernel.value,
                     "combination": self.options.lwr.combination.value,

@@ -7,7 +7,7 @@ there (so an interrupted reproduction goes on where it stopped):
 2. ``db/{navigate,follow}/``: behavioural cloning (Algorithm 1) into the trace DBs;
 3. ``learning/{task}-{method}-s{seed}/``: rQ-learning with TS-RRLCA and RRL for both tasks, and
    grid Q-learning (RL) for navigation, one run per seed (Figure 7);
-4. ``baseline/{task}.pkl``: the flat baseline, k-NN behavioural cloning on raw readings;
+4. ``baseline/{task}.npz``: the flat baseline, k-NN behavioural cloning on raw readings;
 5. ``experiments/{map}-{task}-s{seed}/``: on Maps 1, 2 and 3, 10 navigation and 10 following tasks
    from 2 m to 18 m (Manhattan), each run with the discrete and the continuous TS-RRLCA policy
    (guidance from the demonstrator as automatic teacher, stored in that directory's copy of the
@@ -358,7 +358,7 @@ def learn_job(
                 step_reward=variant.get("step_reward", 0.0),
                 unknown=variant.get("learn_unknown", "teacher") if relational else "teacher",
                 min_updates=variant.get("min_updates", 0) if relational else 0,
-                safety=bool(variant.get("safety", False)),
+                safety=variant.get("safety", "off"),
                 **schedule,
             )
             learn(config, run, root / "db" / task)
@@ -442,7 +442,7 @@ def experiment_job(
     _copy_db(learned / "db", here / "db")
     world = bundled_map(map_name)
     policy = load_policy(learned / "policy.json")
-    flat = FlatPolicy.load(root / "baseline" / f"{task}.pkl")
+    flat = FlatPolicy.load(root / "baseline" / f"{task}.npz")
     demonstrator = Demonstrator(world)
     prolog = bridge()
     tasks = experiment_tasks(map_name, task, size.tasks_per_map, task_seed)
@@ -451,7 +451,7 @@ def experiment_job(
     noises = noise.spawn(len(tasks))
     similar = bool(variant["similar"])
     stuck = StuckRule() if variant.get("stuck") else None
-    safety = bool(variant.get("safety", False))
+    safety = variant.get("safety", "off")
     runs: dict[int, dict[str, Any]] = {index: {} for index in range(len(tasks))}
     with TraceDB(here / "db", prolog) as db:
         # No teacher at all: the continuous policy on every task with the learned DB alone,
@@ -517,7 +517,7 @@ def baseline_stage(out: Path) -> None:
     from tsrrlca.traces.format import read_traces
 
     for task in TASKS:
-        path = out / "baseline" / f"{task}.pkl"
+        path = out / "baseline" / f"{task}.npz"
         if not path.exists():
             FlatPolicy.fit(read_traces(out / "traces" / task)).save(path)
 

@@ -235,15 +235,17 @@ class TaskWorld:
         sim_config: SimConfig | None = None,
         rewards: Rewards | None = None,
         goal_view: GoalView | None = None,
-        safety: bool = False,
+        safety: str = "off",
     ) -> None:
+        from tsrrlca.control.safety import Safety
+
         self.map = map
         self.sim_config = sim_config or SimConfig()
         self.rewards = rewards or Rewards()
         self.goal_view = goal_view or GoalView()
-        #: Slow the forward speed down before the last scan says the step would touch
-        #: something (:mod:`tsrrlca.control.safety`), as the executor does with the option.
-        self.safety = safety
+        #: The safety layer between the r-action and the simulator, reading the last scan
+        #: (:mod:`tsrrlca.control.safety`), as the executor's option.
+        self.safety = Safety(safety)
         #: The scan of the current frame (RelationalEnv keeps it; the safety layer reads it).
         self.scan_now: Scan | None = None
         self.world = World(map, rng=rng, config=self.sim_config)
@@ -271,10 +273,10 @@ class TaskWorld:
     def execute(self, action: RActionKey) -> tuple[float, bool, bool]:
         """Execute ``action`` for one control step; ``(reward, reached, hit)``."""
         speed, turn = command_of(action)
-        if self.safety and self.scan_now is not None:
-            from tsrrlca.control.safety import safe_speed
+        if self.safety != "off":
+            from tsrrlca.control.safety import safe_command
 
-            speed = safe_speed(self.scan_now, speed, turn, self.sim_config.dt)
+            speed, turn = safe_command(self.safety, self.scan_now, speed, turn, self.sim_config.dt)
         started = time.perf_counter()
         self.last = self.world.step(speed, turn)
         self.simulation_time += time.perf_counter() - started
@@ -358,7 +360,7 @@ class RelationalEnv(TaskWorld):
         demonstrator: Demonstrator | None = None,
         classifier: PlaceClassifier | None = None,
         goal_view: GoalView | None = None,
-        safety: bool = False,
+        safety: str = "off",
     ) -> None:
         super().__init__(
             map, rng, sim_config=sim_config, rewards=rewards, goal_view=goal_view, safety=safety

@@ -134,9 +134,9 @@ class RQConfig:
     min_updates: int = 0
     """tsrrlca, the greedy policy: another r-action replaces the most demonstrated one of an
     r-state only after this many updates (baseline bootstrapping, SPIBB); 0: plain greedy"""
-    safety: bool = False
-    """execute every r-action through the laser safety layer (:mod:`tsrrlca.control.safety`),
-    while learning and in the evaluations, as the executor does with the option"""
+    safety: str = "off"
+    """the laser safety layer every r-action is executed through (:mod:`tsrrlca.control.safety`:
+    off, slow, steer), while learning and in the evaluations, as the executor's option"""
     progress_reward: float = 0.0
     """reward per metre gained towards the end of the task in a step (navigation: along the
     route on the map; following: towards the target); 0: the paper's rewards"""
@@ -184,6 +184,8 @@ class RQConfig:
                 f"to match in), got {self.eval_unknown!r} with --method {self.method}"
             )
         GoalRelation.parse(self.goal_relation)
+        if self.safety not in ("off", "slow", "steer"):
+            raise ValueError(f"safety: expected off, slow or steer, got {self.safety!r}")
         check_schedule(self.iterations, self.checkpoint_every, self.eval_every, self.eval_tasks)
         for name in ("alpha", "gamma", "epsilon"):
             value = getattr(self, name)
@@ -358,9 +360,11 @@ def learn(
             "goal_relation": "far",
             "progress_reward": 0.0,
             "min_updates": 0,
-            "safety": False,
+            "safety": "off",
             **manifest["config"],
         }
+        if isinstance(saved_config["safety"], bool):  # written when the layer was on or off
+            saved_config["safety"] = "slow" if saved_config["safety"] else "off"
         check_resumable(saved_config, asdict(config), files.path)
         manifest["config"] = asdict(config)
         manifest.setdefault("resumed", []).append(run_creation(command))
