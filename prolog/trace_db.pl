@@ -48,8 +48,9 @@ The DB lives in a directory:
     gets an error naming it.
 
 Opening checks the whole journal before loading it, so a bad journal never half-loads.  A
-last line without its newline (a write cut short by a crash) is cut off, with a warning;
-any other damage raises `tsrrlca_db(corrupt_journal(File, Line, Reason))`.
+last line without its newline is kept (the newline added) when it is a complete entry, and
+cut off when it is not (a write cut short by a crash), with a warning saying which; any other
+damage raises `tsrrlca_db(corrupt_journal(File, Line, Reason))`.
 
 ```
 ?- trace_db_open('/tmp/db'),
@@ -78,8 +79,9 @@ Counts = [(go(nil), turn(right))-1].
 %!  trace_db_open(+Dir) is det.
 %!  trace_db_open(+Dir, -Recovery) is det.
 %
-%   Open (creating it if needed) the trace DB in directory Dir.  Recovery is `none`, or
-%   `cut(Bytes)` if a half-written last line of Bytes bytes was removed from the journal.
+%   Open (creating it if needed) the trace DB in directory Dir.  Recovery is `none`,
+%   `cut(Bytes)` if a half-written last line of Bytes bytes was removed from the journal, or
+%   `newline(Line)` if its complete last line Line lacked its newline and was given one.
 %   Opening the DB that is already open does nothing.
 %
 %   @error tsrrlca_db(locked(Dir, Pid)) if another process has the DB open.
@@ -293,8 +295,11 @@ trace_db_remove_trace(Trace) :-
 
 %!  cut_partial_line(+Journal, -Recovery) is det.
 %
-%   If Journal does not end in a newline, its last line was cut short by a crash: remove
-%   it and warn.  Recovery is `none` or `cut(Bytes)`.
+%   If Journal does not end in a newline, its last line was either cut short by a crash or
+%   written whole with its newline lost.  A last line that reads as one complete journal
+%   entry (check_journal/1's rules) is kept and given its newline; any other is removed.
+%   Recovery is `none`, `newline(Line)` (line Line kept, its newline added) or `cut(Bytes)`
+%   (a torn last line of Bytes bytes removed); each but `none` is reported as a warning.
 
 cut_partial_line(Journal, Recovery) :-
     (   exists_file(Journal),
@@ -302,12 +307,59 @@ cut_partial_line(Journal, Recovery) :-
         Size > 0,
         \+ last_byte_is_newline(Journal, Size)
     ->  last_newline_end(Journal, Size, Keep),
-        truncate_file(Journal, Keep),
-        Bytes is Size - Keep,
-        print_message(warning, trace_db(cut_partial_line(Journal, Bytes))),
-        Recovery = cut(Bytes)
+        (   complete_last_line(Journal, Keep, Size, Line)
+        ->  append_newline(Journal),
+            print_message(warning, trace_db(added_newline(Journal, Line))),
+            Recovery = newline(Line)
+        ;   truncate_file(Journal, Keep),
+            Bytes is Size - Keep,
+            print_message(warning, trace_db(cut_partial_line(Journal, Bytes))),
+            Recovery = cut(Bytes)
+        )
     ;   Recovery = none
     ).
+
+%   complete_last_line(+Journal, +Start, +Size, -Line) is semidet: the bytes Start..Size of
+%   Journal (its last line, line number Line) read as one journal entry and nothing more.
+complete_last_line(Journal, Start, _Size, Line) :-
+    catch(setup_call_cleanup(open(Journal, read, In, [encoding(utf8)]),
+                             ( seek(In, Start, bof, _),
+                               read_term(In, Term, [module(db), syntax_errors(error)]),
+                               read_term(In, Rest, [syntax_errors(error)])
+                             ),
+                             close(In)),
+          _, fail),
+    Term \== end_of_file,
+    Rest == end_of_file,
+    (   Start =:= 0
+    ->  Position = first
+    ;   Position = later
+    ),
+    \+ journal_term_problem(Position, Term, _),
+    line_of_offset(Journal, Start, Line).
+
+append_newline(File) :-
+    setup_call_cleanup(open(File, append, Out, [type(binary)]),
+                       put_byte(Out, 0'\n),
+                       close(Out)).
+
+%   Line is the number of the line that starts at byte Offset of File.
+line_of_offset(File, Offset, Line) :-
+    setup_call_cleanup(open(File, read, In, [type(binary)]),
+                       count_newlines(In, Offset, 0, Newlines),
+                       close(In)),
+    Line is Newlines + 1.
+
+count_newlines(_, 0, N, N) :-
+    !.
+count_newlines(In, Left, N0, N) :-
+    get_byte(In, Byte),
+    (   Byte == 0'\n
+    ->  N1 is N0 + 1
+    ;   N1 = N0
+    ),
+    Left1 is Left - 1,
+    count_newlines(In, Left1, N1, N).
 
 last_byte_is_newline(File, Size) :-
     Last is Size - 1,
@@ -464,5 +516,9 @@ journal_reason(Reason) -->
 
 prolog:message(trace_db(cut_partial_line(File, Bytes))) -->
     [ 'trace DB journal ~w ended in a half-written line (~D bytes, a write '-[File, Bytes],
-      'cut short); removed it, keeping every complete register'
+      'cut short, not a complete entry); removed that line, every line before it kept'
+    ].
+prolog:message(trace_db(added_newline(File, Line))) -->
+    [ 'trace DB journal ~w: its last line (line ~w) is a complete entry that '-[File, Line],
+      'lacked its newline; kept it and added the newline'
     ].

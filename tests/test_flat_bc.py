@@ -59,7 +59,7 @@ def test_predictions_stay_within_the_robot_limits(traces):
 
 def test_saved_policy_loads_back_and_predicts_the_same(traces, tmp_path):
     policy = FlatPolicy.fit(traces)
-    path = policy.save(tmp_path / "flat.pkl")
+    path = policy.save(tmp_path / "flat.npz")
     again = FlatPolicy.load(path)
     frame = traces[0][3]
     args = (frame.laser_ranges, frame.sonar_ranges, frame.goal_distance, frame.goal_bearing)

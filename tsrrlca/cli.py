@@ -21,6 +21,10 @@ from typing import TYPE_CHECKING, NamedTuple
 
 from tsrrlca import __version__
 from tsrrlca.errors import TsrrlcaError
+from tsrrlca.limits import clipped, shown
+
+#: Longest error message the command line prints (characters).
+MESSAGE_CHARACTERS = 2_000
 
 if TYPE_CHECKING:
     from tsrrlca.sim.maps import Map
@@ -210,17 +214,43 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line ``argv``; the exit code. No traceback reaches the user: a
+    :class:`TsrrlcaError` is its one-line message (exit 1), anything else a one-line
+    internal error naming the exception (exit 2)."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    for number, arg in enumerate(argv, start=1):
+        try:
+            arg.encode("utf-8")
+        except UnicodeEncodeError:
+            print(
+                f"tsrrlca: argument {number} ({shown(arg)}): not valid UTF-8; file names "
+                "given to tsrrlca must be UTF-8 (the trace DB and Prolog hold them as text)",
+                file=sys.stderr,
+            )
+            return 2
     args = build_parser().parse_args(argv)
     args.argv = ["tsrrlca", *argv]  # the command line, for the records a command writes
     try:
         return int(args.func(args) or 0)
     except TsrrlcaError as exc:
-        print(f"tsrrlca {args.command}: {exc}", file=sys.stderr)
+        print(f"tsrrlca {args.command}: {clipped(str(exc), MESSAGE_CHARACTERS)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"tsrrlca {args.command}: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        print(f"tsrrlca {args.command}: out of memory", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print(f"tsrrlca {args.command}: internal error: nesting too deep", file=sys.stderr)
+        return 2
+    except Exception as exc:  # the last line of defence: a bug, reported in one line
+        print(
+            f"tsrrlca {args.command}: internal error: {type(exc).__name__}: "
+            f"{clipped(str(exc), 300)} (a bug in tsrrlca; please report it)",
+            file=sys.stderr,
+        )
+        return 2
 
 
 if __name__ == "__main__":

@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from tsrrlca.errors import DatabaseError, TraceError, TsrrlcaError
+from tsrrlca.limits import PERCEPTION_LASER_RANGE, clipped, shown
 from tsrrlca.perception import PlaceClassifier
 from tsrrlca.pipeline import observe
 from tsrrlca.relational.prolog import PrologBridge
@@ -125,12 +126,17 @@ def id_digest(trace: str) -> str:
 
 def frame_scan(trace: Trace, j: int) -> Scan:
     """The laser and sonar readings of frame ``j`` of ``trace`` as a :class:`Scan` (robot
-    frame; angles and ranges from the trace header's sensor set-up)."""
+    frame; angles and ranges from the trace header's sensor set-up). A laser reaching further
+    than :data:`~tsrrlca.limits.PERCEPTION_LASER_RANGE` (8 m, the paper's) is read as that one:
+    its longer readings become no echo."""
     sensors = trace.header.sensors
+    ranges, top = trace.laser_ranges[j], sensors.laser.max_range
+    if top > PERCEPTION_LASER_RANGE:  # a longer-reaching laser, read as the paper's 8 m one
+        ranges, top = np.minimum(ranges, PERCEPTION_LASER_RANGE), PERCEPTION_LASER_RANGE
     return Scan(
         laser_angles=trace.laser_angles,
-        laser_ranges=trace.laser_ranges[j],
-        laser_max_range=sensors.laser.max_range,
+        laser_ranges=ranges,
+        laser_max_range=top,
         sonar_angles=trace.sonar_angles,
         sonar_ranges=trace.sonar_ranges[j],
         sonar_max_range=sensors.sonar.max_range,
@@ -204,15 +210,19 @@ def clone_trace(
     registers = []
     for j in range(len(trace)):
         scan = frame_scan(trace, j)
-        seen = observe(
-            prolog,
-            scan,
-            float(distances[j]),
-            float(bearings[j]),
-            float(trace.odometry_speed[j]),
-            float(trace.odometry_turn[j]),
-            classifier=classifier,
-        )
+        try:
+            seen = observe(
+                prolog,
+                scan,
+                float(distances[j]),
+                float(bearings[j]),
+                float(trace.odometry_speed[j]),
+                float(trace.odometry_turn[j]),
+                classifier=classifier,
+            )
+        except TsrrlcaError as exc:
+            where = trace.source or trace_name
+            raise TraceError(f"{where}: frame {j}: {clipped(str(exc), 300)}") from None
         registers.append(Register(seen.rstate, seen.raction, trace_name, j))
         if on_frame is not None:
             on_frame(j)
@@ -282,6 +292,8 @@ class CloneRecord:
     cut_bytes: int = 0
     #: The goal relation each trace was cloned with (``far`` for records that predate it).
     relations: dict[str, str] = field(default_factory=dict)
+    #: Where each trace came from: file, map name and hash, sensor set-up (``begin`` entries).
+    origins: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @classmethod
     def read(cls, db_dir: Path) -> CloneRecord:
@@ -312,6 +324,9 @@ class CloneRecord:
             record.state[str(trace)] = event
             if event == "begin":
                 record.relations[str(trace)] = str(entry.get("goal_relation", GoalRelation.FAR))
+                record.origins[str(trace)] = {
+                    k: entry.get(k) for k in ("file", "map", "map_sha256", "sensors")
+                }
         return record
 
     def goal_relation(self) -> GoalRelation | None:
@@ -372,9 +387,99 @@ def _provenance(trace: Trace, digest: str) -> dict[str, Any]:
         "task": header.task,
         "map": header.map_name,
         "map_sha256": header.map_sha256,
+        "sensors": header.sensors.to_json(),
         "seed": header.seed,
         "draw": header.demonstrator.get("draw"),
     }
+
+
+# --------------------------------------------------------------------------- origins
+
+
+def sensors_text(sensors: dict[str, Any] | None) -> str:
+    """A sensor set-up (``SensorSetup.to_json()``) in a few words."""
+    if not isinstance(sensors, dict):
+        return "unknown"
+    laser, sonar = sensors.get("laser") or {}, sensors.get("sonar") or {}
+    return (
+        f"{laser.get('beams')} laser beams to {laser.get('max_range')} m, "
+        f"{len(sonar.get('angles_deg') or [])} sonars, control period "
+        f"{sensors.get('control_period')} s"
+    )
+
+
+def check_origins(
+    traces: list[Trace], ids: list[str], record: CloneRecord, in_db: Counter[str]
+) -> list[str]:
+    """Refuse traces whose sensor set-up differs from one another's or from the DB's traces';
+    return a warning for each trace recorded on another map (name or file hash) than the first
+    trace of the DB or of this clone, and for each whose map file changed since recording.
+
+    Raises:
+        TraceError: two sensor set-ups (the r-states of a 90-beam laser with no sonars are
+            not those of the 181-beam laser with four).
+    """
+    known = [
+        (f"trace DB trace {t}", o)
+        for t, o in record.origins.items()
+        if in_db.get(t) and record.state.get(t) == "done" and o.get("sensors") is not None
+    ]
+    given = [
+        (
+            str(t.source or name),
+            {"map": t.header.map_name, "map_sha256": t.header.map_sha256, "file": t.header.map_file,
+             "sensors": t.header.sensors.to_json()},
+        )
+        for t, name in zip(traces, ids, strict=True)
+    ]  # fmt: skip
+    everything = known + given
+    if not everything:
+        return []
+    first_name, first = everything[0]
+    for name, origin in everything[1:]:
+        if origin["sensors"] != first["sensors"]:
+            raise TraceError(
+                f"{name}: header field 'sensors': {sensors_text(origin['sensors'])}, but "
+                f"{first_name} has {sensors_text(first['sensors'])}; a trace DB holds traces of "
+                "one sensor set-up: clone these into another DB"
+            )
+    warnings = []
+    for name, origin in everything[1:]:
+        if (origin.get("map"), origin.get("map_sha256")) != (
+            first.get("map"),
+            first.get("map_sha256"),
+        ):
+            warnings.append(
+                f"{name}: recorded on map {shown(origin.get('map'))} (sha256 "
+                f"{str(origin.get('map_sha256'))[:12] or 'none'}), {first_name} on map "
+                f"{shown(first.get('map'))} (sha256 {str(first.get('map_sha256'))[:12] or 'none'})"
+            )  # fmt: skip
+    hashes: dict[str, str | None] = {}
+    for trace in traces:
+        header = trace.header
+        if not header.map_sha256 or not header.map_file:
+            continue
+        if header.map_file not in hashes:
+            hashes[header.map_file] = _map_file_hash(header.map_file)
+        now = hashes[header.map_file]
+        if now is not None and now != header.map_sha256:
+            warnings.append(
+                f"{trace.source or header.map_name}: header field 'map': the map file "
+                f"{header.map_file} changed since the trace was recorded (sha256 "
+                f"{header.map_sha256[:12]} then, {now[:12]} now)"
+            )
+    return warnings
+
+
+def _map_file_hash(spec: str) -> str | None:
+    """SHA-256 of the map file a trace names (None when it is not there any more)."""
+    from tsrrlca.traces.format import file_sha256
+
+    try:
+        path = Path(spec)
+        return file_sha256(path) if path.is_file() else None
+    except (OSError, ValueError):
+        return None
 
 
 # --------------------------------------------------------------------------- the clone
@@ -398,6 +503,8 @@ class CloneSummary:
     skipped: tuple[str, ...]
     repaired: tuple[str, ...]
     seconds: float
+    #: What the traces disagree on that a user should know (another map, a changed map file).
+    warnings: tuple[str, ...] = ()
 
     @property
     def possible_pairs(self) -> int:
@@ -425,6 +532,7 @@ class CloneSummary:
             "ractions_per_rstate": self.pairs / self.rstates if self.rstates else 0.0,
             "traces": self.traces,
             "db": str(self.db),
+            "warnings": list(self.warnings),
             "run": {
                 "traces_added": list(self.added),
                 "frames_added": self.frames_added,
@@ -528,6 +636,7 @@ def _clone_into(
             f"not {relation.value}; clone into a new DB (--goal-relation {held.value} to add here)"
         )
     in_db = registers_per_trace(prolog)
+    warnings = check_origins(traces, ids, record, in_db)
     interrupted = record.interrupted()
     present = {id_digest(t): t for t in in_db if id_digest(t) and t not in interrupted}
 
@@ -605,4 +714,5 @@ def _clone_into(
         skipped=tuple(skipped),
         repaired=tuple(repaired),
         seconds=seconds,
+        warnings=tuple(warnings),
     )

@@ -92,6 +92,8 @@ def _clone(args: argparse.Namespace) -> int:
             goal_relation=args.goal_relation,
         )
         progress.update(bar, description="cloned")
+    for warning in summary.warnings:
+        print(f"tsrrlca clone: warning: {warning}", file=sys.stderr)
     if args.json:
         print(json.dumps(summary.to_json(), indent=1))
     else:

@@ -19,12 +19,16 @@ clipped to the robot's limits.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import json
 import math
-import pickle
+import os
+import zipfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from sklearn.neighbors import KNeighborsRegressor
@@ -33,13 +37,18 @@ from sklearn.preprocessing import StandardScaler
 from threadpoolctl import ThreadpoolController
 
 from tsrrlca.errors import TsrrlcaError
+from tsrrlca.limits import MAX_BASELINE_BYTES, clipped, shown
+from tsrrlca.sim.sensors import LaserConfig, SonarConfig
 from tsrrlca.sim.world import SimConfig
 from tsrrlca.traces.format import Trace
 
 #: Sectors the 180 deg laser is pooled into.
 LASER_SECTORS = 18
-#: The file format of a saved flat policy.
-FORMAT = "tsrrlca-flat-bc/1"
+#: The file format of a saved flat policy: an ``.npz`` archive (no pickles) of the training
+#: features and commands and a JSON header; loading fits the model again on them.
+FORMAT = "tsrrlca-flat-bc/2"
+#: Most training frames a saved flat policy may hold.
+MAX_FRAMES = 2_000_000
 
 
 def frame_features(
@@ -96,6 +105,10 @@ class FlatPolicy:
     neighbours: int
     frames: int
     limits: SimConfig
+    features: np.ndarray = dataclasses.field(repr=False, default_factory=lambda: np.zeros((0, 0)))
+    """``(N, F)`` the training frames' features (what :meth:`save` stores)"""
+    commands: np.ndarray = dataclasses.field(repr=False, default_factory=lambda: np.zeros((0, 2)))
+    """``(N, 2)`` the training frames' commands (speed m/s, turn rad)"""
 
     @classmethod
     def fit(
@@ -105,10 +118,17 @@ class FlatPolicy:
         if neighbours < 1:
             raise TsrrlcaError(f"neighbours: expected at least 1, got {neighbours}")
         features, commands = trace_samples(traces)
+        return cls.fit_samples(features, commands, neighbours, limits or SimConfig())
+
+    @classmethod
+    def fit_samples(
+        cls, features: np.ndarray, commands: np.ndarray, neighbours: int, limits: SimConfig
+    ) -> FlatPolicy:
+        """Fit on ``(N, F)`` features and ``(N, 2)`` commands."""
         k = min(neighbours, len(features))
         model = make_pipeline(StandardScaler(), KNeighborsRegressor(k, weights="distance"))
         model.fit(features, commands)
-        return cls(model, k, len(features), limits or SimConfig())
+        return cls(model, k, len(features), limits, features, commands)
 
     def command(
         self,
@@ -130,27 +150,116 @@ class FlatPolicy:
         )
 
     def save(self, path: str | Path) -> Path:
-        """Write the policy atomically (pickle of the fitted scikit-learn pipeline)."""
+        """Write the policy atomically: an ``.npz`` archive (no pickles) of the training
+        features and commands and a JSON header (format, neighbours, the robot's limits)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
+        header = {
+            "format": FORMAT,
+            "neighbours": self.neighbours,
+            "limits": dataclasses.asdict(self.limits),
+        }
+        text = json.dumps(header, allow_nan=False).encode("utf-8")
         partial = path.with_name(path.name + ".part")
         with open(partial, "wb") as f:
-            pickle.dump({"format": FORMAT, "policy": self}, f)
+            np.savez(
+                f,
+                allow_pickle=False,
+                header=np.frombuffer(text, dtype=np.uint8),
+                features=np.asarray(self.features, dtype=np.float64),
+                commands=np.asarray(self.commands, dtype=np.float64),
+            )
+            f.flush()
+            os.fsync(f.fileno())
         partial.replace(path)
         return path
 
     @classmethod
     def load(cls, path: str | Path) -> FlatPolicy:
-        """Read a policy written by :meth:`save` (a trusted file: it is a pickle)."""
+        """Read a policy written by :meth:`save`, checking every field, and fit it again on the
+        stored frames (the same frames give the same model).
+
+        Raises:
+            TsrrlcaError: not such a file, or a field out of shape or bounds; the message names
+                the file and the field.
+        """
         path = Path(path)
         try:
-            with open(path, "rb") as f:
-                data = pickle.load(f)
-        except (OSError, pickle.UnpicklingError, EOFError) as exc:
-            raise TsrrlcaError(f"{path}: not a flat behavioural-cloning policy ({exc})") from exc
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            raise TsrrlcaError(f"{path}: format: expected {FORMAT!r}")
-        return data["policy"]
+            size = path.stat().st_size
+            if size > MAX_BASELINE_BYTES:
+                raise TsrrlcaError(
+                    f"{path}: {size:,} bytes; expected a flat policy of at most "
+                    f"{MAX_BASELINE_BYTES:,}"
+                )
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {name: _member(data, name, path) for name in _FIELDS}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, AttributeError) as exc:
+            raise TsrrlcaError(
+                f"{path}: not a flat behavioural-cloning policy ({clipped(str(exc), 120)})"
+            ) from None
+        try:
+            header = json.loads(arrays["header"].tobytes().decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            raise TsrrlcaError(f"{path}: field 'header': expected UTF-8 JSON") from None
+        if not isinstance(header, dict) or header.get("format") != FORMAT:
+            raise TsrrlcaError(f"{path}: field 'header': format: expected {FORMAT!r}")
+        features, commands = arrays["features"], arrays["commands"]
+        if features.ndim != 2 or not 1 <= len(features) <= MAX_FRAMES or features.shape[1] < 4:
+            raise TsrrlcaError(
+                f"{path}: field 'features': expected (N, F) floats, 1 <= N <= {MAX_FRAMES:,}, "
+                f"got shape {features.shape}"
+            )
+        if commands.shape != (len(features), 2):
+            raise TsrrlcaError(
+                f"{path}: field 'commands': expected shape ({len(features)}, 2), got "
+                f"{commands.shape}"
+            )
+        for name, values in (("features", features), ("commands", commands)):
+            if values.dtype.kind != "f" or not np.isfinite(values).all():
+                raise TsrrlcaError(f"{path}: field {name!r}: expected finite floats")
+        neighbours = header.get("neighbours")
+        if not isinstance(neighbours, int) or isinstance(neighbours, bool) or neighbours < 1:
+            raise TsrrlcaError(
+                f"{path}: field 'header': neighbours: expected an integer >= 1, got "
+                f"{shown(neighbours)}"
+            )
+        limits = _limits_from_json(header.get("limits"), path)
+        return cls.fit_samples(features, commands, min(neighbours, 1000), limits)
+
+
+_FIELDS = ("header", "features", "commands")
+
+
+def _member(data: Any, name: str, path: Path) -> np.ndarray:
+    """One array of a saved policy, its declared size checked before it is read."""
+    if name not in data.files:
+        raise TsrrlcaError(f"{path}: field {name!r}: missing")
+    with data.zip.open(f"{name}.npy") as fh:
+        version = np.lib.format.read_magic(fh)
+        read = (
+            np.lib.format.read_array_header_1_0
+            if version == (1, 0)
+            else np.lib.format.read_array_header_2_0
+        )
+        shape, _, dtype = read(fh)
+    if int(np.prod(shape, dtype=object)) * dtype.itemsize > MAX_BASELINE_BYTES:
+        raise TsrrlcaError(f"{path}: field {name!r}: larger than {MAX_BASELINE_BYTES:,} bytes")
+    return np.asarray(data[name])
+
+
+def _limits_from_json(value: Any, path: Path) -> SimConfig:
+    """The robot's limits a saved policy clips its commands to."""
+    try:
+        fields = dict(value)
+        laser = LaserConfig(**fields.pop("laser"))
+        sonar = fields.pop("sonar")
+        sonar = SonarConfig(**{**sonar, "angles_deg": tuple(sonar["angles_deg"])})
+        return SimConfig(**fields, laser=laser, sonar=sonar)
+    except (TypeError, ValueError, KeyError, OverflowError) as exc:
+        raise TsrrlcaError(
+            f"{path}: field 'header': limits: expected the simulator's settings "
+            f"({clipped(str(exc), 120)})"
+        ) from None
 
 
 @functools.cache

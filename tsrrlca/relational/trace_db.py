@@ -17,8 +17,10 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
+from typing import ClassVar
 
 from tsrrlca.errors import DatabaseError
+from tsrrlca.limits import clipped
 from tsrrlca.relational.prolog import (
     PrologBridge,
     bridge,
@@ -77,15 +79,66 @@ class TraceDB:
         if self.path.exists() and not self.path.is_dir():
             raise DatabaseError(f"{self.path}: a trace DB is a directory, this is a file")
         self._check_key_elements()
-        answer = self._prolog.query_once(
-            "trace_db:trace_db_open(Dir, _Recovery),"
-            "( _Recovery == none -> Cut = 0 ; _Recovery = cut(Cut) )",
-            {"Dir": str(self.path)},
-        )
+        self._lock_directory()
+        try:
+            answer = self._open_in_prolog()
+        except BaseException:
+            self._unlock_directory()
+            raise
         #: Bytes of a half-written last journal line cut off when opening (0 if none).
         self.recovered_bytes: int = int(answer["Cut"])
+        #: The journal line that was complete but lacked its newline, given one on opening
+        #: (0 if none).
+        self.repaired_line: int = int(answer["Line"])
         self._open = True
         self._write_key_elements()
+
+    #: Directory locks this process holds: real path -> file descriptor.
+    _directory_locks: ClassVar[dict[str, int]] = {}
+
+    def _lock_directory(self) -> None:
+        """Hold an exclusive ``flock`` on the DB directory itself, besides Prolog's lock file:
+        deleting ``lock`` (or a copy of it) does not let a second writer in. The lock goes
+        with the process, as the lock file's does."""
+        import fcntl
+
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            real = os.path.realpath(self.path)
+            if real in TraceDB._directory_locks:
+                return
+            fd = os.open(real, os.O_RDONLY | os.O_DIRECTORY)
+        except OSError as exc:
+            raise DatabaseError(f"{self.path}: cannot open the trace DB ({exc.strerror})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise DatabaseError(
+                f"trace DB {self.path} is in use by {self._lock_holder()}; close it there first"
+            ) from None
+        TraceDB._directory_locks[real] = fd
+
+    def _lock_holder(self) -> str:
+        lock = self.path / LOCK_NAME
+        try:
+            return f"process {clipped(lock.read_text().strip(), 20)} (lock file {lock})"
+        except OSError:
+            return f"another process (its lock file {lock} was deleted)"
+
+    def _unlock_directory(self) -> None:
+        fd = TraceDB._directory_locks.pop(os.path.realpath(self.path), None)
+        if fd is not None:
+            os.close(fd)  # releases the flock
+
+    def _open_in_prolog(self) -> dict:
+        return self._prolog.query_once(
+            "trace_db:trace_db_open(Dir, _Recovery),"
+            "( _Recovery = cut(Cut) -> Line = 0"
+            "; _Recovery = newline(Line) -> Cut = 0"
+            "; Cut = 0, Line = 0 )",
+            {"Dir": str(self.path)},
+        )
 
     def _check_key_elements(self) -> None:
         """Registers are indexed on their r-state key, so a DB is only usable with the key
@@ -121,6 +174,7 @@ class TraceDB:
         if self._open:
             self._prolog.query_once("trace_db:trace_db_close")
             self._open = False
+            self._unlock_directory()
 
     def __enter__(self) -> TraceDB:
         return self

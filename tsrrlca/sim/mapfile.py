@@ -27,6 +27,18 @@ from shapely.ops import polygonize, unary_union
 
 from tsrrlca import MAPS_DIR
 from tsrrlca.errors import MapError
+from tsrrlca.limits import (
+    MAX_MAP_AREA,
+    MAX_MAP_BYTES,
+    MAX_MAP_ELEMENTS,
+    MAX_MAP_SEGMENTS,
+    MAX_MAP_SIDE,
+    MAX_MAP_VERTICES,
+    MAX_NESTING,
+    clipped,
+    nesting_depth,
+    shown,
+)
 from tsrrlca.sim.geometry import Pose, point_segment_distances
 from tsrrlca.sim.maps import ROBOT_RADIUS, Door, Map, Obstacle, Region
 from tsrrlca.vocabulary import Place
@@ -70,9 +82,21 @@ def load_map(path: str | Path) -> Map:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MapError(f"{path}: cannot read the map file: {exc}") from None
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_MAP_BYTES + 1)
+    except OSError as exc:
+        raise MapError(f"{path}: cannot read the map file: {exc.strerror or exc}") from None
+    if len(data) > MAX_MAP_BYTES:
+        raise MapError(
+            f"{path}: the map file is larger than {MAX_MAP_BYTES // 1024} kB, the largest map "
+            "this tsrrlca reads (a building is a few kB)"
+        )
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise MapError(
+            f"{path}: byte {exc.start}: not UTF-8 text; expected a YAML map file"
+        ) from None
     return parse_map(text, source=path)
 
 
@@ -159,35 +183,62 @@ def _count(n: int, noun: str) -> str:
 
 
 class _StrictLoader(yaml.SafeLoader):
-    """A safe YAML loader that refuses duplicate keys instead of keeping the last one."""
+    """A safe YAML loader that refuses duplicate keys instead of keeping the last one, and reads
+    ``3.0e8`` and ``1e-3`` as numbers (YAML 1.1 asks for a dot and a signed exponent; YAML 1.2,
+    and every user, do not)."""
+
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
 
 
 def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
     seen: dict[Any, int] = {}
     for key_node, _ in node.value:
+        if key_node.tag == _MERGE_TAG:  # '<<: *base' merges a mapping (flattened below)
+            continue
         key = loader.construct_object(key_node, deep=True)
         line = key_node.start_mark.line + 1
-        if key in seen:
+        try:
+            first = seen.get(key)
+        except TypeError:
+            raise _ElementError(
+                f"line {line}", f"a key must be text or a number, got {shown(key)}"
+            ) from None
+        if first is not None:
             raise _ElementError(
                 f"line {line}",
-                f"duplicate key {key!r} (first at line {seen[key]}); names must be unique",
+                f"duplicate key {shown(key)} (first at line {first}); names must be unique",
             )
         seen[key] = line
+    loader.flatten_mapping(node)
     return yaml.SafeLoader.construct_mapping(loader, node, deep=deep)
 
 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 
 def _parse_yaml(text: str) -> Any:
     try:
-        return yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass
+        document = yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown place"
-        raise _ElementError("", f"YAML syntax error at {where}: {exc.problem or exc}") from None
+        problem = clipped(exc.problem or str(exc), 200)
+        raise _ElementError("", f"YAML syntax error at {where}: {problem}") from None
     except yaml.YAMLError as exc:
-        raise _ElementError("", f"YAML syntax error: {exc}") from None
+        raise _ElementError("", f"YAML syntax error: {clipped(str(exc), 200)}") from None
+    except RecursionError:
+        raise _ElementError(
+            "", f"YAML nested too deeply; expected at most {MAX_NESTING} levels"
+        ) from None
+    if nesting_depth(document) > MAX_NESTING:
+        raise _ElementError("", f"YAML nested too deeply; expected at most {MAX_NESTING} levels")
+    return document
 
 
 # --------------------------------------------------------------------------------------------
@@ -196,15 +247,17 @@ def _parse_yaml(text: str) -> Any:
 
 def _number(value: Any, element: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _ElementError(element, f"expected a number, got {value!r}")
+        raise _ElementError(element, f"expected a number, got {shown(value)}")
+    if isinstance(value, int) and abs(value) > 10**15:
+        raise _ElementError(element, f"expected a number of metres or degrees, got {shown(value)}")
     if not math.isfinite(value):
-        raise _ElementError(element, f"expected a finite number, got {value!r}")
+        raise _ElementError(element, f"expected a finite number, got {shown(value)}")
     return float(value)
 
 
 def _numbers(value: Any, count: int, element: str, what: str) -> list[float]:
     if not isinstance(value, list) or len(value) != count:
-        raise _ElementError(element, f"expected {what}, got {value!r}")
+        raise _ElementError(element, f"expected {what}, got {shown(value)}")
     return [_number(v, f"{element}[{i}]") for i, v in enumerate(value)]
 
 
@@ -215,7 +268,11 @@ def _point(value: Any, element: str) -> np.ndarray:
 def _points(value: Any, element: str, minimum: int) -> np.ndarray:
     if not isinstance(value, list) or len(value) < minimum:
         raise _ElementError(
-            element, f"expected a list of at least {minimum} points [x, y], got {value!r}"
+            element, f"expected a list of at least {minimum} points [x, y], got {shown(value)}"
+        )
+    if len(value) > MAX_MAP_VERTICES:
+        raise _ElementError(
+            element, f"{len(value)} points; expected at most {MAX_MAP_VERTICES} in a map"
         )
     return np.array([_point(p, f"{element}[{i}]") for i, p in enumerate(value)])
 
@@ -224,22 +281,22 @@ def _name(value: Any, element: str) -> str:
     if not isinstance(value, str) or not _NAME.match(value):
         raise _ElementError(
             element,
-            f"expected a name (a letter, then letters, digits, '_' or '-'), got {value!r}",
+            f"expected a name (a letter, then letters, digits, '_' or '-'), got {shown(value)}",
         )
     return value
 
 
 def _mapping(value: Any, element: str, required: Iterable[str], optional: Iterable[str]) -> dict:
     if not isinstance(value, dict):
-        raise _ElementError(element, f"expected a mapping, got {value!r}")
+        raise _ElementError(element, f"expected a mapping, got {shown(value)}")
     required, optional = tuple(required), tuple(optional)
     for key in value:
         if key not in required and key not in optional:
             allowed = ", ".join(required + optional)
-            raise _ElementError(element, f"unknown key {key!r}; expected {allowed}")
+            raise _ElementError(element, f"unknown key {shown(key)}; expected {allowed}")
     for key in required:
         if key not in value:
-            raise _ElementError(element, f"missing key {key!r}")
+            raise _ElementError(element, f"missing key {shown(key)}")
     return value
 
 
@@ -248,7 +305,10 @@ def _list(document: dict, key: str) -> list:
     if value is None:
         return []
     if not isinstance(value, list):
-        raise _ElementError(key, f"expected a list, got {value!r}")
+        raise _ElementError(key, f"expected a list, got {shown(value)}")
+    limit = MAX_MAP_SEGMENTS if key == "walls" else MAX_MAP_ELEMENTS
+    if len(value) > limit:
+        raise _ElementError(key, f"{len(value)} items; expected at most {limit} in a map")
     return value
 
 
@@ -258,12 +318,16 @@ def _named_items(items: list, key: str) -> list[tuple[str, str, dict]]:
     named = []
     for i, item in enumerate(items):
         if not isinstance(item, dict):
-            raise _ElementError(f"{key}[{i}]", f"expected a mapping with a 'name', got {item!r}")
+            raise _ElementError(
+                f"{key}[{i}]", f"expected a mapping with a 'name', got {shown(item)}"
+            )
         name = _name(item.get("name"), f"{key}[{i}].name")
         if name in seen:
-            raise _ElementError(f"{key}[{name!r}]", f"duplicate name (also {key}[{seen[name]}])")
+            raise _ElementError(
+                f"{key}[{shown(name)}]", f"duplicate name (also {key}[{seen[name]}])"
+            )
         seen[name] = i
-        named.append((name, f"{key}[{name!r}]", item))
+        named.append((name, f"{key}[{shown(name)}]", item))
     return named
 
 
@@ -308,16 +372,22 @@ def _check_format(value: Any) -> None:
     if value != FORMAT:
         hint = (
             " (this version of tsrrlca reads version 1)"
-            if str(value).startswith("tsrrlca-map/")
+            if isinstance(value, str) and value.startswith("tsrrlca-map/")
             else ""
         )
-        raise _ElementError("format", f"expected {FORMAT!r}, got {value!r}{hint}")
+        raise _ElementError("format", f"expected {FORMAT!r}, got {shown(value)}{hint}")
 
 
 def _read_size(value: Any) -> tuple[float, float]:
     width, height = _numbers(value, 2, "size", "[width, height] in metres")
     if width <= 0.0 or height <= 0.0:
-        raise _ElementError("size", f"expected a positive width and height, got {value!r}")
+        raise _ElementError("size", f"expected a positive width and height, got {shown(value)}")
+    if max(width, height) > MAX_MAP_SIDE or width * height > MAX_MAP_AREA:
+        raise _ElementError(
+            "size",
+            f"{width:g} x {height:g} m; expected at most {MAX_MAP_SIDE:g} m a side and "
+            f"{MAX_MAP_AREA:g} m^2 (the planner samples the map every 5 cm)",
+        )
     return width, height
 
 
@@ -330,7 +400,7 @@ def _read_wall(item: Any, element: str) -> np.ndarray:
     else:
         raise _ElementError(
             element,
-            f"expected a segment [x1, y1, x2, y2] or a polyline [[x, y], ...], got {item!r}",
+            f"expected a segment [x1, y1, x2, y2] or a polyline [[x, y], ...], got {shown(item)}",
         )
     segments = np.hstack([points[:-1], points[1:]])
     lengths = np.linalg.norm(segments[:, 2:] - segments[:, :2], axis=1)
@@ -349,6 +419,11 @@ def _read_walls(items: list) -> tuple[np.ndarray, list[str]]:
         part = _read_wall(item, f"walls[{i}]")
         segments.append(part)
         labels += [f"walls[{i}]"] * len(part)
+        if len(labels) > MAX_MAP_SEGMENTS:
+            raise _ElementError(
+                f"walls[{i}]",
+                f"more than {MAX_MAP_SEGMENTS} wall segments; expected at most that many in a map",
+            )
     return np.vstack(segments), labels
 
 
@@ -380,7 +455,7 @@ def _read_region(name: str, element: str, item: dict) -> Region:
         place = None
     if place is None:
         raise _ElementError(
-            f"{element}.label", f"unknown label {label!r}; expected one of {_LABELS}"
+            f"{element}.label", f"unknown label {shown(label)}; expected one of {_LABELS}"
         )
     return Region(name=name, place=place, polygon=_shape(item, element))
 
@@ -388,7 +463,7 @@ def _read_region(name: str, element: str, item: dict) -> Region:
 def _read_goals(value: Any) -> dict[str, tuple[float, float]]:
     goals = {}
     for name, xy in _named_mapping(value, "goals").items():
-        x, y = _point(xy, f"goals[{name!r}]")
+        x, y = _point(xy, f"goals[{shown(name)}]")
         goals[name] = (float(x), float(y))
     return goals
 
@@ -398,7 +473,7 @@ def _read_starts(value: Any) -> dict[str, Pose]:
     starts = {}
     for name, pose in _named_mapping(value, "starts").items():
         x, y, theta_deg = _numbers(
-            pose, 3, f"starts[{name!r}]", "[x, y, theta] (metres, metres, degrees)"
+            pose, 3, f"starts[{shown(name)}]", "[x, y, theta] (metres, metres, degrees)"
         )
         starts[name] = Pose(x, y, math.radians(theta_deg))
     return starts
@@ -408,9 +483,13 @@ def _named_mapping(value: Any, key: str) -> dict:
     if value is None:
         return {}
     if not isinstance(value, dict):
-        raise _ElementError(key, f"expected a mapping of names to values, got {value!r}")
+        raise _ElementError(key, f"expected a mapping of names to values, got {shown(value)}")
+    if len(value) > MAX_MAP_ELEMENTS:
+        raise _ElementError(
+            key, f"{len(value)} items; expected at most {MAX_MAP_ELEMENTS} in a map"
+        )
     for name in value:
-        _name(name, f"{key}[{name!r}]")
+        _name(name, f"{key}[{shown(name)}]")
     return value
 
 
@@ -799,7 +878,7 @@ def _read_parts(document: Any) -> _Parts:
     _check_format(document["format"])
     description = document.get("description", "") or ""
     if not isinstance(description, str):
-        raise _ElementError("description", f"expected text, got {description!r}")
+        raise _ElementError("description", f"expected text, got {shown(description)}")
     width, height = _read_size(document["size"])
     walls, wall_labels = _read_walls(_list(document, "walls"))
     doors = [
@@ -816,6 +895,13 @@ def _read_parts(document: Any) -> _Parts:
     if not regions:
         raise _ElementError("regions", "expected at least one region")
     _check_unique_region_names(regions, doors)
+    vertices = sum(len(o.polygon) for o in obstacles) + sum(len(r.polygon) for _, r in regions)
+    if vertices > MAX_MAP_VERTICES:
+        raise _ElementError(
+            "regions",
+            f"{vertices} polygon points in the regions and obstacles; expected at most "
+            f"{MAX_MAP_VERTICES} in a map",
+        )
     return _Parts(
         name=_name(document["name"], "name"),
         description=description.strip(),

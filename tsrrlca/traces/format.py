@@ -39,6 +39,23 @@ import numpy as np
 
 from tsrrlca import __version__
 from tsrrlca.errors import TraceError
+from tsrrlca.limits import (
+    CONTROL_PERIOD_RANGE,
+    MAX_GOAL_DISTANCE,
+    MAX_HEADER_BYTES,
+    MAX_LASER_BEAMS,
+    MAX_NESTING,
+    MAX_ODOMETRY_SPEED,
+    MAX_ODOMETRY_TURN,
+    MAX_SENSOR_RANGE,
+    MAX_SONARS,
+    MAX_TRACE_BYTES,
+    MAX_TRACE_FRAMES,
+    MAX_TRACE_VALUES,
+    clipped,
+    nesting_depth,
+    shown,
+)
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.sensors import LaserConfig, SonarConfig
 
@@ -143,29 +160,100 @@ class SensorSetup:
 
     @classmethod
     def from_json(cls, data: dict[str, Any], where: str) -> SensorSetup:
+        """The set-up of a trace header's ``sensors`` object, every value checked against the
+        bounds of :mod:`tsrrlca.limits`.
+
+        Raises:
+            TraceError: a field is missing, of the wrong type or out of bounds; the message
+                names the file and the field (``sensors.laser.max_range``).
+        """
+        laser = _object(data, "laser", "sensors", where)
+        sonar = _object(data, "sonar", "sensors", where)
+        angles = _field(sonar, "angles_deg", "sensors.sonar", where)
+        if not isinstance(angles, list) or len(angles) > MAX_SONARS:
+            raise TraceError(
+                f"{where}: header field 'sensors.sonar.angles_deg': expected a list of at most "
+                f"{MAX_SONARS} angles (degrees), got {shown(angles)}"
+            )
         try:
-            laser = data["laser"]
-            sonar = data["sonar"]
             return cls(
                 laser=LaserConfig(
-                    beams=int(laser["beams"]),
-                    fov=float(laser["fov"]),
-                    max_range=float(laser["max_range"]),
-                    noise_std=float(laser["noise_std"]),
+                    beams=_integer(laser, "beams", "sensors.laser", where, 2, MAX_LASER_BEAMS),
+                    fov=_real(laser, "fov", "sensors.laser", where, 1e-3, 2.0 * math.pi),
+                    max_range=_real(
+                        laser, "max_range", "sensors.laser", where, 0.05, MAX_SENSOR_RANGE
+                    ),
+                    noise_std=_real(laser, "noise_std", "sensors.laser", where, 0.0, 1.0),
                 ),
                 sonar=SonarConfig(
-                    angles_deg=tuple(float(a) for a in sonar["angles_deg"]),
-                    max_range=float(sonar["max_range"]),
-                    cone_deg=float(sonar["cone_deg"]),
-                    rays_per_cone=int(sonar["rays_per_cone"]),
-                    noise_std=float(sonar["noise_std"]),
+                    angles_deg=tuple(
+                        _real(
+                            dict(enumerate(angles)),
+                            i,
+                            "sensors.sonar.angles_deg",
+                            where,
+                            -360.0,
+                            360.0,
+                        )
+                        for i in range(len(angles))
+                    ),
+                    max_range=_real(
+                        sonar, "max_range", "sensors.sonar", where, 0.05, MAX_SENSOR_RANGE
+                    ),
+                    cone_deg=_real(sonar, "cone_deg", "sensors.sonar", where, 0.0, 360.0),
+                    rays_per_cone=_integer(sonar, "rays_per_cone", "sensors.sonar", where, 1, 256),
+                    noise_std=_real(sonar, "noise_std", "sensors.sonar", where, 0.0, 1.0),
                 ),
-                control_period=float(data["control_period"]),
+                control_period=_real(
+                    data, "control_period", "sensors", where, *CONTROL_PERIOD_RANGE
+                ),
             )
-        except KeyError as exc:
-            raise TraceError(f"{where}: header field 'sensors': missing {exc.args[0]!r}") from None
-        except (TypeError, ValueError) as exc:
-            raise TraceError(f"{where}: header field 'sensors': {exc}") from None
+        except ValueError as exc:  # the configs' own checks
+            raise TraceError(f"{where}: header field 'sensors': {clipped(str(exc), 200)}") from None
+
+
+def _field(data: dict[str, Any], key: Any, parent: str, where: str) -> Any:
+    if key not in data:
+        raise TraceError(f"{where}: header field '{parent}.{key}': missing")
+    return data[key]
+
+
+def _object(data: dict[str, Any], key: str, parent: str, where: str) -> dict[str, Any]:
+    value = _field(data, key, parent, where)
+    if not isinstance(value, dict):
+        raise TraceError(
+            f"{where}: header field '{parent}.{key}': expected a JSON object, got {shown(value)}"
+        )
+    return value
+
+
+def _real(
+    data: dict[Any, Any], key: Any, parent: str, where: str, low: float, high: float
+) -> float:
+    """A finite number in ``[low, high]`` (a float or an integer), else TraceError."""
+    value = _field(data, key, parent, where)
+    name = f"{parent}[{key}]" if isinstance(key, int) else f"{parent}.{key}"
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if ok and isinstance(value, int):
+        ok = abs(value) <= 10**15
+    if not ok or not math.isfinite(value) or not low <= value <= high:
+        raise TraceError(
+            f"{where}: header field '{name}': expected a number in [{low:g}, {high:g}], "
+            f"got {shown(value)}"
+        )
+    return float(value)
+
+
+def _integer(data: dict[str, Any], key: str, parent: str, where: str, low: int, high: int) -> int:
+    value = _field(data, key, parent, where)
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
+    if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
+        raise TraceError(
+            f"{where}: header field '{parent}.{key}': expected an integer in [{low}, {high}], "
+            f"got {shown(value)}"
+        )
+    return value
 
 
 @dataclass(frozen=True)
@@ -642,11 +730,19 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
         columns = _columns(header)
         n = header.frame_count
         arrays: dict[str, np.ndarray] = {}
+        values = n * max(header.sensors.laser.beams, len(header.sensors.sonar.angles_deg))
+        if values > MAX_TRACE_VALUES:
+            raise TraceError(
+                f"{where}: header fields 'frame_count' and 'sensors': {n} frames of "
+                f"{header.sensors.laser.beams} beams; expected at most {MAX_TRACE_VALUES:,} "
+                "readings in one trace"
+            )
         for name, (kind, trailing, _unit) in columns.items():
             if name not in data.files:
                 raise TraceError(f"{where}: field {name!r}: missing")
-            arr = _load(data, name, where)
             shape = (n, *trailing)
+            _check_member(data, name, where, shape)
+            arr = _load(data, name, where)
             if arr.ndim != len(shape) or arr.shape[1:] != trailing:
                 raise TraceError(
                     f"{where}: field {name!r}: expected shape {_shape_text(shape)}, got {arr.shape}"
@@ -673,8 +769,10 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
                 )
         if n > 1 and np.any(np.diff(arrays["time"]) <= 0.0):
             raise TraceError(f"{where}: field 'time': expected strictly increasing times")
+        _check_frame_values(arrays, where)
         target_path = None
         if "truth_target_path" in data.files:
+            _check_member(data, "truth_target_path", where, None)
             target_path = _load(data, "truth_target_path", where)
             if target_path.ndim != 2 or target_path.shape[1] != 2 or target_path.dtype.kind != "f":
                 raise TraceError(
@@ -719,14 +817,80 @@ def trace_files(directory: str | os.PathLike[str]) -> list[Path]:
     )
 
 
+#: Per-frame bounds: column -> (low, high, what the values are).
+_FRAME_BOUNDS = {
+    "time": (0.0, 1e7, "seconds since the trace began"),
+    "goal_distance": (0.0, MAX_GOAL_DISTANCE, "metres"),
+    "goal_bearing": (-math.pi - 1e-6, math.pi + 1e-6, "radians in [-pi, pi)"),
+    "odometry_speed": (-MAX_ODOMETRY_SPEED, MAX_ODOMETRY_SPEED, "m/s"),
+    "odometry_turn": (-MAX_ODOMETRY_TURN, MAX_ODOMETRY_TURN, "radians per control period"),
+}
+
+
+def _check_frame_values(arrays: dict[str, np.ndarray], where: str) -> None:
+    """Raise TraceError naming the field and the first frame whose value is out of bounds."""
+    for name, (low, high, what) in _FRAME_BOUNDS.items():
+        column = arrays[name]
+        bad = (column < low) | (column > high)
+        if bad.any():
+            frame = int(np.argmax(bad))
+            raise TraceError(
+                f"{where}: field {name!r}, frame {frame}: {float(column[frame]):.6g}; expected "
+                f"{low:g} to {high:g} ({what})"
+            )
+
+
+def _check_member(
+    data: Any, name: str, where: str, shape: tuple[int, ...] | None, limit: int = 1 << 30
+) -> None:
+    """Read only the ``.npy`` header of archive member ``name`` and raise TraceError unless it
+    holds an array of ``shape`` (any shape when None) whose data take at most ``limit`` bytes,
+    so that nothing is allocated for an array a file merely claims to hold."""
+    try:
+        with data.zip.open(f"{name}.npy") as fh:
+            version = np.lib.format.read_magic(fh)
+            if version == (1, 0):
+                found, _, dtype = np.lib.format.read_array_header_1_0(fh)
+            else:
+                found, _, dtype = np.lib.format.read_array_header_2_0(fh)
+    except (KeyError, ValueError, OSError, zipfile.BadZipFile, EOFError, SyntaxError) as exc:
+        raise TraceError(
+            f"{where}: field {name!r}: unreadable ({clipped(str(exc), 120)})"
+        ) from None
+    found = tuple(found)
+    if shape is not None and found != shape:
+        if len(found) == len(shape) and found[1:] == shape[1:]:
+            raise TraceError(
+                f"{where}: field {name!r}: {found[0]} rows but header frame_count is {shape[0]}"
+            )
+        raise TraceError(
+            f"{where}: field {name!r}: expected shape {_shape_text(shape)}, got {shown(found)}"
+        )
+    size = int(np.prod(found, dtype=object)) * dtype.itemsize
+    if size > limit:
+        raise TraceError(
+            f"{where}: field {name!r}: {size:,} bytes of data; expected at most {limit:,}"
+        )
+
+
 @contextlib.contextmanager
 def _open_npz(path: Path) -> Iterator[Any]:
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        raise TraceError(f"{path}: no such trace file") from None
+    except OSError as exc:
+        raise TraceError(f"{path}: cannot read the trace file ({exc.strerror})") from None
+    if size > MAX_TRACE_BYTES:
+        raise TraceError(
+            f"{path}: {size:,} bytes; expected a trace file of at most {MAX_TRACE_BYTES:,}"
+        )
     try:
         data = np.load(path, allow_pickle=False)
     except FileNotFoundError:
         raise TraceError(f"{path}: no such trace file") from None
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise TraceError(f"{path}: not a trace file ({exc})") from None
+        raise TraceError(f"{path}: not a trace file ({clipped(str(exc), 120)})") from None
     if not hasattr(data, "files"):
         raise TraceError(f"{path}: not a trace file (a bare array, expected an .npz archive)")
     try:
@@ -739,7 +903,9 @@ def _load(data: Any, name: str, where: str) -> np.ndarray:
     try:
         return np.asarray(data[name])
     except (ValueError, OSError, zipfile.BadZipFile, EOFError) as exc:
-        raise TraceError(f"{where}: field {name!r}: unreadable ({exc})") from None
+        raise TraceError(
+            f"{where}: field {name!r}: unreadable ({clipped(str(exc), 120)})"
+        ) from None
 
 
 def _shape_text(shape: tuple[int, ...]) -> str:
@@ -749,6 +915,7 @@ def _shape_text(shape: tuple[int, ...]) -> str:
 def _parse_header(data: Any, where: str) -> TraceHeader:
     if "header" not in data.files:
         raise TraceError(f"{where}: field 'header': missing")
+    _check_member(data, "header", where, None, MAX_HEADER_BYTES)
     raw = _load(data, "header", where)
     if raw.dtype != np.uint8 or raw.ndim != 1:
         raise TraceError(
@@ -758,7 +925,18 @@ def _parse_header(data: Any, where: str) -> TraceHeader:
     try:
         obj = json.loads(raw.tobytes().decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise TraceError(f"{where}: field 'header': not UTF-8 JSON ({exc})") from None
+        raise TraceError(
+            f"{where}: field 'header': not UTF-8 JSON ({clipped(str(exc), 120)})"
+        ) from None
+    except RecursionError:
+        obj = None
+        depth = MAX_NESTING + 1
+    else:
+        depth = nesting_depth(obj)
+    if depth > MAX_NESTING:
+        raise TraceError(
+            f"{where}: field 'header': JSON nested more than {MAX_NESTING} levels deep"
+        )
     if not isinstance(obj, dict):
         raise TraceError(f"{where}: field 'header': expected a JSON object")
     for key in _REQUIRED_HEADER:
@@ -766,26 +944,37 @@ def _parse_header(data: Any, where: str) -> TraceHeader:
             raise TraceError(f"{where}: header field {key!r}: missing")
     if obj["format"] != TRACE_FORMAT:
         raise TraceError(
-            f"{where}: header field 'format': expected {TRACE_FORMAT!r}, got {obj['format']!r}"
+            f"{where}: header field 'format': expected {TRACE_FORMAT!r}, got {shown(obj['format'])}"
         )
     if obj["version"] != TRACE_VERSION:
         raise TraceError(
             f"{where}: header field 'version': this tsrrlca reads version {TRACE_VERSION}, "
-            f"got {obj['version']!r}"
+            f"got {shown(obj['version'])}"
         )
     if obj["task"] not in TASKS:
         raise TraceError(
-            f"{where}: header field 'task': expected one of {TASKS}, got {obj['task']!r}"
+            f"{where}: header field 'task': expected one of {TASKS}, got {shown(obj['task'])}"
         )
     n = obj["frame_count"]
-    if not isinstance(n, int) or isinstance(n, bool) or n < 0:
-        raise TraceError(f"{where}: header field 'frame_count': expected an int >= 0, got {n!r}")
+    if not isinstance(n, int) or isinstance(n, bool) or not 0 <= n <= MAX_TRACE_FRAMES:
+        raise TraceError(
+            f"{where}: header field 'frame_count': expected an integer in [0, "
+            f"{MAX_TRACE_FRAMES}], got {shown(n)}"
+        )
     map_info = obj["map"]
-    if not isinstance(map_info, dict) or not all(k in map_info for k in ("name", "file", "sha256")):
-        raise TraceError(f"{where}: header field 'map': expected name, file and sha256")
+    if not isinstance(map_info, dict) or not all(
+        isinstance(map_info.get(k), str) and len(map_info[k]) <= 4096
+        for k in ("name", "file", "sha256")
+    ):
+        raise TraceError(
+            f"{where}: header field 'map': expected name, file and sha256 (text), got "
+            f"{shown(map_info)}"
+        )
     seed = obj["seed"]
     if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
-        raise TraceError(f"{where}: header field 'seed': expected an int or null, got {seed!r}")
+        raise TraceError(
+            f"{where}: header field 'seed': expected an int or null, got {shown(seed)}"
+        )
     for key in ("demonstrator", "task_spec", "outcome", "created"):
         if not isinstance(obj[key], dict):
             raise TraceError(f"{where}: header field {key!r}: expected a JSON object")
