@@ -233,7 +233,10 @@ def run_jobs(
             results[i] = fn(*args)
             on_done(i, results[i])
         return results
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+    from tsrrlca.experiments.workers import die_with_parent  # workers end with this process
+
+    context, parent = get_context("spawn"), (os.getpid(),)
+    with ProcessPoolExecutor(workers, context, die_with_parent, parent) as pool:
         futures = {pool.submit(fn, *args): i for i, (fn, args) in enumerate(jobs)}
         for future in as_completed(futures):
             i = futures[future]
