@@ -592,7 +592,7 @@ def copy_db(source: Path, target: Path) -> None:
     target.mkdir(parents=True, exist_ok=True)
     for item in source.iterdir():
         if item.is_file() and item.name != "lock":
-            shutil.copy2(item, target / item.name)
+            shutil.copyfile(item, target / item.name)  # contents only: a read-only DB too
 
 
 def transfer_summary(

@@ -29,6 +29,7 @@ import csv
 import io
 import json
 import os
+import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -325,14 +326,26 @@ class RunDir:
         """
         if resume:
             if not self.checkpoint.is_file():
+                started = (
+                    " (its start was cut short before the first checkpoint: run the "
+                    "same command without --resume to start it again)"
+                    if self.manifest.exists()
+                    else ""
+                )
                 raise TsrrlcaError(
-                    f"--resume: {self.path} holds no {CHECKPOINT_NAME} to go on from"
+                    f"--resume: {self.path} holds no {CHECKPOINT_NAME} to go on from{started}"
                 )
             return
-        if self.manifest.exists() or self.checkpoint.exists():
+        if self.checkpoint.exists():
             raise TsrrlcaError(
                 f"-o {self.path}: already holds a run; give another directory or --resume it"
             )
+        # No checkpoint: nothing was committed (a run killed before its first checkpoint).
+        # What its start left is removed and the run starts again.
+        for leftover in (self.manifest, self.heldout, self.curves, self.path / POLICY_NAME):
+            leftover.unlink(missing_ok=True)
+        if self.db.is_dir():
+            shutil.rmtree(self.db)
         self.path.mkdir(parents=True, exist_ok=True)
 
     def read_json(self, path: Path) -> dict[str, Any]:

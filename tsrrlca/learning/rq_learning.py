@@ -288,7 +288,7 @@ def copy_db(source: Path, target: Path) -> None:
     target.mkdir(parents=True, exist_ok=True)
     for item in source.iterdir():
         if item.is_file() and item.name != "lock":
-            shutil.copy2(item, target / item.name)
+            shutil.copyfile(item, target / item.name)  # contents only: a read-only DB too
 
 
 def saved_counters(data: dict[str, Any]) -> Counters:
@@ -402,6 +402,10 @@ def learn(
             "relational_settings": relational_representation(prolog.settings()),
         }
     trace_db = TraceDB(files.db, prolog) if config.method == "tsrrlca" else None
+    if trace_db is not None and resume:  # back to the checkpoint: guidance it never counted
+        trace_db.remove_frames_from(
+            f"guidance-{config.method}-seed{config.seed}-s", counters.guidance
+        )
     try:
         if trace_db is not None:
             check_db_keys(trace_db, prolog, Path(db) if db is not None else files.db)

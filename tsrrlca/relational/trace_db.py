@@ -237,6 +237,19 @@ class TraceDB:
         self._check_open()
         self._prolog.query_once("trace_db:trace_db_remove_trace(Trace)", {"Trace": str(trace)})
 
+    def remove_frames_from(self, prefix: str, first: int) -> int:
+        """Remove the registers of every trace whose name starts with ``prefix`` from frame
+        ``first`` on (a resumed run going back to its checkpoint); how many were removed."""
+        self._check_open()
+        answer = self._prolog.query_once(
+            "findall(_T-_F, ( trace_db:trace_db_register(_, _, _, _T, _F),"
+            " sub_atom(_T, 0, _, _, Prefix), _F >= First ), _Found),"
+            " forall(member(_T2-_F2, _Found), trace_db:retractall_register(_, _, _, _, _T2, _F2)),"
+            " length(_Found, N)",
+            {"Prefix": str(prefix), "First": int(first)},
+        )
+        return int(answer["N"])
+
     def __len__(self) -> int:
         self._check_open()
         return int(self._prolog.query_once("trace_db:trace_db_size(N)")["N"])
