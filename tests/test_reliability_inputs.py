@@ -371,3 +371,26 @@ def test_the_bundled_maps_are_far_inside_the_bounds() -> None:
     for name in ("map1", "map2", "map3", "val1", "val2"):
         world = bundled_map(name)
         assert world.width * world.height < 1_000
+
+
+# ------------------------------------------------------------------------------ silent acceptance
+
+
+def test_a_db_refuses_another_sensor_set_up_and_warns_of_another_map(tmp_path: Path) -> None:
+    from tsrrlca.learning.cloning import clone_traces
+    from tsrrlca.relational.prolog import bridge
+    from tsrrlca.sim.sensors import LaserConfig, SonarConfig
+
+    narrow = SensorSetup(laser=LaserConfig(beams=90), sonar=SonarConfig(angles_deg=()))
+    try:
+        with pytest.raises(TraceError, match=r"sensors.*90 laser beams.*0 sonars.*181 laser"):
+            clone_traces([make_trace(), make_trace(sensors=narrow)], tmp_path / "db")
+        summary = clone_traces(
+            [make_trace(), make_trace(frames=4, map_name="map2")], tmp_path / "db2"
+        )
+        assert len(summary.warnings) == 1 and "recorded on map 'map2'" in summary.warnings[0]
+        assert summary.frames == 7
+        with pytest.raises(TraceError, match="one sensor set-up"):  # nor later, into that DB
+            clone_traces([make_trace(frames=2, sensors=narrow)], tmp_path / "db2", append=True)
+    finally:
+        bridge().query_once("trace_db:trace_db_close")
