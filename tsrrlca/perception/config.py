@@ -16,6 +16,9 @@ class PerceptionConfig:
     """Thresholds of the discontinuity, wall, corner and door detectors."""
 
     # --- readings -------------------------------------------------------------------------
+    laser_range: float = 8.0
+    """Range (m) of the paper's laser. Any laser is read as this one: a reading beyond it (the
+    50-82 m of real SICK lasers) saw nothing, as a reading at the max range does."""
     fallback_laser_max_range: float = 8.0
     """Max range (m) used when a scan's own ``laser_max_range`` is not a positive number."""
     fallback_sonar_max_range: float = 6.0

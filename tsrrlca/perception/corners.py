@@ -59,6 +59,20 @@ def is_seen(point: np.ndarray, readings: LaserReadings, tolerance: float) -> boo
     return bool(np.any(np.abs(near - distance) <= tolerance))
 
 
+def seen_mask(points: np.ndarray, readings: LaserReadings, tolerance: float) -> np.ndarray:
+    """``(K,)`` :func:`is_seen` of each of ``(K, 2)`` points, at once."""
+    n = len(readings)
+    if n == 0 or len(points) == 0:
+        return np.zeros(len(points), dtype=bool)
+    bearing = np.arctan2(points[:, 1], points[:, 0])
+    distance = np.hypot(points[:, 0], points[:, 1])
+    angles = readings.angles
+    i = np.searchsorted(angles, bearing)
+    beams = np.clip(i[:, None] + np.array([-1, 0, 1]), 0, n - 1)  # (K, 3) within one step
+    close = (np.abs(readings.ranges[beams] - distance[:, None]) <= tolerance).any(axis=1)
+    return close & (bearing >= angles[0]) & (bearing <= angles[-1])
+
+
 def _segment_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     """``(K,)`` distance (m) from each point to its segment, all arrays ``(K, 2)``."""
     d = ends - starts
@@ -67,31 +81,46 @@ def _segment_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray)
     return np.hypot(*(points - foot).T)
 
 
+def _reach(px: float, py: float, wall: tuple[float, ...]) -> float:
+    """Distance (m) from ``(px, py)`` to the segment of ``wall`` (:attr:`WallSegment.coords`)."""
+    x1, y1, x2, y2 = wall[:4]
+    dx, dy = x2 - x1, y2 - y1
+    t = ((px - x1) * dx + (py - y1) * dy) / max(dx * dx + dy * dy, 1e-12)
+    t = min(max(t, 0.0), 1.0)
+    return math.hypot(px - (x1 + t * dx), py - (y1 + t * dy))
+
+
 def find_corner_points(
     segments: tuple[WallSegment, ...],
     readings: LaserReadings,
     config: PerceptionConfig = DEFAULT_CONFIG,
 ) -> list[np.ndarray]:
-    """``(2,)`` corner points (m, robot frame) of the detected walls, by the rules above."""
+    """``(2,)`` corner points (m, robot frame) of the detected walls, by the rules above.
+
+    The pairs of walls (a frame has a handful) are walked in plain Python; the beams near the
+    candidate points are read at once (:func:`seen_mask`).
+    """
     if len(segments) < 2:
         return []
-    starts = np.array([s.start for s in segments])
-    ends = np.array([s.end for s in segments])
-    u = np.array([s.direction for s in segments])
-    i, j = np.triu_indices(len(segments), k=1)
-    cross = u[i, 0] * u[j, 1] - u[i, 1] * u[j, 0]  # sine of the angle between the lines
-    steep = np.abs(cross) >= math.sin(math.radians(config.corner_min_angle_deg)) - 1e-12
-    i, j, cross = i[steep], j[steep], cross[steep]
-    w = starts[j] - starts[i]
-    along = (w[:, 0] * u[j, 1] - w[:, 1] * u[j, 0]) / cross
-    x = starts[i] + along[:, None] * u[i]
-    reach = np.maximum(
-        _segment_distances(x, starts[i], ends[i]), _segment_distances(x, starts[j], ends[j])
-    )
+    walls = [s.coords for s in segments]
+    steep = math.sin(math.radians(config.corner_min_angle_deg)) - 1e-12
+    candidates = []
+    for i, a in enumerate(walls):
+        ax, ay, _, _, aux, auy = a
+        for b in walls[i + 1 :]:
+            bx, by, _, _, bux, buy = b
+            cross = aux * buy - auy * bux  # sine of the angle between the lines
+            if abs(cross) < steep:
+                continue
+            along = ((bx - ax) * buy - (by - ay) * bux) / cross
+            px, py = ax + along * aux, ay + along * auy
+            if max(_reach(px, py, a), _reach(px, py, b)) <= config.corner_reach:
+                candidates.append((px, py))
+    if not candidates:
+        return []
+    points = np.array(candidates)
     corners: list[np.ndarray] = []
-    for point in x[reach <= config.corner_reach]:
-        if not is_seen(point, readings, config.corner_seen_tolerance):
-            continue
+    for point in points[seen_mask(points, readings, config.corner_seen_tolerance)]:
         if any(math.dist(point, c) < config.corner_merge_distance for c in corners):
             continue
         corners.append(point)

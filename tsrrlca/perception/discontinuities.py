@@ -57,62 +57,80 @@ def discontinuity_indices(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Where the discontinuities are.
 
+    The beams are compared at once for the fixed least depth; the few jumps deeper than it are
+    then tested one by one (the adaptive threshold, the continuation of the near surface).
+
     Returns:
         ``near, far``: ``(K,)`` indices into ``readings`` of the near (edge) reading and of the far
         reading of each discontinuity, in scan order. ``far == near + 1`` is a right
         discontinuity, ``far == near - 1`` a left one.
     """
-    if len(readings) < 2:
-        empty = np.zeros(0, dtype=int)
-        return empty, empty
-    r = readings.ranges
-    step = np.diff(readings.angles)
-    comparable = (step > 0.0) & (step <= math.radians(config.max_beam_gap_deg))
-    comparable &= step < math.radians(config.discontinuity_incidence_deg)
-    near_range = np.minimum(r[:-1], r[1:])
-    jump = np.abs(np.diff(r))
-    with np.errstate(invalid="ignore"):
-        threshold = breakpoint_distance(near_range, np.where(comparable, step, 0.0), config)
-    pairs = np.flatnonzero(comparable & (jump > threshold))
-    rising = r[pairs + 1] > r[pairs]
-    near = np.where(rising, pairs, pairs + 1)
-    far = np.where(rising, pairs + 1, pairs)
-    keep = ~_continues_surface(readings, near, far, config)
-    return near[keep], far[keep]
+    found: list[tuple[int, int]] = []
+    if len(readings) >= 2:
+        r = readings.ranges
+        deep = (np.abs(r[1:] - r[:-1]) > config.discontinuity_min_depth).nonzero()[0]
+        if len(deep):
+            found = _abrupt(readings, deep.tolist(), config)
+    near = np.array([n for n, _ in found], dtype=int)
+    far = np.array([f for _, f in found], dtype=int)
+    return near, far
 
 
-def _offset_from_line(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """``(K,)`` distance (m) of points ``c`` from the lines through ``a`` and ``b`` (``(K, 2)``)."""
-    ab, ac = b - a, c - a
-    length = np.maximum(np.hypot(ab[:, 0], ab[:, 1]), 1e-9)
-    return np.abs(ab[:, 0] * ac[:, 1] - ab[:, 1] * ac[:, 0]) / length
+def _abrupt(
+    readings: LaserReadings, pairs: list[int], config: PerceptionConfig
+) -> list[tuple[int, int]]:
+    """``(near, far)`` of the beam pairs ``(p, p + 1)`` whose jump is a discontinuity."""
+    ranges, angles = readings.ranges.tolist(), readings.angles.tolist()
+    max_step = math.radians(config.max_beam_gap_deg)
+    incidence = math.radians(config.discontinuity_incidence_deg)
+    noise = 3.0 * config.range_noise_std
+    found = []
+    for p in pairs:
+        step = angles[p + 1] - angles[p]
+        if not (0.0 < step <= max_step and step < incidence):
+            continue
+        near, far = (p, p + 1) if ranges[p + 1] > ranges[p] else (p + 1, p)
+        adaptive = ranges[near] * math.sin(step) / math.sin(incidence - step) + noise
+        jump = abs(ranges[far] - ranges[near])
+        if jump <= max(config.discontinuity_min_depth, adaptive):
+            continue
+        if not _continues_surface(readings, near, far, config):
+            found.append((near, far))
+    return found
+
+
+def _offset(a: tuple[float, float], b: tuple[float, float], c: tuple[float, float]) -> float:
+    """Distance (m) of point ``c`` from the line through ``a`` and ``b``."""
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    length = max(math.hypot(abx, aby), 1e-9)
+    return abs(abx * (c[1] - a[1]) - aby * (c[0] - a[0])) / length
 
 
 def _continues_surface(
-    readings: LaserReadings, near: np.ndarray, far: np.ndarray, config: PerceptionConfig
-) -> np.ndarray:
-    """``(K,)`` True where the far point continues the straight surface of the near side.
+    readings: LaserReadings, near: int, far: int, config: PerceptionConfig
+) -> bool:
+    """True where the far point continues the straight surface of the near side.
 
     The near side is the near point and the two readings before it (away from the jump); they
     must be on one line themselves (the middle one within ``continuation_tolerance``) for the
     test to apply, and the far point must lie beyond the near point along that line.
     """
-    if len(near) == 0:
-        return np.zeros(0, dtype=bool)
     step = near - far  # +1 for a left discontinuity, -1 for a right one
-    behind = near + 2 * step
-    valid = (behind >= 0) & (behind < len(readings))
-    behind = np.clip(behind, 0, len(readings) - 1)
-    middle = np.clip(near + step, 0, len(readings) - 1)
+    behind, middle = near + 2 * step, near + step
+    echo = readings.echo
+    if not (0 <= behind < len(readings) and echo[far] and echo[behind] and echo[middle]):
+        return False
     points = readings.points()
-    a, m, b, c = points[behind], points[middle], points[near], points[far]
-    valid &= readings.echo[far] & readings.echo[behind] & readings.echo[middle]
-    valid &= _offset_from_line(a, b, m) <= config.continuation_tolerance
-    ab, ac = b - a, c - a
-    ahead = (ac * ab).sum(axis=1) > (ab * ab).sum(axis=1)  # c is beyond b, seen from a
-    jump = np.abs(readings.ranges[far] - readings.ranges[near])
-    tolerance = config.continuation_tolerance + 0.05 * jump
-    return valid & ahead & (_offset_from_line(a, b, c) <= tolerance)
+    a, m, b, c = (tuple(points[i].tolist()) for i in (behind, middle, near, far))
+    if _offset(a, b, m) > config.continuation_tolerance:
+        return False
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    acx, acy = c[0] - a[0], c[1] - a[1]
+    if acx * abx + acy * aby <= abx * abx + aby * aby:  # c is not beyond b, seen from a
+        return False
+    ranges = readings.ranges
+    tolerance = config.continuation_tolerance + 0.05 * abs(ranges[far] - ranges[near])
+    return _offset(a, b, c) <= tolerance
 
 
 def find_discontinuities(
@@ -120,15 +138,17 @@ def find_discontinuities(
 ) -> tuple[Landmark, ...]:
     """The ``r`` and ``l`` landmarks of ``readings``, in scan order (by angle)."""
     near, far = discontinuity_indices(readings, config)
-    r, a = readings.ranges, readings.angles
+    if len(near) == 0:
+        return ()
+    r = readings.ranges
+    distances, depths = r[near].tolist(), (r[far] - r[near]).tolist()
+    angles = np.degrees(readings.angles[near]).tolist()
+    right, left = LandmarkKind.RIGHT_DISCONTINUITY, LandmarkKind.LEFT_DISCONTINUITY
     return tuple(
-        Landmark(
-            distance=float(r[n]),
-            angle_deg=math.degrees(float(a[n])),
-            attribute=float(r[f] - r[n]),
-            kind=LandmarkKind.RIGHT_DISCONTINUITY if f > n else LandmarkKind.LEFT_DISCONTINUITY,
+        Landmark(distance=d, angle_deg=a, attribute=depth, kind=right if f > n else left)
+        for d, a, depth, n, f in zip(
+            distances, angles, depths, near.tolist(), far.tolist(), strict=True
         )
-        for n, f in zip(near.tolist(), far.tolist(), strict=True)
     )
 
 

@@ -69,24 +69,29 @@ def in_wall_line(
     config: PerceptionConfig = DEFAULT_CONFIG,
 ) -> bool:
     """False when a wall ending at a jamb runs across the jamb-to-jamb line (see above)."""
-    a, b = edge_point(right), edge_point(left)
-    line = b - a
-    heading = math.atan2(line[1], line[0])
+    a, b = _edge(right), _edge(left)
+    heading = math.atan2(b[1] - a[1], b[0] - a[0])
     limit = math.radians(config.door_wall_angle_deg)
-    for jamb in (a, b):
+    walls = [s.coords for s in segments]
+    for jx, jy in (a, b):
         ending_here = [
-            s
-            for s in segments
-            if min(np.hypot(*(s.start - jamb)), np.hypot(*(s.end - jamb))) <= config.door_jamb_reach
+            w
+            for w in walls
+            if min(math.hypot(w[0] - jx, w[1] - jy), math.hypot(w[2] - jx, w[3] - jy))
+            <= config.door_jamb_reach
         ]
         if not ending_here:
             continue
-        turns = (
-            abs(math.atan2(s.direction[1], s.direction[0]) - heading) % math.pi for s in ending_here
-        )
+        turns = (abs(math.atan2(w[5], w[4]) - heading) % math.pi for w in ending_here)
         if not any(min(t, math.pi - t) <= limit for t in turns):
             return False
     return True
+
+
+def _edge(mark: Landmark) -> tuple[float, float]:
+    """:func:`edge_point` as Python numbers."""
+    a = math.radians(mark.angle_deg)
+    return mark.distance * math.cos(a), mark.distance * math.sin(a)
 
 
 def find_doors(

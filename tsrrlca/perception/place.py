@@ -50,7 +50,7 @@ import numpy as np
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
 from tsrrlca.perception.corners import is_seen
-from tsrrlca.perception.doors import Doorway, edge_point
+from tsrrlca.perception.doors import Doorway, _edge
 from tsrrlca.perception.readings import LaserReadings, SonarReadings
 from tsrrlca.perception.walls import WallSegment
 from tsrrlca.vocabulary import Landmark, Place
@@ -147,8 +147,7 @@ def wall_lines(segments: Sequence[WallSegment]) -> list[WallLine]:
     for s in sorted(segments, key=lambda w: -w.length):
         if s.length < LINE_MIN_WALL:
             continue
-        (x1, y1), (x2, y2) = s.start.tolist(), s.end.tolist()
-        ux, uy = s.direction.tolist()
+        x1, y1, x2, y2, ux, uy = s.coords
         for line in lines:
             if abs(line.ux * ux + line.uy * uy) >= _PARALLEL and (
                 abs(line.across(x1, y1) - line.offset) <= LINE_OFFSET
@@ -299,11 +298,7 @@ def mouth_corner_distance(
     of each lies within ``CORNER_REACH`` of the meeting point. The corner is convex when the robot
     is outside the angle the two walls span from it; it is seen as :func:`corners.is_seen` says.
     """
-    walls = [
-        (*s.start.tolist(), *s.end.tolist(), *s.direction.tolist())
-        for s in segments
-        if s.length >= CORNER_WALL
-    ]
+    walls = [s.coords for s in segments if s.length >= CORNER_WALL]
     best = None
     for i, (ax, ay, aex, aey, aux, auy) in enumerate(walls):
         for bx, by, bex, bey, bux, buy in walls[i + 1 :]:
@@ -340,7 +335,7 @@ def door_line_distance(doors: Sequence[Doorway]) -> float | None:
     robot's foot on that line lies between; None if there is none."""
     best = None
     for door in doors:
-        (ax, ay), (bx, by) = edge_point(door.right).tolist(), edge_point(door.left).tolist()
+        (ax, ay), (bx, by) = _edge(door.right), _edge(door.left)
         dx, dy = bx - ax, by - ay
         t = -(ax * dx + ay * dy) / max(dx * dx + dy * dy, 1e-12)
         if 0.0 <= t <= 1.0:
@@ -359,13 +354,12 @@ def gap_line_distance(
     wall qualifies."""
     if not discontinuities:
         return None
-    edges = [edge_point(m).tolist() for m in discontinuities]
+    edges = [_edge(m) for m in discontinuities]
     best = None
     for s in segments:
         if s.length < JAMB_WALL:
             continue
-        (x1, y1), (x2, y2) = s.start.tolist(), s.end.tolist()
-        ux, uy = s.direction.tolist()
+        x1, y1, x2, y2, ux, uy = s.coords
         distance = abs(y1 * ux - x1 * uy)
         if distance > DOOR_FAR or (best is not None and distance >= best):
             continue
@@ -412,11 +406,7 @@ def place_features(
     has free distances of the laser's max range there.
     """
     lines = wall_lines(segments)
-    r = readings.ranges
-    echo = r < readings.max_range
-    points = np.stack(
-        [r[echo] * np.cos(readings.angles[echo]), r[echo] * np.sin(readings.angles[echo])], axis=1
-    )
+    points = readings.points()[readings.echo]
     along, across = axis_extents(building_axis(lines), points, readings.max_range, sonar)
     width, length = min(along, across), max(along, across)
     walled = walled_pair(lines, partner_length=LONG_LINE)

@@ -14,7 +14,14 @@ range above the max range              the max range (clamped)
 angles and ranges of unequal length    the longer array is cut to the shorter one
 max range not a positive number        the fallback of :class:`PerceptionConfig` (8 m laser, 6 m
                                        sonar)
+laser max range above 8 m              8 m (``PerceptionConfig.laser_range``, the paper's laser):
+                                       a reading beyond it saw nothing
 =====================================  ===========================================================
+
+So any planar laser reads as the paper's: any beam count and field of view (the angles are the
+scan's own), ranges beyond 8 m as nothing. A frame may have no sonars at all (empty sonar arrays,
+as in real logs): :class:`SonarReadings` is then empty and the detectors that use it say what
+they do without it.
 
 Laser readings are then sorted by angle (right to left, as the laser scans). A range of exactly 0 is
 kept: the sensor is touching something.
@@ -24,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -48,16 +56,26 @@ class LaserReadings:
     def __len__(self) -> int:
         return len(self.ranges)
 
-    @property
+    @cached_property
     def echo(self) -> np.ndarray:
-        """``(B,)`` True where the beam met something within range."""
-        return self.ranges < self.max_range
+        """``(B,)`` True where the beam met something within range (read-only)."""
+        return _read_only(self.ranges < self.max_range)
+
+    @cached_property
+    def _points(self) -> np.ndarray:
+        return _read_only(
+            np.stack([self.ranges * np.cos(self.angles), self.ranges * np.sin(self.angles)], axis=1)
+        )
 
     def points(self) -> np.ndarray:
-        """``(B, 2)`` end points (m, robot frame), max-range readings included."""
-        return np.stack(
-            [self.ranges * np.cos(self.angles), self.ranges * np.sin(self.angles)], axis=1
-        )
+        """``(B, 2)`` end points (m, robot frame), max-range readings included (read-only,
+        computed once)."""
+        return self._points
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 @dataclass(frozen=True)
@@ -95,7 +113,8 @@ def _clean(
     top = _usable_max_range(max_range, fallback)
     r = np.where(r == np.inf, top, r)
     keep = np.isfinite(a) & np.isfinite(r) & (r >= 0.0)
-    return a[keep], np.minimum(r[keep], top), top
+    a, r = (a.copy(), r) if keep.all() else (a[keep], r[keep])  # never a view of the scan
+    return a, np.minimum(r, top), top
 
 
 def laser_readings(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> LaserReadings:
@@ -106,8 +125,13 @@ def laser_readings(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> Las
         scan.laser_max_range,
         config.fallback_laser_max_range,
     )
-    order = np.argsort(angles, kind="stable")
-    return LaserReadings(angles=angles[order], ranges=ranges[order], max_range=top)
+    if top > config.laser_range:
+        top = config.laser_range
+        ranges = np.minimum(ranges, top)
+    if not (angles[1:] >= angles[:-1]).all():  # a laser scans right to left: mostly sorted
+        order = np.argsort(angles, kind="stable")
+        angles, ranges = angles[order], ranges[order]
+    return LaserReadings(angles=angles, ranges=ranges, max_range=top)
 
 
 def sonar_readings(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> SonarReadings:

@@ -24,6 +24,7 @@ visible part, else the nearer end).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -52,12 +53,21 @@ class WallSegment:
     """Visible length (m)."""
     direction: np.ndarray = field(init=False)
     """``(2,)`` unit vector from ``start`` to ``end``."""
+    coords: tuple[float, float, float, float, float, float] = field(
+        init=False, repr=False, compare=False
+    )
+    """``(x1, y1, x2, y2, ux, uy)``: start, end and direction as Python numbers, for the
+    per-wall arithmetic of the detectors (a handful of walls, where numpy costs more than it
+    saves)."""
 
     def __post_init__(self) -> None:
-        d = self.end - self.start
-        length = math.hypot(float(d[0]), float(d[1]))
+        (x1, y1), (x2, y2) = self.start.tolist(), self.end.tolist()
+        dx, dy = x2 - x1, y2 - y1
+        length = math.hypot(dx, dy)
+        scale = max(length, 1e-12)
         object.__setattr__(self, "length", length)
-        object.__setattr__(self, "direction", d / max(length, 1e-12))
+        object.__setattr__(self, "direction", np.array([dx / scale, dy / scale]))
+        object.__setattr__(self, "coords", (x1, y1, x2, y2, dx / scale, dy / scale))
 
     @property
     def direction_deg(self) -> float:
@@ -66,21 +76,28 @@ class WallSegment:
 
     def nearest_point(self, origin: np.ndarray | None = None) -> np.ndarray:
         """``(2,)`` the point of the segment nearest to ``origin`` (default: the robot)."""
-        o = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)
-        d = self.end - self.start
-        t = float(np.dot(o - self.start, d)) / max(float(np.dot(d, d)), 1e-12)
-        return self.start + min(max(t, 0.0), 1.0) * d
+        ox, oy = (0.0, 0.0) if origin is None else np.asarray(origin, dtype=float).tolist()
+        return np.array(self._nearest(ox, oy))
+
+    def _nearest(self, ox: float, oy: float) -> tuple[float, float]:
+        x1, y1, x2, y2, _, _ = self.coords
+        dx, dy = x2 - x1, y2 - y1
+        t = ((ox - x1) * dx + (oy - y1) * dy) / max(dx * dx + dy * dy, 1e-12)
+        t = min(max(t, 0.0), 1.0)
+        return x1 + t * dx, y1 + t * dy
 
     def distance_to(self, point: np.ndarray) -> float:
         """Distance (m) from ``point`` to the segment."""
-        return float(np.linalg.norm(self.nearest_point(point) - np.asarray(point, dtype=float)))
+        px, py = np.asarray(point, dtype=float).tolist()
+        nx, ny = self._nearest(px, py)
+        return math.hypot(nx - px, ny - py)
 
     def landmark(self) -> Landmark:
         """The ``w`` landmark: nearest point's distance and bearing, visible length."""
-        p = self.nearest_point()
+        x, y = self._nearest(0.0, 0.0)
         return Landmark(
-            distance=float(math.hypot(p[0], p[1])),
-            angle_deg=math.degrees(math.atan2(p[1], p[0])),
+            distance=math.hypot(x, y),
+            angle_deg=math.degrees(math.atan2(y, x)),
             attribute=self.length,
             kind=LandmarkKind.WALL,
         )
@@ -100,28 +117,26 @@ def fit_line(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return centroid, np.array([math.cos(angle), math.sin(angle)])
 
 
-def _line_distance(points: np.ndarray, centroid: np.ndarray, direction: np.ndarray) -> np.ndarray:
-    d = points - centroid
-    return np.abs(d[:, 0] * direction[1] - d[:, 1] * direction[0])
+def moments(points: np.ndarray) -> np.ndarray:
+    """``(B, 6)`` per-point moments ``1, x, y, x^2, xy, y^2`` of ``(B, 2)`` points (m, m^2).
 
-
-def _segment(
-    points: np.ndarray, indices: np.ndarray, line: tuple[np.ndarray, np.ndarray] | None = None
-) -> WallSegment:
-    """The wall fitted to ``points[indices]`` (indices ascending), spanning its points.
-
-    ``line`` (centroid, direction), when given, is the fit of exactly these points.
+    The sum of the rows of a set of points is all :func:`fit_moments` needs, so the fit of any
+    subset is one product of a 0/1 weight vector with this matrix.
     """
-    own = points[indices]
-    centroid, direction = line if line is not None else fit_line(own)
-    t = (own - centroid) @ direction
-    if t[-1] < t[0]:
-        direction, t = -direction, -t
-    return WallSegment(
-        start=centroid + t.min() * direction,
-        end=centroid + t.max() * direction,
-        indices=indices,
-    )
+    x, y = points[:, 0], points[:, 1]
+    return np.stack([np.ones_like(x), x, y, x * x, x * y, y * y], axis=1)
+
+
+def fit_moments(sums: np.ndarray | list[float]) -> tuple[float, float, float, float]:
+    """The line of :func:`fit_line` from the summed :func:`moments` of its points (count >= 2).
+
+    Returns:
+        ``cx, cy, ux, uy``: the centroid (m) and the unit direction.
+    """
+    n, sx, sy, sxx, sxy, syy = sums
+    cx, cy = sx / n, sy / n
+    angle = 0.5 * math.atan2(2.0 * (sxy - cx * sy), (sxx - cx * sx) - (syy - cy * sy))
+    return cx, cy, math.cos(angle), math.sin(angle)
 
 
 def split_at_gaps(
@@ -130,13 +145,22 @@ def split_at_gaps(
     """``indices`` (ascending) cut where consecutive points along ``direction`` leave a gap."""
     if len(indices) < 2:
         return [indices]
-    t = points[indices] @ direction
-    gap = np.abs(np.diff(t))
-    skipped = np.diff(indices) > 1
-    cut = ((gap > config.wall_split_gap) & skipped) | (gap > config.wall_split_gap_always)
+    cut = _cuts(points[indices] @ direction, indices, config)
     if not cut.any():
         return [indices]
     return np.split(indices, np.flatnonzero(cut) + 1)
+
+
+def _cuts(t: np.ndarray, indices: np.ndarray, config: PerceptionConfig) -> np.ndarray:
+    """``(K - 1,)`` True between consecutive points (coordinates ``t`` along the wall, beam
+    ``indices`` ascending) where the wall is cut: a gap over ``wall_split_gap`` with a beam
+    skipped, or over ``wall_split_gap_always``."""
+    gap = np.abs(t[1:] - t[:-1])
+    wide = gap > config.wall_split_gap
+    if not wide.any():
+        return wide
+    skipped = (indices[1:] - indices[:-1]) > 1
+    return (wide & skipped) | (gap > config.wall_split_gap_always)
 
 
 def _hough(points: np.ndarray, config: PerceptionConfig, max_rho: float) -> np.ndarray:
@@ -157,50 +181,117 @@ def _hough(points: np.ndarray, config: PerceptionConfig, max_rho: float) -> np.n
     return np.zeros((0, 3)) if lines is None else np.asarray(lines, dtype=float).reshape(-1, 3)
 
 
+def _inliers(
+    homogeneous: np.ndarray, live: np.ndarray, line: tuple[float, float, float, float], tol: float
+) -> np.ndarray:
+    """``(B,)`` 1.0 for the unclaimed points (``live`` 1.0) within ``tol`` (m) of ``line``
+    (cx, cy, ux, uy), else 0.0; ``homogeneous`` is ``(B, 3)`` rows ``x, y, 1`` (m)."""
+    cx, cy, ux, uy = line
+    offset = homogeneous @ np.array([uy, -ux, cy * ux - cx * uy])
+    return (np.abs(offset) <= tol) * live
+
+
+def _segment(
+    points: np.ndarray, indices: np.ndarray, line: tuple[np.ndarray, np.ndarray] | None = None
+) -> WallSegment:
+    """The wall fitted to ``points[indices]`` (indices ascending), spanning its points.
+
+    ``line`` (centroid, direction), when given, is the line to use instead of their own fit.
+    """
+    own = points[indices]
+    centroid, direction = line if line is not None else fit_line(own)
+    t = (own - centroid) @ direction
+    if t[-1] < t[0]:
+        direction, t = -direction, -t
+    return WallSegment(
+        start=centroid + t.min() * direction,
+        end=centroid + t.max() * direction,
+        indices=indices,
+    )
+
+
+def _pieces(
+    points: np.ndarray,
+    seeds: np.ndarray,
+    inliers: np.ndarray,
+    direction: tuple[float, float],
+    config: PerceptionConfig,
+) -> list[WallSegment]:
+    """The walls among the ``inliers`` (``(B,)`` 0/1) of the line fitted to the ``seeds``
+    (``(B,)`` 0/1), whose ``direction`` the moments gave: cut at the gaps, each piece of
+    ``wall_min_points`` fitted again (an uncut line keeps the seeds' fit), short ones dropped.
+
+    The walls kept are fitted by :func:`fit_line` on exactly their points, so a wall's numbers
+    do not depend on the order in which the moments were summed.
+    """
+    indices = inliers.nonzero()[0]
+    if len(indices) < config.wall_min_points:
+        return []
+    cut = _cuts(points[indices] @ np.array(direction), indices, config)
+    if not cut.any():
+        pieces = [(indices, fit_line(points[seeds.nonzero()[0]]))]
+    else:
+        bounds = [0, *(cut.nonzero()[0] + 1).tolist(), len(indices)]
+        pieces = [
+            (indices[a:b], None)
+            for a, b in itertools.pairwise(bounds)
+            if b - a >= config.wall_min_points
+        ]
+    walls = (_segment(points, piece, line) for piece, line in pieces)
+    return [wall for wall in walls if wall.length >= config.wall_min_length]
+
+
 def find_wall_segments(
     readings: LaserReadings, config: PerceptionConfig = DEFAULT_CONFIG
 ) -> tuple[WallSegment, ...]:
-    """The walls of ``readings``, by the steps of the module docstring, in no particular order."""
+    """The walls of ``readings``, by the steps of the module docstring, in no particular order.
+
+    The candidates of one transform are taken in order, each in a fixed handful of array
+    operations over all beams: a line fit is one product of the points' :func:`moments` with a
+    0/1 weight vector, and the candidates whose bands have lost their points to earlier walls
+    are passed over by a count of unclaimed points kept for every candidate at once.
+    """
     points = readings.points()
+    xs, ys = points[:, 0], points[:, 1]
+    q = moments(points)
+    qt, homogeneous = np.ascontiguousarray(q.T), q[:, (1, 2, 0)]
     available = readings.echo.copy()
+    live = available.astype(float)  # 1.0 where no wall has claimed the point
     max_rho = float(readings.max_range) + 1.0
+    low, tol = config.wall_min_points, config.inlier_tolerance
     found: list[WallSegment] = []
     for _ in range(config.hough_rounds):
-        if np.count_nonzero(available) < config.wall_min_points:
+        if np.count_nonzero(available) < low:
             break
         lines = _hough(points[available], config, max_rho)
         # (L, B): every candidate's band over every beam, computed once
-        offsets = (
-            np.outer(np.cos(lines[:, 2]), points[:, 0])
-            + np.outer(np.sin(lines[:, 2]), points[:, 1])
-            - lines[:, 1:2]
-        )
-        bands = np.abs(offsets) <= config.hough_band
+        offsets = np.outer(np.cos(lines[:, 2]), xs) + np.outer(np.sin(lines[:, 2]), ys)
+        bands = (np.abs(offsets - lines[:, 1:2]) <= config.hough_band).astype(float)
+        counts = bands @ live  # (L,) unclaimed points in each band
         claimed_any = False
-        pool = np.flatnonzero(available)
-        p = points[pool]
-        for band_mask in bands[(bands & available).sum(axis=1) >= config.wall_min_points]:
-            band = np.flatnonzero(band_mask & available)
-            if len(band) < config.wall_min_points:
+        k = 0
+        while True:
+            ready = (counts[k:] >= low).nonzero()[0]
+            if len(ready) == 0:
+                break
+            k += int(ready[0])
+            line = fit_moments(np.dot(qt, bands[k] * live).tolist())
+            k += 1
+            inliers = _inliers(homogeneous, live, line, tol)
+            weights = np.dot(qt, inliers)
+            if weights[0] < low:
                 continue
-            centroid, direction = fit_line(points[band])
-            inliers = pool[_line_distance(p, centroid, direction) <= config.inlier_tolerance]
-            if len(inliers) < config.wall_min_points:
-                continue
-            centroid, direction = fit_line(points[inliers])
-            inliers = pool[_line_distance(p, centroid, direction) <= config.inlier_tolerance]
-            pieces = split_at_gaps(points, inliers, direction, config)
-            whole = len(pieces) == 1
-            for piece in pieces:
-                if len(piece) < config.wall_min_points:
-                    continue
-                wall = _segment(points, piece, (centroid, direction) if whole else None)
-                if wall.length >= config.wall_min_length:
-                    found.append(wall)
-                    available[piece] = False
-                    claimed_any = True
-                    pool = np.flatnonzero(available)
-                    p = points[pool]
+            line = fit_moments(weights.tolist())
+            walls = _pieces(
+                points, inliers, _inliers(homogeneous, live, line, tol), line[2:], config
+            )
+            for wall in walls:
+                found.append(wall)
+                available[wall.indices] = False
+                live[wall.indices] = 0.0
+                claimed_any = True
+            if walls:
+                counts = bands @ live
         if not claimed_any:
             break
     return tuple(found)
