@@ -2,12 +2,13 @@
 
 ``perceive --map FILE --robot X,Y,THETA_DEG [-o overlay.png]`` reads one scan at a pose and
 prints its landmarks as Table 1 of the paper (N, DL, thetaL, A, T), the doors and the place;
-``-o`` draws them over the scan. ``train-place --map FILE -o MODEL.json`` trains the place
-classifier on a map's labelled regions. ``eval-perception --map FILE`` measures landmarks and
-place against the map's ground truth at random free poses (``--doors prolog``, the default,
-measures the doors of the r-state; ``--doors perception`` those of perception's door finder).
-``FILE`` may also be the name of a bundled map (``map1``, ``map2``, ``map3``). Every random draw
-comes from ``--seed``.
+``-o`` draws them over the scan. ``perceive --log FILE --scan N`` does the same for scan ``N`` of
+a real CARMEN laser log (:mod:`tsrrlca.perception.logs`). ``train-place --map FILE -o
+MODEL.json`` trains the place classifier on a map's labelled regions. ``eval-perception --map
+FILE`` measures landmarks and place against the map's ground truth at random free poses
+(``--doors prolog``, the default, measures the doors of the r-state; ``--doors perception``
+those of perception's door finder). ``FILE`` may also be the name of a bundled map (``map1``,
+``map2``, ``map3``). Every random draw comes from ``--seed``.
 """
 
 from __future__ import annotations
@@ -28,21 +29,31 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     perceive = subparsers.add_parser(
         "perceive",
-        help="landmarks (Table 1) and place of one scan at a pose",
+        help="landmarks (Table 1) and place of one scan at a pose, or of a real logged scan",
         description=(
-            "Read the laser and sonars at a pose of a map, print the natural landmarks in the "
-            "layout of the paper's Table 1 (N, DL m, thetaL deg, A, T), the doors and the "
-            "place; optionally draw them over the scan. Write negative values as "
-            "--robot=-1,2,90."
+            "Read the laser and sonars at a pose of a map (--map, --robot), or take scan N of a "
+            "real laser log (--log, --scan; CARMEN format, no sonars, ranges beyond 8 m read as "
+            "nothing), print the natural landmarks in the layout of the paper's Table 1 (N, DL "
+            "m, thetaL deg, A, T), the doors and the place; optionally draw them over the scan. "
+            "Write negative values as --robot=-1,2,90."
         ),
     )
-    perceive.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
+    perceive.add_argument("--map", help="map file (YAML) or bundled map name")
     perceive.add_argument(
         "--robot",
-        required=True,
         type=parse_robot_pose,
         metavar="X,Y,THETA_DEG",
         help="robot pose: position in metres, heading in degrees (counter-clockwise from +x)",
+    )
+    perceive.add_argument(
+        "--log", type=Path, help="a CARMEN laser log (.log or .log.gz) instead of a map"
+    )
+    perceive.add_argument(
+        "--scan",
+        type=int,
+        default=0,
+        metavar="N",
+        help="with --log: the scan to perceive, 0-based among the log's laser lines (default 0)",
     )
     perceive.add_argument("-o", "--output", type=Path, help="overlay picture to write (.png)")
     add_seed_argument(perceive, "the sensor noise")
@@ -128,6 +139,12 @@ def _perceive(args: argparse.Namespace) -> int:
     from tsrrlca.perception.percept import analyse
     from tsrrlca.sim.sensors import read_scan
 
+    if args.log is not None:
+        if args.map is not None or args.robot is not None:
+            raise TsrrlcaError("perceive: give either --log or --map with --robot, not both")
+        return _perceive_log(args)
+    if args.map is None or args.robot is None:
+        raise TsrrlcaError("perceive: --map and --robot are needed (or --log)")
     world = _load_map(args.map)
     pose = args.robot
     if not (0.0 <= pose.x <= world.width and 0.0 <= pose.y <= world.height):
@@ -142,6 +159,18 @@ def _perceive(args: argparse.Namespace) -> int:
     heading = math.degrees(pose.theta)
     noise = "noise-free" if args.no_noise else f"noise seed {args.seed}"
     print(f"{world.name} at x={pose.x:.2f} m, y={pose.y:.2f} m, theta={heading:.1f} deg ({noise})")
+    _print_percept(percept, landmark_table)
+    truth = world.place_at(pose.x, pose.y)
+    truth_text = truth.value if truth is not None else "outside every region"
+    print(f"place: {percept.place.value} (map region: {truth_text})")
+    if args.output is not None:
+        title = f"{world.name}  x={pose.x:.2f} y={pose.y:.2f} theta={heading:.0f} deg"
+        path = draw_analysis(analysis, args.output, world=world, pose=pose, title=title)
+        print(f"wrote {path}")
+    return 0
+
+
+def _print_percept(percept, landmark_table) -> None:
     print(landmark_table(percept.landmarks))
     for door, (right, left) in zip(percept.doors, percept.door_indices(), strict=True):
         n_right, n_left = right + 1, left + 1
@@ -149,12 +178,32 @@ def _perceive(args: argparse.Namespace) -> int:
             f"door: landmarks {n_right} (r) and {n_left} (l), {door.distance:.2f} m at "
             f"{door.angle_deg:.2f} deg, {door.width:.2f} m wide"
         )
-    truth = world.place_at(pose.x, pose.y)
-    truth_text = truth.value if truth is not None else "outside every region"
-    print(f"place: {percept.place.value} (map region: {truth_text})")
+
+
+def _perceive_log(args: argparse.Namespace) -> int:
+    from tsrrlca.perception.logs import read_carmen_log
+    from tsrrlca.perception.overlay import draw_analysis, landmark_table
+    from tsrrlca.perception.percept import analyse
+
+    scans = read_carmen_log(args.log)
+    if not 0 <= args.scan < len(scans):
+        raise TsrrlcaError(
+            f"--scan: {args.scan} is not a scan of {args.log} "
+            f"(it has {len(scans)}: 0..{len(scans) - 1})"
+        )
+    logged = scans[args.scan]
+    analysis = analyse(logged.scan, classifier=_classifier(args.model))
+    pose, beams = logged.pose, len(logged.scan.laser_ranges)
+    print(
+        f"{args.log.name} scan {args.scan} (line {logged.line}, {beams} beams, no sonars) at "
+        f"x={pose.x:.2f} m, y={pose.y:.2f} m, theta={math.degrees(pose.theta):.1f} deg in the "
+        "log's frame"
+    )
+    _print_percept(analysis.percept, landmark_table)
+    print(f"place: {analysis.percept.place.value}")
     if args.output is not None:
-        title = f"{world.name}  x={pose.x:.2f} y={pose.y:.2f} theta={heading:.0f} deg"
-        path = draw_analysis(analysis, args.output, world=world, pose=pose, title=title)
+        title = f"{args.log.name}  scan {args.scan}"
+        path = draw_analysis(analysis, args.output, title=title)
         print(f"wrote {path}")
     return 0
 
