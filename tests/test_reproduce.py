@@ -24,7 +24,7 @@ def test_quick_reproduction_writes_every_stage(quick):
     for task in TASKS:
         assert len(list((quick / "traces" / task).glob("*.npz"))) == size.traces
         assert (quick / "db" / task / "trace_db.journal").is_file()
-        assert (quick / "baseline" / f"{task}.pkl").is_file()
+        assert (quick / "baseline" / f"{task}.npz").is_file()
     results = json.loads((quick / "results.json").read_text())
     assert set(results) >= {"bc", "learning", "experiments", "table3", "claims"}
     assert set(results["learning"]["navigate"]) == {"tsrrlca", "rrl", "rl"}
