@@ -125,6 +125,14 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         ),
         "doors-close with the steering safety layer under the policy",
     ),
+    "trail": (
+        _v(DEFAULT, stuck=False, goal_relation="trail"),
+        "the default with following relating to the latest point of the target's trail in sight",
+    ),
+    "trail-steer": (
+        _v(DEFAULT, stuck=False, goal_relation="trail", safety="steer", learn_from="trail"),
+        "trail with the steering safety layer under the policy",
+    ),
     "similar-close": (
         _v(PAPER, similar=True, key_elements=CLOSE_KEY),
         "the earlier variant: far goal, similar, walls within 1.5 m",

@@ -66,10 +66,54 @@ def test_following_relates_to_the_target_under_both_relations(map1_route: Route)
     assert view.point(pose, (13.0, 6.0), "follow") == (13.0, 6.0)
 
 
+#: A target that walked west along the corridor and turned north through office_1's door
+#: (jambs (2.0, 5.5)-(2.9, 5.5)) into the office.
+TRAIL = np.array([(8.0, 4.5), (6.0, 4.5), (4.0, 4.5), (2.45, 4.5), (2.45, 5.5), (2.45, 7.0)])
+
+
+def test_following_under_trail_goes_to_the_corner_the_target_turned(map1_route: Route) -> None:
+    view = GoalView(GoalRelation.TRAIL, map1_route)
+    # from (6, 4.5) the target (2.45, 7.0) is behind the corridor wall and the door's middle
+    # passes 0.13 m from the jamb (2.9, 5.5): the latest trail point in sight is the turn
+    assert view.point(Pose(6.0, 4.5, 0.0), (2.45, 7.0), "follow", TRAIL) == (2.45, 4.5)
+    # once in the doorway's axis the target itself is in sight
+    assert view.point(Pose(2.45, 4.6, 0.0), (2.45, 7.0), "follow", TRAIL) == (2.45, 7.0)
+    # no trail given: the target itself; navigation: the route's sub-goal as under route
+    assert view.point(Pose(6.0, 4.5, 0.0), (2.45, 7.0), "follow") == (2.45, 7.0)
+    route_view = GoalView(GoalRelation.ROUTE, map1_route)
+    assert view.point(Pose(2.5, 2.6, 0.0), (13.0, 6.0), "navigate") == route_view.point(
+        Pose(2.5, 2.6, 0.0), (13.0, 6.0), "navigate"
+    )
+
+
+def test_a_trail_never_in_sight_gives_the_target(map1_route: Route) -> None:
+    # the robot in the lab (south-west room), the whole trail in the corridor north of it
+    trail = np.array([(8.0, 4.5), (6.0, 4.5)])
+    assert map1_route.trail_point((1.5, 1.5), trail) == (6.0, 4.5)
+
+
+def test_the_worlds_trail_is_the_path_passed_and_the_target_now() -> None:
+    from tsrrlca.sim.world import World
+
+    world = World(bundled_map("map1"), rng=np.random.default_rng(0))
+    path = np.array([(5.0, 4.5), (7.0, 4.5), (8.0, 4.5)])
+    world.reset(Pose(3.5, 4.5, 0.0), target_path=path, target_speed=0.4)
+    assert world.target_trail.tolist() == [[5.0, 4.5]]  # not yet moved
+    for _ in range(6):  # 3 s at 0.4 m/s: 1.2 m along the first leg
+        world.step(0.0, 0.0)
+    trail = world.target_trail
+    assert trail[0].tolist() == [5.0, 4.5]
+    assert len(trail) == 2
+    assert trail[-1][0] == pytest.approx(world.target_pose.x)
+    assert 5.5 < trail[-1][0] < 7.0
+
+
 def test_route_needs_a_planner_and_bad_names_are_refused() -> None:
     with pytest.raises(ValueError, match="route relation needs"):
         GoalView(GoalRelation.ROUTE)
-    with pytest.raises(TsrrlcaError, match="--goal-relation: expected one of far, route"):
+    with pytest.raises(ValueError, match="trail relation needs"):
+        GoalView(GoalRelation.TRAIL)
+    with pytest.raises(TsrrlcaError, match="--goal-relation: expected one of far, route, trail"):
         GoalRelation.parse("nearest")
 
 
@@ -98,4 +142,3 @@ def test_every_subgoal_is_in_sight_ahead_and_within_the_lookahead(map1_route, st
         # resolution / sqrt(2) of it)
         assert exact_line_clearance(map1_route, start, sub) >= ROBOT_RADIUS - 0.04
         assert map1_route.to_go(sub, goal) <= map1_route.to_go(start, goal)
-

@@ -451,7 +451,7 @@ class PolicyExecutor:
         self.sim_config = sim_config or SimConfig()
         self.classifier = classifier
         relation = policy_goal_relation(policy)
-        if relation is GoalRelation.ROUTE and planner is None:
+        if relation is not GoalRelation.FAR and planner is None:
             planner = Demonstrator(map, sim_config=self.sim_config).planner()
         #: What the robot perceives of its goal: the policy's goal relation on this map.
         self.goal_view = GoalView(relation, planner=planner)

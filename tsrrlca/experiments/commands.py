@@ -77,10 +77,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--goal-relation",
-        choices=("far", "route"),
+        choices=("far", "route", "trail"),
         help="navigation: the goal the r-states relate to: the task's goal (far, the paper's) "
         "or the next sub-goal in sight on the route planned on the map (route; default: the "
-        "set-up's)",
+        "set-up's); trail: route, and following relates to the latest point of the target's "
+        "trail in sight",
     )
     parser.add_argument(
         "--stuck",

@@ -149,16 +149,23 @@ def trace_goal(
     """The goal the robot relates to in every frame of ``trace``: distance (m) and bearing
     (rad, robot frame), each ``(N,)``.
 
-    Under ``far``, and for following, the trace's own goal columns. Under ``route`` a
-    navigation trace's frames relate to the sub-goal on the route from the robot's localised
-    pose to the trace's goal, on the map the trace was recorded on (``views`` caches one
-    :class:`GoalView` per map file).
+    Under ``far``, and for following under ``route``, the trace's own goal columns. Under
+    ``route`` and ``trail`` a navigation trace's frames relate to the sub-goal on the route from
+    the robot's localised pose to the trace's goal, on the map the trace was recorded on
+    (``views`` caches one :class:`GoalView` per map file); under ``trail`` a following trace's
+    frames relate to the latest of the target's true positions so far in sight.
 
     Raises:
         TraceError: the trace's map cannot be found or loaded.
     """
-    if relation is GoalRelation.FAR or trace.header.task != "navigate":
+    task = trace.header.task
+    if relation is GoalRelation.FAR or (task != "navigate" and relation is GoalRelation.ROUTE):
         return trace.goal_distance, trace.goal_bearing
+    if task != "navigate" and trace.truth.target_poses is None:
+        raise TraceError(
+            f"{trace.source or trace.task}: the trail goal relation needs the target's true "
+            "poses (column truth_target_pose), which this following trace lacks"
+        )
     views = {} if views is None else views
     where = trace.header.map_file or trace.header.map_name
     view = views.get(where)
@@ -170,10 +177,16 @@ def trace_goal(
                 f"{trace.source or trace.task}: header field 'map': the route goal relation "
                 f"needs the map the trace was recorded on: {exc}"
             ) from None
-        view = views[where] = GoalView(GoalRelation.ROUTE, planner=Demonstrator(building).planner())
+        view = views[where] = GoalView(GoalRelation.TRAIL, planner=Demonstrator(building).planner())
     poses, goals = trace.truth.poses, trace.truth.goals  # the robot's localisation
+    targets = trace.truth.target_poses
     polar = [
-        view.polar(Pose(*poses[j]), (float(goals[j, 0]), float(goals[j, 1])), "navigate")
+        view.polar(
+            Pose(*poses[j]),
+            (float(goals[j, 0]), float(goals[j, 1])),
+            task,
+            None if targets is None else targets[: j + 1, :2],
+        )
         for j in range(len(trace))
     ]
     out = np.array(polar, dtype=float).reshape(-1, 2)

@@ -40,11 +40,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     clone.add_argument(
         "--goal-relation",
-        choices=("far", "route"),
+        choices=("far", "route", "trail"),
         default="far",
         help="navigation traces: the goal the r-states relate to: the trace's goal (far, the "
         "paper's; default) or the next sub-goal in sight on the route to it, planned on the "
-        "trace's map (route)",
+        "trace's map (route); trail: route, and following traces relate to the latest point "
+        "of the target's trail in sight",
     )
     clone.add_argument("--json", action="store_true", help="print the summary as JSON")
     clone.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -316,7 +316,9 @@ class TaskWorld:
     def goal_polar(self) -> tuple[float, float]:
         """The goal as the robot perceives it, under the world's goal relation: distance (m)
         and bearing (rad, robot frame) of the goal, or of the sub-goal on the route."""
-        return self.goal_view.polar(self.world.pose, self.goal_xy(), self._task().kind)
+        kind = self._task().kind
+        trail = self.world.target_trail if kind == "follow" else None
+        return self.goal_view.polar(self.world.pose, self.goal_xy(), kind, trail)
 
     def reached(self) -> bool:
         """Whether the task is reached now (module docstring): always the task's own goal."""

@@ -70,10 +70,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     learn.add_argument(
         "--goal-relation",
-        choices=("far", "route"),
+        choices=("far", "route", "trail"),
         default="far",
         help="navigation: the goal the r-states relate to: the task's goal (far, the paper's; "
-        "default) or the next sub-goal in sight on the route planned on the map (route); the "
+        "default) or the next sub-goal in sight on the route planned on the map (route); trail: "
+        "route, and following relates to the latest point of the target's trail in sight; the "
         "DB must be cloned with the same",
     )
     learn.add_argument(

@@ -642,12 +642,20 @@ def check_db_keys(db: TraceDB, prolog: PrologBridge, where: Path, sample: int = 
 
 
 def check_db_goal_relation(db_dir: Path, config: RQConfig, where: Path) -> None:
-    """Raise TsrrlcaError unless the DB's navigation r-states relate to the goal the run's do
-    (the DB's clone record says which relation its traces were cloned with)."""
+    """Raise TsrrlcaError unless the DB's r-states relate to the goal the run's do (the DB's
+    clone record says which relation its traces were cloned with)."""
     from tsrrlca.learning.cloning import CloneRecord
 
     held = CloneRecord.read(db_dir).goal_relation()
-    if config.task == "navigate" and held is not None and held.value != config.goal_relation:
+    asked = GoalRelation(config.goal_relation)
+    # a following DB differs only between trail and the other two relations
+    differ = held is not None and (
+        held is not asked
+        if config.task == "navigate"
+        else (held is GoalRelation.TRAIL) != (asked is GoalRelation.TRAIL)
+    )
+    if differ:
+        assert held is not None
         raise TsrrlcaError(
             f"--db {where}: its traces were cloned with the goal relation {held.value}, the run "
             f"asks for {config.goal_relation}; clone them with --goal-relation "

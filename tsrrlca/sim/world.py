@@ -270,6 +270,17 @@ class World:
         return None if target is None else target.pose
 
     @property
+    def target_trail(self) -> np.ndarray | None:
+        """``(K, 2)`` where the target has been (m): the waypoints of its path it has passed,
+        oldest first, then its position now; None when the episode has no target."""
+        target = self._require_reset().target
+        if target is None:
+            return None
+        path, pose = target.path, target.pose
+        passed = path.waypoints[path.cumulative < target.travelled]
+        return np.vstack([passed, [[pose.x, pose.y]]])
+
+    @property
     def target_finished(self) -> bool:
         """True once the target has reached the end of its path (False without a target)."""
         target = self._require_reset().target

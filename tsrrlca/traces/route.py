@@ -10,7 +10,10 @@ metres to a wall or obstacle. Navigation becomes a chain of short tasks in sight
 relational policy transfers from one building to another (following shows it), and near the goal
 the sub-goal is the goal itself.
 
-* :class:`GoalRelation`: ``far`` (the paper's) or ``route``.
+* :class:`GoalRelation`: ``far`` (the paper's), ``route``, or ``trail``: the route for
+  navigation, and for following the latest point of the target's trail that is in sight
+  (:meth:`Route.trail_point`): a target that has turned a corner is followed to the corner,
+  the way the person who demonstrates follows it, not straight at the wall between them.
 * :class:`Route`: the sub-goal on the route to one goal, read from the planner's cost-to-go field
   (Dijkstra from the goal over the clearance-weighted grid of :mod:`tsrrlca.traces.planner`,
   computed once per goal and cached), so a sub-goal costs a pointer walk, not a search.
@@ -50,6 +53,7 @@ class GoalRelation(StrEnum):
 
     FAR = "far"  # the task's goal point (the paper)
     ROUTE = "route"  # the next sub-goal in sight on the planned route
+    TRAIL = "trail"  # route, and following: the latest point of the target's trail in sight
 
     @classmethod
     def parse(cls, value: str, what: str = "--goal-relation") -> GoalRelation:
@@ -111,6 +115,15 @@ class Route:
         seen = np.flatnonzero(self.sight_mask(xy, points))
         k = int(seen[-1]) if len(seen) else 0
         return float(points[k, 0]), float(points[k, 1])
+
+    def trail_point(self, xy: tuple[float, float], trail: np.ndarray) -> tuple[float, float]:
+        """The latest point of ``trail`` ``(K, 2)`` (where the target has been, oldest first,
+        the target now last; m) in sight from ``xy``: the target itself when it is in sight or
+        when no point of its trail is."""
+        trail = np.asarray(trail, dtype=float).reshape(-1, 2)
+        seen = np.flatnonzero(self.sight_mask(xy, trail))
+        k = int(seen[-1]) if len(seen) else len(trail) - 1
+        return float(trail[k, 0]), float(trail[k, 1])
 
     def to_go(self, xy: tuple[float, float], goal: tuple[float, float]) -> float:
         """The route's cost from ``xy`` to ``goal``: metres, weighted up next to walls as the
@@ -197,10 +210,10 @@ class Route:
 class GoalView:
     """What the robot perceives of its goal: distance (m) and bearing (rad, robot frame).
 
-    Under ``route`` navigation relates to the sub-goal on the planned route
-    (:meth:`Route.subgoal`); following relates to the target itself under both relations (a
-    relation to the target's trail round corners was measured and did no better on Map 1's
-    held-out tasks: ``docs/ablation.md``).
+    Under ``route`` and ``trail`` navigation relates to the sub-goal on the planned route
+    (:meth:`Route.subgoal`); following relates to the target itself under ``far`` and
+    ``route``, and under ``trail`` to the latest point of the target's trail in sight
+    (:meth:`Route.trail_point`).
 
     Args:
         relation: the goal relation.
@@ -218,21 +231,38 @@ class GoalView:
         self.relation = GoalRelation(relation)
         if route is None and planner is not None:
             route = Route(planner)
-        if self.relation is GoalRelation.ROUTE and route is None:
-            raise ValueError("GoalView: the route relation needs a route or a planner")
+        if self.relation is not GoalRelation.FAR and route is None:
+            raise ValueError(f"GoalView: the {self.relation} relation needs a route or a planner")
         #: The map's routes (None under ``far`` when no planner was given).
         self.route = route
 
-    def point(self, pose: Pose, goal: tuple[float, float], kind: str) -> tuple[float, float]:
-        """The point (m, map frame) the robot relates to: following, and under ``far``, the goal
-        itself; navigating under ``route``, the sub-goal."""
-        if kind != "navigate" or self.relation is GoalRelation.FAR:
+    def point(
+        self,
+        pose: Pose,
+        goal: tuple[float, float],
+        kind: str,
+        trail: np.ndarray | None = None,
+    ) -> tuple[float, float]:
+        """The point (m, map frame) the robot relates to: under ``far`` the goal itself;
+        navigating under ``route`` or ``trail``, the sub-goal; following under ``trail``, the
+        latest point of ``trail`` (where the target has been, the target now last) in sight."""
+        if self.relation is GoalRelation.FAR:
             return goal
         assert self.route is not None
-        return self.route.subgoal((pose.x, pose.y), goal)
+        if kind == "navigate":
+            return self.route.subgoal((pose.x, pose.y), goal)
+        if self.relation is GoalRelation.TRAIL and trail is not None and len(trail):
+            return self.route.trail_point((pose.x, pose.y), trail)
+        return goal
 
-    def polar(self, pose: Pose, goal: tuple[float, float], kind: str) -> tuple[float, float]:
+    def polar(
+        self,
+        pose: Pose,
+        goal: tuple[float, float],
+        kind: str,
+        trail: np.ndarray | None = None,
+    ) -> tuple[float, float]:
         """Distance (m) and bearing (rad, robot frame, CCW positive) of :meth:`point`."""
-        gx, gy = self.point(pose, goal, kind)
+        gx, gy = self.point(pose, goal, kind, trail)
         dx, dy = gx - pose.x, gy - pose.y
         return math.hypot(dx, dy), float(wrap_angle(math.atan2(dy, dx) - pose.theta))
