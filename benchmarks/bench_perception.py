@@ -9,25 +9,43 @@ Every row is measured with the place model committed now (``tsrrlca/perception/p
 read when the benchmark runs), and its note names that model (training map, seed, clusters and
 the first digits of the file's SHA-256), so a row kept from an earlier run shows which model
 it measured.
+
+The rows "previous" time the detectors as they were before they were vectorized
+(``tsrrlca/perception/reference.py``) on the same frames in the same run, interleaved frame by
+frame, so the ratio holds on a loaded machine where the single figures do not. Real scans are
+the five of ``tests/data/real-scans.log`` (three buildings; 180, 181 and 360 beams); the 180- and
+360-beam rows are simulated frames at the same poses with the two lasers.
+
+``python benchmarks/bench_perception.py --check`` compares the vectorized detectors with the
+previous ones over the 500 ``eval-perception`` poses of Maps 1-3 and of the validation maps
+(walls, corners, doors, place features and place must be identical; it prints the largest
+difference in the landmarks' numbers).
 """
 
 from __future__ import annotations
 
 import hashlib
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
 from tsrrlca.perception import default_classifier, perceive
 from tsrrlca.perception.evaluation import evaluate_map
+from tsrrlca.perception.logs import read_carmen_log
 from tsrrlca.perception.percept import frame_geometry
 from tsrrlca.perception.place import DEFAULT_MODEL_PATH, PlaceClassifier
+from tsrrlca.perception.reference import reference_geometry, reference_wall_landmark
 from tsrrlca.perception.sampling import random_free_poses
-from tsrrlca.sim.mapfile import bundled_map
-from tsrrlca.sim.sensors import Scan, read_scan
+from tsrrlca.sim.mapfile import bundled_map, load_map, resolve_map_path
+from tsrrlca.sim.sensors import LaserConfig, Scan, read_scan
+from tsrrlca.vocabulary import LandmarkKind
 
 MAPS = ("map1", "map2")
+CHECK_MAPS = ("map1", "map2", "map3", "maps/validation/val1.yaml", "maps/validation/val2.yaml")
+REAL_SCANS = Path(__file__).resolve().parents[1] / "tests" / "data" / "real-scans.log"
 
 
 def frame_times(work: Callable[[Scan], object], scans: list[Scan], repeats: int) -> np.ndarray:
@@ -39,6 +57,23 @@ def frame_times(work: Callable[[Scan], object], scans: list[Scan], repeats: int)
             work(scan)
             best[i] = min(best[i], time.perf_counter() - started)
     return best
+
+
+def paired_times(
+    new: Callable[[Scan], object], old: Callable[[Scan], object], scans: list[Scan], repeats: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(F,)`` seconds per frame of ``new`` and of ``old``, each the fastest of ``repeats``,
+    the two run one after the other on each frame (the same load on both)."""
+    best_new, best_old = np.full(len(scans), np.inf), np.full(len(scans), np.inf)
+    for _ in range(repeats):
+        for i, scan in enumerate(scans):
+            started = time.perf_counter()
+            new(scan)
+            middle = time.perf_counter()
+            old(scan)
+            best_new[i] = min(best_new[i], middle - started)
+            best_old[i] = min(best_old[i], time.perf_counter() - middle)
+    return best_new, best_old
 
 
 def model_note(classifier: PlaceClassifier) -> str:
@@ -74,6 +109,9 @@ def run(quick: bool) -> list[dict]:
     def place(scan: Scan) -> object:
         return classifier.classify_features(frame_geometry(scan).place_features())
 
+    def previous(scan: Scan) -> object:
+        return classifier.classify_features(reference_geometry(scan).place_features())
+
     whole = frame_times(lambda s: perceive(s, classifier=classifier), scans, repeats) * 1e3
     only_landmarks = frame_times(landmarks, scans, repeats) * 1e3
     rows += [
@@ -97,6 +135,48 @@ def run(quick: bool) -> list[dict]:
             "note": note,
         },
     ]
+    new, old = paired_times(place, previous, scans, repeats)
+    rows += [
+        {
+            "benchmark": "perception: detectors + place, vectorized / previous, median",
+            "value": float(np.median(new) / np.median(old)),
+            "unit": "ratio",
+            "note": f"{float(np.median(new)) * 1e3:.3f} ms / {float(np.median(old)) * 1e3:.3f} "
+            f"ms, paired per frame; {note}",
+        },
+    ]
+    real = [s.scan for s in read_carmen_log(REAL_SCANS)]
+    real_times = frame_times(place, real, repeats * 4)
+    rows.append(
+        {
+            "benchmark": "perception: real scan / simulated frame (detectors + place), medians",
+            "value": float(np.median(real_times) / np.median(new)),
+            "unit": "ratio",
+            "note": f"{float(np.median(real_times)) * 1e3:.3f} ms per real scan "
+            f"({len(real)} scans of tests/data/real-scans.log, 180-360 beams, fastest of "
+            f"{repeats * 4}) against the simulated frames above",
+        }
+    )
+    world = bundled_map(MAPS[0])
+    rng = np.random.default_rng(7)
+    poses = random_free_poses(world, frames // 2, rng)
+    wide = {
+        beams: [
+            read_scan(p, world.segments, laser=LaserConfig(beams=beams), rng=rng) for p in poses
+        ]
+        for beams in (180, 360)
+    }
+    t180 = frame_times(place, wide[180], repeats)
+    t360 = frame_times(place, wide[360], repeats)
+    rows.append(
+        {
+            "benchmark": "perception: 360-beam / 180-beam laser, same poses, medians",
+            "value": float(np.median(t360) / np.median(t180)),
+            "unit": "ratio",
+            "note": f"{float(np.median(t360)) * 1e3:.3f} / {float(np.median(t180)) * 1e3:.3f} "
+            f"ms, {len(poses)} poses of {MAPS[0]}",
+        }
+    )
     if not quick:
         with_place = frame_times(place, scans, repeats) * 1e3
         rows.append(
@@ -143,6 +223,49 @@ def run(quick: bool) -> list[dict]:
     return rows
 
 
+def check(poses: int = 500) -> int:
+    """Compare the vectorized detectors with the previous ones at the ``eval-perception``
+    poses of every map of :data:`CHECK_MAPS`; 0 when walls, corners, doors, features and
+    places are all identical."""
+    classifier = default_classifier()
+    frames = differing = 0
+    worst = 0.0
+    for name in CHECK_MAPS:
+        world = load_map(resolve_map_path(name))
+        rng = np.random.default_rng(0)
+        for pose in random_free_poses(world, poses, rng):
+            scan = read_scan(pose, world.segments, rng=rng)
+            new, old = frame_geometry(scan), reference_geometry(scan)
+            f_new, f_old = new.place_features(), old.place_features()
+            same = (
+                [(s.start.tolist(), s.end.tolist()) for s in new.segments]
+                == [(s.start.tolist(), s.end.tolist()) for s in old.segments]
+                and new.discontinuities == old.discontinuities
+                and [p.tolist() for p in new.corner_points]
+                == [p.tolist() for p in old.corner_points]
+                and new.doors == old.doors
+                and f_new.tolist() == f_old.tolist()
+                and classifier.classify_features(f_new) == classifier.classify_features(f_old)
+            )
+            walls = [m for m in new.landmarks if m.kind == LandmarkKind.WALL]
+            before = sorted((reference_wall_landmark(s) for s in old.segments), key=_angle)
+            for a, b in zip(walls, before, strict=True):
+                worst = max(worst, abs(a.distance - b.distance), abs(a.angle_deg - b.angle_deg))
+            frames += 1
+            differing += not same
+    print(
+        f"{frames} frames of {len(CHECK_MAPS)} maps: {differing} with other walls, corners, "
+        f"doors, place features or place; wall landmarks within {worst:.2g} (m, deg)"
+    )
+    return 1 if differing else 0
+
+
+def _angle(mark) -> float:
+    return mark.angle_deg
+
+
 if __name__ == "__main__":
+    if "--check" in sys.argv[1:]:
+        sys.exit(check())
     for row in run(quick=True):
         print(f"{row['benchmark']}: {row['value']:.3f} {row['unit']} ({row['note']})")

@@ -122,3 +122,11 @@ def test_perceive_a_logged_scan(tmp_path, capsys):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["perceive", "--log", str(EXCERPT), "--scan", "5"]) == 1
     assert "it has 5" in capsys.readouterr().err
+
+
+def test_eval_perception_on_a_log_counts_and_draws_the_places(tmp_path, capsys):
+    out = tmp_path / "places.png"
+    assert main(["eval-perception", "--log", str(EXCERPT), "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "5 scans, no ground truth" in text and "in-corridor" in text
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

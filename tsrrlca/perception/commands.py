@@ -99,7 +99,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "and confusion matrix. Matching rules: docs/perception.md."
         ),
     )
-    evaluate.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
+    evaluate.add_argument("--map", help="map file (YAML) or bundled map name")
+    evaluate.add_argument(
+        "--log",
+        type=Path,
+        help=(
+            "a real CARMEN laser log instead of a map: the place of every scan (it has no "
+            "ground truth), counted and, with -o, drawn along the robot's path"
+        ),
+    )
+    evaluate.add_argument(
+        "-o", "--output", type=Path, help="with --log: the picture of the places (.png)"
+    )
     evaluate.add_argument(
         "--poses", type=positive_int, default=500, help="random poses (default %(default)s)"
     )
@@ -227,6 +238,12 @@ def _train_place(args: argparse.Namespace) -> int:
 def _eval_perception(args: argparse.Namespace) -> int:
     from tsrrlca.perception.evaluation import evaluate_map, format_evaluation
 
+    if args.log is not None:
+        if args.map is not None:
+            raise TsrrlcaError("eval-perception: give either --map or --log, not both")
+        return _eval_log(args)
+    if args.map is None:
+        raise TsrrlcaError("eval-perception: --map is needed (or --log)")
     world = _load_map(args.map)
     result = evaluate_map(
         world,
@@ -239,4 +256,37 @@ def _eval_perception(args: argparse.Namespace) -> int:
         print(json.dumps(result.as_dict(), sort_keys=False))
     else:
         print(format_evaluation(result, seed=args.seed))
+    return 0
+
+
+def _eval_log(args: argparse.Namespace) -> int:
+    from collections import Counter
+
+    import numpy as np
+
+    from tsrrlca.perception.logs import read_carmen_log
+    from tsrrlca.perception.overlay import draw_log_places
+    from tsrrlca.perception.percept import analyse
+    from tsrrlca.vocabulary import Place
+
+    classifier = _classifier(args.model)
+    scans = read_carmen_log(args.log)
+    places, clouds = [], []
+    for logged in scans:
+        analysis = analyse(logged.scan, classifier=classifier)
+        places.append(analysis.percept.place.value)
+        laser, pose = analysis.laser, logged.pose
+        clouds.append(pose.to_map_frame(laser.points()[laser.echo]))
+    counts = Counter(places)
+    if args.json:
+        print(json.dumps({"log": str(args.log), "scans": len(scans), "places": dict(counts)}))
+    else:
+        print(f"{args.log.name}: {len(scans)} scans, no ground truth; places:")
+        for place in Place:
+            share = counts[place.value] / max(len(scans), 1)
+            print(f"  {place.value:17}{counts[place.value]:>5}  {share:6.1%}")
+    if args.output is not None:
+        poses = np.array([(s.pose.x, s.pose.y, s.pose.theta) for s in scans])
+        title = f"{args.log.name}: the place of each of its {len(scans)} scans"
+        print(f"wrote {draw_log_places(poses, clouds, places, args.output, title=title)}")
     return 0

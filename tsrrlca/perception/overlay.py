@@ -168,3 +168,65 @@ def draw_analysis(
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+#: Colours of the places along a logged path.
+PLACE_COLOURS = {
+    "in-room": "#d62728",
+    "in-corridor": "#1f77b4",
+    "in-intersection": "#2ca02c",
+    "in-door": "#ff7f0e",
+}
+
+
+def draw_log_places(
+    poses: np.ndarray,
+    points: list[np.ndarray],
+    places: list[str],
+    path: str | Path,
+    *,
+    title: str = "",
+) -> Path:
+    """Draw a real log's scans in its map frame and, over the robot's path, the place of each
+    scan.
+
+    Args:
+        poses: ``(N, 3)`` the robot's pose of each scan (m, m, rad; the log's map frame).
+        points: for each scan, ``(K, 2)`` its laser echoes in the map frame (m).
+        places: the place of each scan (``Place.value``).
+        path: the PNG to write.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    span = np.ptp(poses[:, :2], axis=0) + 16.0
+    scale = 9.0 / max(float(span.max()), 1.0)
+    fig, ax = plt.subplots(figsize=(span[0] * scale + 1.0, span[1] * scale + 1.0), dpi=110)
+    cloud = np.vstack(points) if points else np.zeros((0, 2))
+    ax.scatter(cloud[:, 0], cloud[:, 1], s=0.15, color="#444444", linewidths=0, zorder=1)
+    ax.plot(poses[:, 0], poses[:, 1], color="#999999", lw=0.6, zorder=2)
+    for place, colour in PLACE_COLOURS.items():
+        mine = [i for i, p in enumerate(places) if p == place]
+        if mine:
+            ax.scatter(
+                poses[mine, 0],
+                poses[mine, 1],
+                s=14,
+                color=colour,
+                zorder=3,
+                label=f"{place} ({len(mine)})",
+            )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(True, lw=0.3, alpha=0.5)
+    ax.set_title(title, fontsize=10)
+    ax.legend(loc="best", fontsize=8, markerscale=1.5)
+    path = Path(path)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
