@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 
 from tsrrlca.cli import main
+from tsrrlca.control.run_commands import fresh_generator
+from tsrrlca.control.transfer_dir import run_from_json
 from tsrrlca.learning.policy import Policy, relational_representation, save_policy
 from tsrrlca.learning.qtable import QTable
 from tsrrlca.relational.prolog import bridge
@@ -178,6 +180,13 @@ def test_transfer_counts_guidance_in_a_copy_of_the_db(setup, tmp_path, capsys) -
     assert db_size(out / "db") == summary["guidance"]
     assert main(args) == 1
     assert "holds a transfer already" in capsys.readouterr().err
+    # A finished transfer resumed: nothing runs again; the same summary is written again.
+    assert main([*args, "--resume", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == summary
+    assert db_size(out / "db") == summary["guidance"]
+    for saved in (out / "runs").iterdir():  # a saved run reads back as the same run
+        data = json.loads(saved.read_text())
+        assert run_from_json(data, saved).to_json() == data
     assert main(["transfer-table", str(out)]) == 0
     table = capsys.readouterr().out.splitlines()
     assert table[0].startswith("| map | task | similar | recompute | mode | guidance")
@@ -185,3 +194,89 @@ def test_transfer_counts_guidance_in_a_copy_of_the_db(setup, tmp_path, capsys) -
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[:6] == ["map3", "navigate", "off", "", "discrete", str(summary["guidance"])]
     assert cells[7] == f"{discrete['success']}/2"
+
+
+def transfer_args(setup: dict[str, Path], out: Path, *extra: str) -> list[str]:
+    return [
+        "transfer", "--map", "map3", "--task", "navigate", "--policy", str(setup["navigate"]),
+        "--db", str(setup["db"]), "--tasks", "1", "--modes", "discrete", "--max-steps", "3",
+        "-o", str(out), *extra,
+    ]  # fmt: skip
+
+
+def test_a_transfer_resumes_only_with_its_own_settings(setup, tmp_path, capsys) -> None:
+    out = tmp_path / "transfer"
+    assert main(transfer_args(setup, tmp_path / "nothing", "--resume")) == 1
+    assert "holds no transfer to resume (no progress.json)" in capsys.readouterr().err
+    assert main(transfer_args(setup, out)) == 0
+    capsys.readouterr()
+    assert main(transfer_args(setup, out, "--resume", "--seed", "5")) == 1
+    err = capsys.readouterr().err
+    assert f"{out / 'progress.json'}: field 'settings.seed'" in err
+    assert "started with 0, this command gives 5" in err
+    setup["navigate"].write_text(setup["navigate"].read_text().replace("}", " }", 1))
+    assert main(transfer_args(setup, out, "--resume")) == 1
+    err = capsys.readouterr().err
+    assert "field 'settings.policy_sha256'" in err and "(the file changed since)" in err
+
+
+DAMAGED_PROGRESS = [
+    (lambda p: "{", "cannot read the transfer's progress"),
+    (lambda p: {**p, "format": "x"}, "field 'format': expected 'tsrrlca-transfer-progress'"),
+    (
+        lambda p: {**p, "done": p["done"][::-1]},
+        "field 'done[0]': expected task 0 with mode discrete",
+    ),
+    (
+        lambda p: {**p, "db": {"registers": -1, "next_frame": 0}},
+        "field 'db.registers': expected a count of 0 or more, got -1",
+    ),
+]
+
+
+@pytest.mark.parametrize(("edit", "message"), DAMAGED_PROGRESS)
+def test_a_damaged_progress_file_is_named(setup, tmp_path, capsys, edit, message) -> None:
+    out = tmp_path / "transfer"
+    assert main(transfer_args(setup, out)) == 0
+    progress = out / "progress.json"
+    edited = edit(json.loads(progress.read_text()))
+    progress.write_text(edited if isinstance(edited, str) else json.dumps(edited))
+    capsys.readouterr()
+    assert main(transfer_args(setup, out, "--resume")) == 1
+    err = capsys.readouterr().err
+    assert str(progress) in err and message in err
+
+
+def test_every_mode_of_a_task_gets_the_same_noise() -> None:
+    import numpy as np
+
+    seed = np.random.SeedSequence(7).spawn(3)[1]
+    first = fresh_generator(seed).spawn(2)[0].random(4)  # a run spawns its noise
+    assert np.array_equal(fresh_generator(seed).spawn(2)[0].random(4), first)
+
+
+def test_a_resume_copies_the_db_again_only_if_its_source_is_unchanged(setup, tmp_path, capsys):
+    """Killed before the DB's copy was committed, a resume copies it again; a source DB that
+    changed meanwhile is refused, one that changes after the commit does not matter."""
+    from tsrrlca.relational.rstate import FrameFacts
+    from tsrrlca.sim.geometry import Pose
+    from tsrrlca.vocabulary import Landmark, Place
+
+    out = tmp_path / "transfer"
+    assert main(transfer_args(setup, out)) == 0
+    progress = out / "progress.json"
+    started = json.loads(progress.read_text())
+    progress.write_text(json.dumps({**started, "db": None, "done": []}))  # as before the copy
+    capsys.readouterr()
+    assert main(transfer_args(setup, out, "--resume")) == 0  # copied again, run again
+    assert db_size(out / "db") == json.loads((out / "summary.json").read_text())["guidance"]
+    facts = FrameFacts(
+        (Landmark(1.0, 10.0, 2.0, "w"),), Place.ROOM, Pose(0.0, 0.0, 0.0), (5.0, 0.0), 0.5, 0.0
+    )
+    with TraceDB(setup["db"]) as db:
+        db.record([(facts, "demo", 0)])
+    assert main(transfer_args(setup, out, "--resume")) == 0  # its copy is committed
+    progress.write_text(json.dumps({**started, "db": None, "done": []}))
+    capsys.readouterr()
+    assert main(transfer_args(setup, out, "--resume")) == 1
+    assert "its journal changed since this transfer started" in capsys.readouterr().err

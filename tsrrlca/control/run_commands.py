@@ -12,7 +12,8 @@ demonstrator on the same task with the same sensor noise. ``-o run.png`` draws t
 tasks drawn from ``--seed``, each with the discrete and then the continuous policy (the
 paper's Section 7.2) and the demonstrator for reference, in a copy of the DB (``DIR/db``)
 that keeps what the teacher taught from one run to the next; it writes each run and a summary
-with the guidance counts of the paper's Table 3. ``docs/transfer.md`` describes both.
+with the guidance counts of the paper's Table 3. ``--resume`` goes on with an interrupted
+transfer (:mod:`tsrrlca.control.transfer_dir`). ``docs/transfer.md`` describes both.
 """
 
 from __future__ import annotations
@@ -20,9 +21,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import shutil
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -45,6 +45,7 @@ if TYPE_CHECKING:
     from tsrrlca.learning.episodes import Task
     from tsrrlca.learning.policy import Policy
     from tsrrlca.relational.prolog import PrologBridge
+    from tsrrlca.relational.trace_db import TraceDB
     from tsrrlca.sim.maps import Map
     from tsrrlca.traces.demonstrator import Demonstrator
     from tsrrlca.traces.recording import TaskSampler
@@ -135,7 +136,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Draw --tasks tasks of the map from --seed and run each with the discrete and then "
             "the continuous policy, and the demonstrator for reference, in a copy of the DB "
             "(DIR/db) that keeps what the teacher taught. Writes DIR/runs/*.json and "
-            "DIR/summary.json."
+            "DIR/summary.json; DIR/progress.json commits each finished run, so --resume goes "
+            "on after an interruption with the same results."
         ),
     )
     _common_arguments(transfer)
@@ -149,6 +151,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     transfer.add_argument("-o", "--output", required=True, type=Path, metavar="DIR")
     transfer.add_argument("--plot", action="store_true", help="also draw DIR/paths-MODE.png")
+    transfer.add_argument(
+        "--resume",
+        action="store_true",
+        help="go on with the interrupted transfer in DIR (the same options): its finished "
+        "runs are kept, the DB is taken back to them",
+    )
     transfer.set_defaults(func=_transfer)
 
     table = subparsers.add_parser(
@@ -279,6 +287,17 @@ def run_seeds(seed: int) -> tuple[np.random.Generator, np.random.SeedSequence]:
     return np.random.default_rng(tasks), runs
 
 
+def fresh_generator(seed: np.random.SeedSequence) -> np.random.Generator:
+    """A generator of ``seed`` as it was before any spawning: ``Generator.spawn`` (each run
+    spawns its noise) advances the seed sequence the generator was made from, so a second
+    ``default_rng(seed)`` would not give the same noise."""
+    import numpy as np
+
+    return np.random.default_rng(
+        np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key, pool_size=seed.pool_size)
+    )
+
+
 def run_modes(
     demonstrator: Demonstrator,
     task: Task,
@@ -288,12 +307,13 @@ def run_modes(
     args: argparse.Namespace,
     noise: np.random.SeedSequence,
     info: dict[str, Any],
+    *,
+    on_result: Callable[[RunResult, TraceDB], None] | None = None,
 ) -> list[RunResult]:
     """Run ``task`` in each of ``modes`` (``discrete``, ``continuous``, ``demonstrator``), in
     order, each with a generator made afresh from ``noise`` (the same sensor noise), all
-    sharing the DB at ``db_path`` (opened here); ``demonstrator`` plans on the map."""
-    import numpy as np
-
+    sharing the DB at ``db_path`` (opened here); ``demonstrator`` plans on the map.
+    ``on_result`` is called after each run with it and the DB, still open."""
     from tsrrlca.control.executor import PolicyExecutor, demonstrator_run
     from tsrrlca.relational.prolog import bridge
     from tsrrlca.relational.trace_db import TraceDB
@@ -304,22 +324,25 @@ def run_modes(
     with TraceDB(db_path, prolog) as db:
         teacher = make_teacher(args.teacher, demonstrator, prolog)
         for mode in modes:
-            rng = np.random.default_rng(noise)
+            rng = fresh_generator(noise)
             if mode == "demonstrator":
                 options = executor_options(args, False)
-                results.append(
-                    demonstrator_run(map, task, rng, options=options, demonstrator=demonstrator)
+                result = demonstrator_run(
+                    map, task, rng, options=options, demonstrator=demonstrator
                 )
-                continue
-            executor = PolicyExecutor(
-                map,
-                policy,
-                db,
-                prolog=prolog,
-                teacher=teacher,
-                options=executor_options(args, mode == "continuous"),
-            )
-            results.append(executor.run(task, rng, max_steps=args.max_steps, info=info))
+            else:
+                executor = PolicyExecutor(
+                    map,
+                    policy,
+                    db,
+                    prolog=prolog,
+                    teacher=teacher,
+                    options=executor_options(args, mode == "continuous"),
+                )
+                result = executor.run(task, rng, max_steps=args.max_steps, info=info)
+            results.append(result)
+            if on_result is not None:
+                on_result(result, db)
     return results
 
 
@@ -514,8 +537,11 @@ def _draw_task_ends(ax: Any, run: RunResult, colour: str) -> None:
 
 
 def _transfer(args: argparse.Namespace) -> int:
-    from tsrrlca.control.executor import save_run
+    from tsrrlca.control.guidance import guidance_trace
+    from tsrrlca.control.transfer_dir import SUMMARY_NAME, TransferDir
     from tsrrlca.learning.policy import atomic_write_json
+    from tsrrlca.relational.prolog import bridge
+    from tsrrlca.sim.mapfile import resolve_map_path
     from tsrrlca.traces.demonstrator import Demonstrator
     from tsrrlca.traces.recording import TaskSampler
 
@@ -525,11 +551,21 @@ def _transfer(args: argparse.Namespace) -> int:
     for mode in modes:
         if mode not in ("discrete", "continuous"):
             raise TsrrlcaError(f"--modes {args.modes}: expected discrete and/or continuous")
+    all_modes = [*modes, "demonstrator"]
     out: Path = args.output
-    if (out / "summary.json").exists() or (out / "db").exists():
-        raise TsrrlcaError(f"-o {out}: holds a transfer already; choose a new directory")
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    copy_db(db_path, out / "db")
+    directory = TransferDir(
+        out,
+        transfer_settings(args, resolve_map_path(args.map), db_path, modes),
+        [(i, mode) for i in range(args.tasks) for mode in all_modes],
+        guidance_trace(args.teacher, args.task, map.name),
+    )
+    directory.open(getattr(args, "argv", ["tsrrlca", *sys.argv[1:]]), resume=args.resume)
+    directory.prepare_db(db_path, bridge())
+    if args.resume:
+        note = f"transfer {out}: {directory.finished()} of {len(directory.plan)} runs finished"
+        if directory.removed:
+            note += f"; {directory.removed} pairs taught after them taken out of {directory.db}"
+        print(note, file=sys.stderr)
     demonstrator = Demonstrator(map)
     sampler = TaskSampler(map, demonstrator.planner())
     task_rng, noise = run_seeds(args.seed)
@@ -538,30 +574,32 @@ def _transfer(args: argparse.Namespace) -> int:
     info = {
         "policy_file": str(args.policy),
         "db_source": str(db_path),
-        "db": str(out / "db"),
+        "db": str(directory.db),
         "seed": args.seed,
-        "command": getattr(args, "argv", ["tsrrlca", *sys.argv[1:]]),
+        "command": directory.command,
     }
     all_results: list[list[RunResult]] = []
     for i, (task, task_noise) in enumerate(zip(tasks, noises, strict=True)):
-        results = run_modes(
-            demonstrator,
-            task,
-            policy,
-            out / "db",
-            [*modes, "demonstrator"],
-            args,
-            task_noise,
-            {**info, "task_index": i},
-        )
-        for r in results:
-            save_run(r, out / "runs" / f"{i:02d}-{r.mode}.json")
+        finished = max(0, min(len(all_modes), directory.finished() - i * len(all_modes)))
+        results = [directory.load(i, mode) for mode in all_modes[:finished]]
+        if finished < len(all_modes):
+            results += run_modes(
+                demonstrator,
+                task,
+                policy,
+                directory.db,
+                all_modes[finished:],
+                args,
+                task_noise,
+                {**info, "task_index": i},
+                on_result=lambda result, db, i=i: directory.commit(i, result, db),
+            )
         all_results.append(results)
         if not args.json:
             print(f"task {i}: {task_text(map, task)}")
             for r in results:
                 print(result_text(r))
-    summary = transfer_summary(all_results, [*modes, "demonstrator"])
+    summary = transfer_summary(all_results, all_modes)
     summary.update(
         map=map.name,
         task=args.task,
@@ -573,11 +611,11 @@ def _transfer(args: argparse.Namespace) -> int:
         min_shared=args.min_shared,
         recompute=args.recompute,
         seed=args.seed,
-        command=info["command"],
+        command=directory.command,
     )
-    atomic_write_json(out / "summary.json", summary)
+    atomic_write_json(out / SUMMARY_NAME, summary)
     if args.plot:
-        for k, mode in enumerate([*modes, "demonstrator"]):
+        for k, mode in enumerate(all_modes):
             draw_runs(map, [rs[k] for rs in all_results], out / f"paths-{mode}.png",
                       title=f"{map.name}: {args.task}, {mode}, {len(tasks)} tasks")  # fmt: skip
     if args.json:
@@ -587,12 +625,30 @@ def _transfer(args: argparse.Namespace) -> int:
     return 0
 
 
-def copy_db(source: Path, target: Path) -> None:
-    """Copy the trace DB directory ``source`` (every file but its lock) to ``target``."""
-    target.mkdir(parents=True, exist_ok=True)
-    for item in source.iterdir():
-        if item.is_file() and item.name != "lock":
-            shutil.copyfile(item, target / item.name)  # contents only: a read-only DB too
+def transfer_settings(
+    args: argparse.Namespace, map_path: Path, db_path: Path, modes: Sequence[str]
+) -> dict[str, Any]:
+    """What a transfer's runs depend on (a resume must give the same): the map, the policy
+    and the DB by the hashes of their files, and the options."""
+    from tsrrlca.control.transfer_dir import journal_sha256
+    from tsrrlca.learning.policy import policy_path
+    from tsrrlca.traces.format import file_sha256
+
+    return {
+        "map_sha256": file_sha256(map_path),
+        "task": args.task,
+        "tasks": args.tasks,
+        "modes": list(modes),
+        "seed": args.seed,
+        "policy_sha256": file_sha256(policy_path(args.policy)),
+        "db_journal_sha256": journal_sha256(db_path),
+        "teacher": args.teacher,
+        "similar": args.similar,
+        "min_shared": args.min_shared,
+        "stuck": args.stuck,
+        "recompute": args.recompute,
+        "max_steps": args.max_steps,
+    }
 
 
 def transfer_summary(

@@ -137,7 +137,8 @@ class TraceDB:
             "( _Recovery = cut(Cut) -> Line = 0"
             "; _Recovery = newline(Line) -> Cut = 0"
             "; Cut = 0, Line = 0 )",
-            {"Dir": str(self.path)},
+            # absolute: Prolog keeps its own working directory, which os.chdir does not move
+            {"Dir": os.path.abspath(self.path)},
         )
 
     def _check_key_elements(self) -> None:
@@ -247,6 +248,30 @@ class TraceDB:
             " forall(member(_T2-_F2, _Found), trace_db:retractall_register(_, _, _, _, _T2, _F2)),"
             " length(_Found, N)",
             {"Prefix": str(prefix), "First": int(first)},
+        )
+        return int(answer["N"])
+
+    def next_frame(self, trace: str) -> int:
+        """One past the highest frame number trace ``trace`` holds (0 for no register)."""
+        self._check_open()
+        answer = self._prolog.query_once(
+            "atom_string(_T, Trace),"
+            " ( aggregate_all(max(_F), trace_db:trace_db_register(_, _, _, _T, _F), _M)"
+            " -> Next is _M + 1 ; Next = 0 )",
+            {"Trace": str(trace)},
+        )
+        return int(answer["Next"])
+
+    def remove_frames_of(self, trace: str, first: int) -> int:
+        """Remove the registers of trace ``trace`` (that name exactly) from frame ``first``
+        on (a resumed transfer going back to its last finished run); how many were removed."""
+        self._check_open()
+        answer = self._prolog.query_once(
+            "atom_string(_T, Trace),"
+            " findall(_F, ( trace_db:trace_db_register(_, _, _, _T, _F), _F >= First ), _Found),"
+            " forall(member(_F2, _Found), trace_db:retractall_register(_, _, _, _, _T, _F2)),"
+            " length(_Found, N)",
+            {"Trace": str(trace), "First": int(first)},
         )
         return int(answer["N"])
 
