@@ -209,7 +209,9 @@ def test_an_unexpected_exception_is_one_line_not_a_traceback(monkeypatch, capsys
 # ------------------------------------------------------------------------------ traces
 
 
-def make_trace(frames: int = 3, sensors: SensorSetup | None = None, map_name: str = "map1"):
+def make_trace(
+    frames: int = 3, sensors: SensorSetup | None = None, map_name: str = "map1", map_sha256=""
+):
     sensors = sensors or SensorSetup()
     recorder = TraceRecorder("navigate", sensors)
     rng = np.random.default_rng(0)
@@ -224,7 +226,7 @@ def make_trace(frames: int = 3, sensors: SensorSetup | None = None, map_name: st
             hit=False,
             command=Command(0.3, 0.0),
         )
-    return recorder.build(map_name=map_name, map_file="", map_sha256="")
+    return recorder.build(map_name=map_name, map_file="", map_sha256=map_sha256)
 
 
 def edited(tmp_path: Path, name: str, header_change=None, arrays_change=None) -> Path:
@@ -394,3 +396,52 @@ def test_a_db_refuses_another_sensor_set_up_and_warns_of_another_map(tmp_path: P
             clone_traces([make_trace(frames=2, sensors=narrow)], tmp_path / "db2", append=True)
     finally:
         bridge().query_once("trace_db:trace_db_close")
+
+
+def test_learning_on_another_map_than_the_dbs_traces_warns_and_is_recorded(
+    tmp_path: Path, capsys
+) -> None:
+    """Policies transfer, so learning on another building than the demonstrations' goes on;
+    but it is said on stderr and recorded in the run's manifest, as is a changed map file."""
+    from tsrrlca.cli import main
+    from tsrrlca.learning.cloning import clone_traces
+    from tsrrlca.relational.prolog import bridge
+    from tsrrlca.sim.mapfile import resolve_map_path
+    from tsrrlca.traces.format import file_sha256
+
+    map1 = file_sha256(resolve_map_path("map1"))
+    traces = [
+        make_trace(map_sha256=map1),
+        make_trace(frames=4, map_sha256=map1),
+        make_trace(frames=5, map_sha256="0" * 64),  # map1's file as it was once
+    ]
+    try:
+        clone_traces(traces, tmp_path / "db")
+    finally:
+        bridge().query_once("trace_db:trace_db_close")
+    capsys.readouterr()
+
+    def learn(map_name: str) -> tuple[list[str], dict]:
+        run = tmp_path / f"run-{map_name}"
+        args = ["learn", "--db", str(tmp_path / "db"), "--map", map_name, "--iterations", "4",
+                "--checkpoint-every", "4", "--eval-every", "4", "--eval-tasks", "1", "-o",
+                str(run), "--quiet"]  # fmt: skip
+        assert main(args) == 0
+        err = capsys.readouterr().err
+        warnings = [line for line in err.splitlines() if line.startswith("tsrrlca learn: warn")]
+        return warnings, json.loads((run / "manifest.json").read_text())
+
+    warnings, manifest = learn("map2")
+    assert warnings == [f"tsrrlca learn: warning: {note}" for note in manifest["warnings"]]
+    assert len(warnings) == 2
+    assert "--map 'map2': the DB holds 2 traces recorded on map 'map1'" in warnings[0]
+    assert "from demonstrations of another building" in warnings[0]
+    assert "1 trace recorded on map 'map1' (sha256 000000000000)" in warnings[1]
+    assert manifest["db"]["trace_maps"] == [
+        {"map": "map1", "map_sha256": map1, "traces": 2},
+        {"map": "map1", "map_sha256": "0" * 64, "traces": 1},
+    ]
+    warnings, manifest = learn("map1")  # the demonstrations' map: only the old file is named
+    assert len(warnings) == 1 and manifest["warnings"] == [warnings[0].split("warning: ", 1)[1]]
+    old_file = "1 trace recorded on another version of the map file (sha256 000000000000 then"
+    assert old_file in warnings[0]

@@ -484,6 +484,44 @@ def check_origins(
     return warnings
 
 
+def trace_maps(record: CloneRecord) -> list[dict[str, Any]]:
+    """The maps the DB's cloned traces were recorded on, from its clone record: one
+    ``{"map", "map_sha256", "traces"}`` per map name and file hash, most traces first (None
+    for a record that predates either field)."""
+    counts = Counter(
+        (origin.get("map"), origin.get("map_sha256") or None)
+        for trace, origin in record.origins.items()
+        if record.state.get(trace) == "done"
+    )
+    return [
+        {"map": name, "map_sha256": sha, "traces": n}
+        for (name, sha), n in sorted(counts.items(), key=lambda item: (-item[1], str(item[0])))
+    ]
+
+
+def other_map_notes(maps: list[dict[str, Any]], name: str, sha256: str) -> list[str]:
+    """A note for each entry of :func:`trace_maps` other than map ``name`` with file hash
+    ``sha256``: learning there from demonstrations of another building (or of another version
+    of its file) is legitimate, policies transfer, but a user should know it happens."""
+    notes = []
+    for entry in maps:
+        traces = f"{entry['traces']} trace{'s' if entry['traces'] != 1 else ''}"
+        if entry["map"] is None:
+            continue  # a record from before maps were recorded: nothing to compare
+        if entry["map"] != name:
+            notes.append(
+                f"--map {shown(name)}: the DB holds {traces} recorded on map "
+                f"{shown(entry['map'])} (sha256 {str(entry['map_sha256'] or 'none')[:12]}); the "
+                f"policy learns on {shown(name)} from demonstrations of another building"
+            )
+        elif entry["map_sha256"] is not None and entry["map_sha256"] != sha256:
+            notes.append(
+                f"--map {shown(name)}: the DB holds {traces} recorded on another version of "
+                f"the map file (sha256 {entry['map_sha256'][:12]} then, {sha256[:12]} now)"
+            )
+    return notes
+
+
 def _map_file_hash(spec: str) -> str | None:
     """SHA-256 of the map file a trace names (None when it is not there any more)."""
     from tsrrlca.traces.format import file_sha256

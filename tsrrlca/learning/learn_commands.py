@@ -278,6 +278,9 @@ def _learn(args: argparse.Namespace) -> int:
                 command=_command_line(args),
                 resume=args.resume,
                 progress=on_iteration,
+                warn=lambda note: console.print(
+                    f"tsrrlca learn: warning: {note}", markup=False, highlight=False, soft_wrap=True
+                ),
             )
     summary = result.to_json()
     if args.json:

@@ -315,6 +315,7 @@ def learn(
     resume: bool = False,
     progress: Progress | None = None,
     bridge: PrologBridge | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> LearnResult:
     """Run rQ-learning with ``config`` into run directory ``run``.
 
@@ -327,10 +328,14 @@ def learn(
         resume: go on from the run's last checkpoint (to ``config.iterations`` in all).
         progress: called after every iteration.
         bridge: the Prolog bridge (default: the process's).
+        warn: called with each warning, also recorded in the manifest (the DB's traces were
+            recorded on another map than ``config.map``).
 
     Raises:
         TsrrlcaError: bad settings, no DB for tsrrlca, or a run directory in the way.
     """
+    from tsrrlca.learning.cloning import CloneRecord, other_map_notes, trace_maps
+
     files = RunDir(run)
     files.prepare(resume)
     prolog = bridge or default_bridge()
@@ -388,6 +393,7 @@ def learn(
             assert db is not None
             copy_db(Path(db), files.db)
             db_info["journal_sha256"] = file_sha256(files.db / JOURNAL_NAME)
+            db_info["trace_maps"] = trace_maps(CloneRecord.read(files.db))
         manifest = {
             "kind": "rq-learning",
             "config": asdict(config),
@@ -401,6 +407,12 @@ def learn(
             },
             "relational_settings": relational_representation(prolog.settings()),
         }
+        manifest["warnings"] = other_map_notes(
+            db_info.get("trace_maps", []), building.name, manifest["map"]["sha256"]
+        )
+    if warn is not None:
+        for note in manifest.get("warnings", []):
+            warn(note)
     trace_db = TraceDB(files.db, prolog) if config.method == "tsrrlca" else None
     if trace_db is not None and resume:  # back to the checkpoint: guidance it never counted
         trace_db.remove_frames_from(
