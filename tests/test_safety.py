@@ -9,7 +9,15 @@ import math
 import numpy as np
 import pytest
 
-from tsrrlca.control.safety import MARGIN, MAX_TURN, Safety, safe_command, safe_speed, steer
+from tsrrlca.control.safety import (
+    MARGIN,
+    MAX_TURN,
+    SQUEEZE,
+    Safety,
+    safe_command,
+    safe_speed,
+    steer,
+)
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import ROBOT_RADIUS
 from tsrrlca.sim.sensors import read_scan
@@ -97,7 +105,46 @@ def test_the_steered_arc_never_ends_inside_the_margin(box_map, theta: float, ask
         - ROBOT_RADIUS
     )
     now = min(x, 6.0 - x, y, 4.0 - y) - ROBOT_RADIUS
-    assert speed == 0.0 or gap >= min(MARGIN, now) - 1e-6
+    assert speed == 0.0 or gap >= min(SQUEEZE, now) - 1e-6
+
+
+def test_steer_passes_a_narrow_door_off_its_centre_line(make_box_map, make_square) -> None:
+    # a wall across the room at x 3.0-3.2 with a door 0.9 m wide (y 1.55-2.45); the robot
+    # 0.15 m off the door's centre line, driving straight at it: straight on passes 0.05 m
+    # from the jamb (the margin, not kept by the laser's noise-free sampling); steered, it
+    # gets through without touching
+    room = make_box_map(
+        make_square("south", 3.0, 0.0, 3.2, 1.55), make_square("north", 3.0, 2.45, 3.2, 4.0)
+    )
+    from tsrrlca.traces.demonstrator import arc_points
+
+    pose = Pose(2.0, 1.85, 0.0)
+    jambs = np.array([(3.0, 1.55), (3.2, 1.55), (3.0, 2.45), (3.2, 2.45)])
+    for _ in range(12):
+        speed, turn = steer(read_scan(pose, room.segments), 0.5, 0.0, 0.5)
+        points = arc_points(pose, speed, turn, 0.5)
+        gap = np.hypot(*(points[:, None, :] - jambs[None, :, :]).transpose(2, 0, 1)).min()
+        assert gap - ROBOT_RADIUS >= SQUEEZE - 1e-6
+        x, y = points[-1]
+        pose = Pose(float(x), float(y), pose.theta + turn)
+    assert pose.x > 3.5  # through the door
+
+
+def test_steer_squeezes_into_a_door_rather_than_turning_away(make_box_map, make_square) -> None:
+    # in front of the same door, 0.05 m from the south jamb's line and 0.2 m off the centre
+    # line: no arc keeps the margin, one keeps the squeeze gap and moves into the door
+    room = make_box_map(
+        make_square("south", 3.0, 0.0, 3.2, 1.55), make_square("north", 3.0, 2.45, 3.2, 4.0)
+    )
+    from tsrrlca.traces.demonstrator import arc_points
+
+    pose = Pose(2.85, 1.80, 0.0)
+    speed, turn = steer(read_scan(pose, room.segments), 0.5, 0.0, 0.5)
+    assert speed > 0.0 and turn > 0.0  # forward, towards the door's centre line
+    points = arc_points(pose, speed, turn, 0.5)
+    jambs = np.array([(3.0, 1.55), (3.2, 1.55), (3.0, 2.45), (3.2, 2.45)])
+    gap = np.hypot(*(points[:, None, :] - jambs[None, :, :]).transpose(2, 0, 1)).min()
+    assert SQUEEZE - 1e-6 <= gap - ROBOT_RADIUS < MARGIN
 
 
 def test_the_learners_world_executes_through_the_layer_when_asked(box_map) -> None:

@@ -18,8 +18,10 @@ already closer than that and the arc moves it away from the nearest point. Two l
   policy's turn, up to the robot's limit. Nearest means the least ``|turn change| /``
   :data:`TURN_STEP` ``+`` :data:`SPEED_COST` ``x`` (the share of speed given up), the first
   in the order full, half, quarter speed on a tie, so the robot swerves around a jamb rather
-  than stops in front of it, the way a dynamic-window local planner does. With no clear
-  arc at all it turns on the spot (a disc can always do that) away from the nearest return.
+  than stops in front of it, the way a dynamic-window local planner does. When no arc keeps
+  the margin it settles for one that keeps :data:`SQUEEZE` (a narrow door passed off its
+  centre line); with none at all it turns on the spot (a disc can always do that) away from
+  the nearest return.
 
 Neither does anything for backward motion (the laser looks forward) or for a command the arc of
 which is already clear. Metres, seconds, radians; robot frame.
@@ -47,6 +49,9 @@ TURN_STEP = math.radians(15.0)
 MAX_TURN = math.radians(150.0)
 #: The share of the forward speed ``steer`` may keep: all, half, a quarter.
 SPEED_SHARES = (1.0, 0.5, 0.25)
+#: The gap (m) ``steer`` settles for when no arc keeps :data:`MARGIN`: twice the laser's
+#: range noise, so that a door 0.9 m wide can still be passed off its centre line.
+SQUEEZE = 0.02
 #: What ``steer`` charges for the whole speed given up, in turn steps: halving the speed costs
 #: as much as turning 30 degrees more, so the robot swerves round a jamb rather than creeps.
 SPEED_COST = 4.0
@@ -133,12 +138,14 @@ def steer(
     turns = turns[np.abs(turns) <= MAX_TURN + 1e-9]
     shares = np.repeat(SPEED_SHARES, len(turns))
     turns = np.tile(turns, len(SPEED_SHARES))
-    clear = _clear(_lowest_gaps(points, speed * shares, turns, dt), now, clearance)
-    if clear.any():
-        cost = np.abs(turns - turn) / TURN_STEP + SPEED_COST * (1.0 - shares)
-        best = int(np.argmin(np.where(clear, cost, np.inf)))
-        return float(speed * shares[best]), float(turns[best])
-    # nothing clear: turn on the spot, away from the nearest return
+    lowest = _lowest_gaps(points, speed * shares, turns, dt)
+    cost = np.abs(turns - turn) / TURN_STEP + SPEED_COST * (1.0 - shares)
+    for needed in (clearance, min(clearance, ROBOT_RADIUS + SQUEEZE)):
+        clear = _clear(lowest, now, needed)
+        if clear.any():
+            best = int(np.argmin(np.where(clear, cost, np.inf)))
+            return float(speed * shares[best]), float(turns[best])
+    # nothing clear even squeezing: turn on the spot, away from the nearest return
     nearest = points[int(np.argmin(distances))]
     away = -math.copysign(1.0, nearest[1]) if abs(nearest[1]) > 1e-9 else 1.0
     spot = turn if turn != 0.0 and math.copysign(1.0, turn) == away else away * math.radians(45.0)
