@@ -25,7 +25,16 @@ from tsrrlca.sim.commands import parse_robot_pose
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``perceive``, ``train-place`` and ``eval-perception`` to the command line."""
-    from tsrrlca.perception.config import DEFAULT_CLUSTERS, DEFAULT_TRAINING_POSES
+    from tsrrlca.perception.config import DEFAULT_CLUSTERS, DEFAULT_TRAINING_POSES, PLACE_MODELS
+
+    def add_place_model(parser: argparse.ArgumentParser, what: str) -> None:
+        parser.add_argument(
+            "--place-model",
+            choices=PLACE_MODELS,
+            default="clusters",
+            help=f"{what}: the k-means clusters (default, as every r-state) or the random forest "
+            "over geometric features (docs/perception.md, Place)",
+        )
 
     perceive = subparsers.add_parser(
         "perceive",
@@ -63,6 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     perceive.add_argument(
         "--model", type=Path, help="place model (default: the one trained on Map 1)"
     )
+    add_place_model(perceive, "the committed place model, unless --model is given")
     perceive.set_defaults(func=_perceive)
 
     train = subparsers.add_parser(
@@ -88,6 +98,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_seed_argument(train)
     train.add_argument("-o", "--output", required=True, type=Path, help="model to write (.json)")
+    add_place_model(train, "the kind of model to train (forest: --poses and --clusters unused)")
     train.set_defaults(func=_train_place)
 
     evaluate = subparsers.add_parser(
@@ -128,6 +139,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     evaluate.add_argument(
         "--model", type=Path, help="place model (default: the one trained on Map 1)"
     )
+    add_place_model(evaluate, "the committed place model, unless --model is given")
     evaluate.set_defaults(func=_eval_perception)
 
 
@@ -137,10 +149,20 @@ def _load_map(name: str):
     return load_map(resolve_map_path(name))
 
 
-def _classifier(path: Path | None):
-    from tsrrlca.perception.place import PlaceClassifier, default_classifier
+def _classifier(path: Path | None, place_model: str = "clusters"):
+    """The place model of ``--model FILE`` (either kind, by its format), else the committed one
+    named by ``--place-model``."""
+    from tsrrlca.perception.percept import place_classifier
+    from tsrrlca.perception.place import PlaceClassifier
+    from tsrrlca.perception.place_forest import FOREST_FORMAT, ForestClassifier
 
-    return PlaceClassifier.load(path) if path is not None else default_classifier()
+    if path is None:
+        return place_classifier(place_model)
+    try:
+        forest = FOREST_FORMAT in path.read_text(encoding="utf-8")[:200]
+    except OSError:
+        forest = False
+    return ForestClassifier.load(path) if forest else PlaceClassifier.load(path)
 
 
 def _perceive(args: argparse.Namespace) -> int:
@@ -165,7 +187,7 @@ def _perceive(args: argparse.Namespace) -> int:
         )
     rng = None if args.no_noise else np.random.default_rng(args.seed)
     scan = read_scan(pose, world.segments, rng=rng)
-    analysis = analyse(scan, classifier=_classifier(args.model))
+    analysis = analyse(scan, classifier=_classifier(args.model, args.place_model))
     percept = analysis.percept
     heading = math.degrees(pose.theta)
     noise = "noise-free" if args.no_noise else f"noise seed {args.seed}"
@@ -203,7 +225,7 @@ def _perceive_log(args: argparse.Namespace) -> int:
             f"(it has {len(scans)}: 0..{len(scans) - 1})"
         )
     logged = scans[args.scan]
-    analysis = analyse(logged.scan, classifier=_classifier(args.model))
+    analysis = analyse(logged.scan, classifier=_classifier(args.model, args.place_model))
     pose, beams = logged.pose, len(logged.scan.laser_ranges)
     print(
         f"{args.log.name} scan {args.scan} (line {logged.line}, {beams} beams, no sonars) at "
@@ -220,9 +242,18 @@ def _perceive_log(args: argparse.Namespace) -> int:
 
 
 def _train_place(args: argparse.Namespace) -> int:
-    from tsrrlca.perception.training import train_place_classifier
+    from tsrrlca.perception.training import train_forest_classifier, train_place_classifier
 
     world = _load_map(args.map)
+    if args.place_model == "forest":
+        forest = train_forest_classifier(world, seed=args.seed)
+        forest.save(args.output)
+        print(
+            f"trained a forest on {forest.info['scans']} scans of {world.name} and stretched "
+            f"copies (seed {args.seed}): training accuracy "
+            f"{forest.info['training_accuracy']:.3f}; wrote {args.output}"
+        )
+        return 0
     classifier = train_place_classifier(
         world, poses=args.poses, seed=args.seed, clusters=args.clusters
     )
@@ -249,7 +280,7 @@ def _eval_perception(args: argparse.Namespace) -> int:
         world,
         poses=args.poses,
         seed=args.seed,
-        classifier=_classifier(args.model),
+        classifier=_classifier(args.model, args.place_model),
         door_source=args.doors,
     )
     if args.json:
@@ -269,7 +300,7 @@ def _eval_log(args: argparse.Namespace) -> int:
     from tsrrlca.perception.percept import analyse
     from tsrrlca.vocabulary import Place
 
-    classifier = _classifier(args.model)
+    classifier = _classifier(args.model, args.place_model)
     scans = read_carmen_log(args.log)
     places, clouds = [], []
     for logged in scans:

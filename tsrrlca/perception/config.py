@@ -84,6 +84,12 @@ class PerceptionConfig:
     door_wall_angle_deg: float = 25.0
     """A wall ending at a jamb must run within this angle (deg) of the line between the jambs."""
 
+    # --- place ----------------------------------------------------------------------------
+    place_model: str = "clusters"
+    """The place classifier :func:`tsrrlca.perception.percept.perceive` uses when it is given
+    none: ``"clusters"`` (the committed k-means model, the default every r-state is made with)
+    or ``"forest"`` (geometric features and a random forest, :mod:`place_forest`)."""
+
     @property
     def hough_theta_step_rad(self) -> float:
         return math.radians(self.hough_theta_step_deg)
@@ -94,3 +100,6 @@ DEFAULT_CONFIG = PerceptionConfig()
 #: Scans and clusters of the committed place model (``tsrrlca train-place`` defaults).
 DEFAULT_TRAINING_POSES = 3000
 DEFAULT_CLUSTERS = 128
+
+#: Names of the place models (``PerceptionConfig.place_model``, ``--place-model``).
+PLACE_MODELS = ("clusters", "forest")

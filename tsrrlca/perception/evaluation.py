@@ -34,8 +34,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
-from tsrrlca.perception.percept import Analysis, analyse
-from tsrrlca.perception.place import PlaceClassifier, default_classifier
+from tsrrlca.perception.percept import Analysis, analyse, place_classifier
+from tsrrlca.perception.place import PlaceClassifier
+from tsrrlca.perception.place_forest import ForestClassifier
 from tsrrlca.perception.sampling import random_free_poses
 from tsrrlca.perception.truth import (
     DOOR_VISIBLE_RANGE,
@@ -207,7 +208,7 @@ def evaluate_pose(
     truth: MapTruth,
     pose: Pose,
     rng: np.random.Generator,
-    classifier: PlaceClassifier,
+    classifier: PlaceClassifier | ForestClassifier,
     result: Evaluation,
     config: PerceptionConfig = DEFAULT_CONFIG,
     bridge: PrologBridge | None = None,
@@ -284,16 +285,17 @@ def evaluate_map(
     world: Map,
     poses: int = 500,
     seed: int = 0,
-    classifier: PlaceClassifier | None = None,
+    classifier: PlaceClassifier | ForestClassifier | None = None,
     config: PerceptionConfig = DEFAULT_CONFIG,
     door_source: str = "prolog",
 ) -> Evaluation:
     """Perception on ``world`` at ``poses`` random free poses, all draws from ``seed``.
 
     ``door_source``: ``"prolog"`` measures the r-state's doors, ``"perception"`` perception's.
+    ``classifier`` None: the committed place model named by ``config.place_model``.
     """
     rng = np.random.default_rng(seed)
-    classifier = classifier or default_classifier()
+    classifier = classifier or place_classifier(config.place_model)
     truth = map_truth(world)
     result = Evaluation(world.name, door_source=check_door_source(door_source))
     prolog = None

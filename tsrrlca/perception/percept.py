@@ -6,12 +6,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
+from tsrrlca.perception.config import DEFAULT_CONFIG, PLACE_MODELS, PerceptionConfig
 from tsrrlca.perception.corners import corner_landmarks, find_corner_points
 from tsrrlca.perception.discontinuities import find_discontinuities
 from tsrrlca.perception.doors import Doorway, find_doors
 from tsrrlca.perception.obstacles import find_obstacles
 from tsrrlca.perception.place import PlaceClassifier, default_classifier, place_features
+from tsrrlca.perception.place_forest import ForestClassifier, default_forest
 from tsrrlca.perception.readings import (
     LaserReadings,
     SonarReadings,
@@ -127,15 +128,28 @@ class Analysis:
         return self.geometry.corner_points
 
 
+def place_classifier(name: str) -> PlaceClassifier | ForestClassifier:
+    """The committed place model called ``name`` (one of ``PLACE_MODELS``), read once."""
+    if name == "clusters":
+        return default_classifier()
+    if name == "forest":
+        return default_forest()
+    raise ValueError(f"place_model: expected one of {PLACE_MODELS}, got {name!r}")
+
+
 def analyse(
     scan: Scan,
     *,
-    classifier: PlaceClassifier | None = None,
+    classifier: PlaceClassifier | ForestClassifier | None = None,
     config: PerceptionConfig = DEFAULT_CONFIG,
 ) -> Analysis:
     """:func:`perceive`, keeping the geometry (readings, fitted walls, corner points)."""
     geometry = frame_geometry(scan, config)
-    place = (classifier or default_classifier()).classify_features(geometry.place_features(config))
+    classifier = classifier or place_classifier(config.place_model)
+    if isinstance(classifier, ForestClassifier):
+        place = classifier.classify_geometry(geometry, config)
+    else:
+        place = classifier.classify_features(geometry.place_features(config))
     percept = Percept(
         landmarks=geometry.landmarks,
         place=place,
@@ -148,7 +162,7 @@ def analyse(
 def perceive(
     scan: Scan,
     *,
-    classifier: PlaceClassifier | None = None,
+    classifier: PlaceClassifier | ForestClassifier | None = None,
     config: PerceptionConfig = DEFAULT_CONFIG,
 ) -> Percept:
     """The natural landmarks and the place of one scan.
@@ -156,7 +170,8 @@ def perceive(
     Args:
         scan: one laser + sonar reading (robot frame). Bad readings are dropped or clamped as
             :mod:`tsrrlca.perception.readings` says; no frame raises.
-        classifier: the place classifier; None uses :func:`default_classifier` (Map 1's model).
+        classifier: the place classifier; None uses the committed model named by
+            ``config.place_model`` (by default the clusters, :func:`default_classifier`).
         config: detector thresholds.
     """
     return analyse(scan, classifier=classifier, config=config).percept

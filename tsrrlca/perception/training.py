@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tsrrlca.errors import TsrrlcaError
 from tsrrlca.perception.config import (
     DEFAULT_CLUSTERS,
     DEFAULT_CONFIG,
@@ -19,6 +20,7 @@ from tsrrlca.perception.config import (
 )
 from tsrrlca.perception.percept import frame_geometry
 from tsrrlca.perception.place import FEATURE_NAMES, PlaceClassifier, fit_place_classifier
+from tsrrlca.perception.place_forest import ForestClassifier, geometric_features
 from tsrrlca.perception.sampling import random_free_poses
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.sensors import read_scan
@@ -70,6 +72,139 @@ def train_place_classifier(
     }
     classifier = fit_place_classifier(features, labels, clusters, rng, info)
     predicted = [classifier.classify_features(f) for f in features]
+    accuracy = sum(p == t for p, t in zip(predicted, labels, strict=True)) / len(labels)
+    classifier.info["training_accuracy"] = round(accuracy, 4)
+    return classifier
+
+
+#: The forest model's columns (of :data:`tsrrlca.perception.place_forest.GEOMETRIC_FEATURES`).
+FOREST_FEATURES = (
+    "log_axis_min", "log_axis_max", "axis_ratio", "log_diag_min", "diag_ratio", "log_lateral",
+    "log_corridor_width", "log_walled_width", "log_pair_width", "shorter_side", "longest_line",
+    "cloud_ratio", "cloud_minor", "cloud_major", "door_evidence", "door_line",
+    "log_mouth_corner", "openings", "open_3",
+)  # fmt: skip
+#: Stretch factors along x and y of the training map's copies (every pair but (1, 1)).
+FOREST_STRETCHES = (0.8, 1.0, 1.25, 1.5, 2.0)
+FOREST_POSES = 6000
+FOREST_POSES_PER_COPY = 400
+FOREST_TREES = 60
+FOREST_MIN_LEAF = 20
+#: Seed of the committed forest model.
+FOREST_SEED = 1
+
+
+def stretched_map(world: Map, sx: float, sy: float) -> Map:
+    """``world`` stretched by ``sx`` along x and ``sy`` along y, its doors as wide as before.
+
+    Walls, obstacles and regions are scaled about the origin; each door keeps its width, centred
+    where its centre goes, and the walls that end at its jambs end at the new jambs. The map is
+    read again from its source file and checked as any map (a wall of the result may not cross a
+    region, a door must stay 0.7-1.2 m wide).
+    """
+    import yaml
+
+    from tsrrlca.sim.mapfile import parse_map
+
+    if world.source is None:
+        raise TsrrlcaError(f"map {world.name!r}: no source file to stretch")
+    data = yaml.safe_load(world.source.read_text(encoding="utf-8"))
+    moved: dict[tuple[float, float], tuple[float, float]] = {}
+    for door in data.get("doors", []):
+        (ax, ay), (bx, by) = door["jambs"]
+        cx, cy = (ax + bx) / 2.0, (ay + by) / 2.0
+        for jx, jy in door["jambs"]:
+            moved[(round(jx, 6), round(jy, 6))] = (cx * sx + jx - cx, cy * sy + jy - cy)
+
+    def point(xy: list[float]) -> list[float]:
+        x, y = moved.get((round(xy[0], 6), round(xy[1], 6)), (xy[0] * sx, xy[1] * sy))
+        return [round(x, 4), round(y, 4)]
+
+    def rect(r: list[float]) -> list[float]:
+        return point(r[:2]) + point(r[2:])
+
+    data["size"] = point(data["size"])
+    data["walls"] = [
+        [point(p) for p in w] if isinstance(w[0], list) else rect(w) for w in data["walls"]
+    ]
+    for door in data.get("doors", []):
+        door["jambs"] = [point(p) for p in door["jambs"]]
+    for key in ("obstacles", "regions"):
+        for item in data.get(key, []):
+            if "rect" in item:
+                item["rect"] = [round(float(v), 4) for v in np.multiply(item["rect"], [sx, sy] * 2)]
+            else:
+                item["polygon"] = [point(p) for p in item["polygon"]]
+    data.pop("goals", None)
+    data.pop("starts", None)
+    data["name"] = f"{world.name}_x{round(sx * 100)}_y{round(sy * 100)}"
+    return parse_map(yaml.safe_dump(data), source=f"{world.source} stretched {sx} x {sy}")
+
+
+def sample_forest_features(
+    world: Map, count: int, rng: np.random.Generator, config: PerceptionConfig = DEFAULT_CONFIG
+) -> tuple[np.ndarray, list[Place]]:
+    """``(count, F)`` forest features (:data:`FOREST_FEATURES`) and the labelled places of
+    ``count`` noisy scans at random free poses of ``world``."""
+    rows, labels = [], []
+    for pose in random_free_poses(world, count, rng):
+        g = frame_geometry(read_scan(pose, world.segments, rng=rng), config)
+        named = geometric_features(g.laser, g.sonar, g.segments, g.doors, g.discontinuities, config)
+        rows.append([named[n] for n in FOREST_FEATURES])
+        place = world.place_at(pose.x, pose.y)
+        assert place is not None  # random_free_poses keeps labelled positions only
+        labels.append(place)
+    return np.array(rows, dtype=float).reshape(count, len(FOREST_FEATURES)), labels
+
+
+def train_forest_classifier(
+    world: Map,
+    poses: int = FOREST_POSES,
+    poses_per_copy: int = FOREST_POSES_PER_COPY,
+    stretches: tuple[float, ...] = FOREST_STRETCHES,
+    seed: int = FOREST_SEED,
+    trees: int = FOREST_TREES,
+    min_leaf: int = FOREST_MIN_LEAF,
+    config: PerceptionConfig = DEFAULT_CONFIG,
+) -> ForestClassifier:
+    """The forest model trained on ``poses`` scans of ``world`` and ``poses_per_copy`` scans of
+    each stretched copy of it (:func:`stretched_map`, every pair of ``stretches`` but (1, 1)).
+
+    Only ``world`` is used: its copies teach that a corridor is a corridor and a room a room at
+    other widths and lengths. All draws come from ``seed`` (poses, noise, the forest's).
+    """
+    from sklearn.ensemble import RandomForestClassifier
+
+    rng = np.random.default_rng(seed)
+    parts = [sample_forest_features(world, poses, rng, config)]
+    for sx in stretches:
+        for sy in stretches:
+            if sx == 1.0 and sy == 1.0:
+                continue
+            parts.append(
+                sample_forest_features(stretched_map(world, sx, sy), poses_per_copy, rng, config)
+            )
+    features = np.vstack([p[0] for p in parts])
+    labels = [label.value for p in parts for label in p[1]]
+    forest = RandomForestClassifier(
+        n_estimators=trees,
+        min_samples_leaf=min_leaf,
+        random_state=int(rng.integers(2**31 - 1)),
+        n_jobs=1,
+    ).fit(features, labels)
+    info = {
+        "map": world.name,
+        "poses": poses,
+        "poses_per_copy": poses_per_copy,
+        "stretches": list(stretches),
+        "seed": seed,
+        "trees": trees,
+        "min_leaf": min_leaf,
+        "scans": len(labels),
+        "sampling": "uniform over the labelled free space, uniform headings",
+    }
+    classifier = ForestClassifier.from_sklearn(forest, FOREST_FEATURES, info)
+    predicted = [classifier.classify_features(f).value for f in features]
     accuracy = sum(p == t for p, t in zip(predicted, labels, strict=True)) / len(labels)
     classifier.info["training_accuracy"] = round(accuracy, 4)
     return classifier
