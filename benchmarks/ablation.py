@@ -104,7 +104,7 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         "the default with the safety layer (and without asking when stuck)",
     ),
     "safety-learned": (
-        _v(DEFAULT, stuck=False, safety="slow"),
+        _v(DEFAULT, stuck=False, safety="slow", learn_safety="slow"),
         "the default with the safety layer in the loop while learning too",
     ),
     "tsrrlca-steer": (
@@ -132,6 +132,12 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
     "trail-steer": (
         _v(DEFAULT, stuck=False, goal_relation="trail", safety="steer", learn_from="trail"),
         "trail with the steering safety layer under the policy",
+    ),
+    "doors-close-trail-steer": (
+        _v(
+            DEFAULT, stuck=False, key_elements=NEAR_DOORS_KEY, goal_relation="trail", safety="steer"
+        ),
+        "trail-steer with only the doors within 1.5 m in the key",
     ),
     "similar-close": (
         _v(PAPER, similar=True, key_elements=CLOSE_KEY),

@@ -36,9 +36,7 @@ def test_quick_reproduction_writes_every_stage(quick):
         assert row["manhattan_m"] >= 2.0 or row["task"] == "follow"
     demonstrator = [r for r in rows if r["policy"] == "demonstrator"]
     assert all(r["quadratic_error"] == 0.0 for r in demonstrator)
-    assert all(
-        r["guidance"] == 0 for r in rows if r["policy"] in ("demonstrator", "flat", "alone")
-    )
+    assert all(r["guidance"] == 0 for r in rows if r["policy"] in ("demonstrator", "flat", "alone"))
     guided = sum(r["guidance"] for r in rows if r["policy"] in ("discrete", "continuous"))
     assert guided == pytest.approx(sum(sum(m.values()) for m in results["table3"].values()))
     manifest = json.loads((quick / "manifest.json").read_text())
@@ -110,18 +108,20 @@ def test_the_default_is_the_projects_set_up_everywhere(quick) -> None:
     config = default["config"]
     assert config["setup"] == "tsrrlca"
     assert config["key_elements"] == ["doors", "walls@hit", "obstacles@hit"]
-    assert config["similar"] is True and config["goal_relation"] == "route"
+    assert config["similar"] is True and config["goal_relation"] == "trail"
+    assert config["safety"] == "steer"
     learned = json.loads(
         (quick / "learning" / "navigate-tsrrlca-s2010" / "manifest.json").read_text()
     )["config"]
-    assert learned["goal_relation"] == "route" and learned["unknown"] == "similar"
+    assert learned["goal_relation"] == "trail" and learned["unknown"] == "similar"
+    assert learned["safety"] == "off"  # the layer runs under the policies, not the learner
     assert learned["min_updates"] == 1000
     assert (learned["progress_reward"], learned["step_reward"]) == (4.0, -1.0)
-    rrl = json.loads(
-        (quick / "learning" / "navigate-rrl-s2010" / "manifest.json").read_text()
-    )["config"]
+    rrl = json.loads((quick / "learning" / "navigate-rrl-s2010" / "manifest.json").read_text())[
+        "config"
+    ]
     # the baselines learn with the same relation and rewards, without the DB's help
-    assert rrl["goal_relation"] == "route" and rrl["min_updates"] == 0
+    assert rrl["goal_relation"] == "trail" and rrl["min_updates"] == 0
     assert (rrl["progress_reward"], rrl["step_reward"]) == (4.0, -1.0)
     rl = json.loads((quick / "learning" / "navigate-rl-s2010" / "manifest.json").read_text())
     assert (rl["config"]["progress_reward"], rl["config"]["step_reward"]) == (4.0, -1.0)
@@ -130,3 +130,4 @@ def test_the_default_is_the_projects_set_up_everywhere(quick) -> None:
     for row in alone:
         run = json.loads((quick / row["run"]).read_text())
         assert run["info"]["teacher"] is None and run["mode"] == "continuous"
+        assert run["info"]["safety"] == "steer"

@@ -93,6 +93,14 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         "gain towards the goal, repeated hits) and let it drive for 2 s",
     )
     parser.add_argument(
+        "--safety",
+        choices=("off", "slow", "steer"),
+        default="off",
+        help="a safety layer under the policy, reading the laser: slow the forward speed, or "
+        "steer round what the step would touch (the project's set-up; docs/ablation.md); "
+        "default off, the command as the policy gives it",
+    )
+    parser.add_argument(
         "--recompute",
         choices=("step", "rstate"),
         default="step",
@@ -276,6 +284,7 @@ def executor_options(args: argparse.Namespace, continuous: bool) -> ExecutorOpti
         similar=args.similar,
         min_shared=args.min_shared,
         stuck=StuckRule() if args.stuck else None,
+        safety=args.safety,
     )
 
 
@@ -646,6 +655,7 @@ def transfer_settings(
         "similar": args.similar,
         "min_shared": args.min_shared,
         "stuck": args.stuck,
+        "safety": args.safety,
         "recompute": args.recompute,
         "max_steps": args.max_steps,
     }

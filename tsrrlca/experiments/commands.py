@@ -91,6 +91,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "no gain towards the goal, repeated hits) and let it drive for 2 s (default: the "
         "set-up's)",
     )
+    parser.add_argument(
+        "--safety",
+        choices=("off", "slow", "steer"),
+        help="the safety layer under the policies in the experiments: slow the forward speed, "
+        "or steer round what the laser says the step would touch (default: the set-up's)",
+    )
     parser.set_defaults(func=_reproduce)
 
 
@@ -123,6 +129,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         setup=args.setup,
         goal_relation=args.goal_relation,
         stuck=args.stuck,
+        safety=args.safety,
     )
     console = Console(stderr=True)
     tasks: dict[str, int] = {}

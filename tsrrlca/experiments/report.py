@@ -338,9 +338,20 @@ def _intro(ctx: _Context) -> list[Block]:
                 "unknown r-states act as the most similar known one, learning adds a progress "
                 f"reward of {config.get('progress_reward')} per metre and a step reward of "
                 f"{config.get('step_reward')}, and the greedy choice keeps the demonstrated "
-                f"r-action below {config.get('min_updates')} updates. `alone` rows are the "
-                "continuous policy with no teacher at all. Why: the project's "
-                "`docs/ablation.md`."
+                f"r-action below {config.get('min_updates')} updates. "
+                + (
+                    "Following relates to the latest point of the target's trail in sight. "
+                    if config.get("goal_relation") == "trail"
+                    else ""
+                )
+                + (
+                    f"The policies run on the `{config['safety']}` safety layer (the flat "
+                    "baseline and the demonstrator without it). "
+                    if config.get("safety", "off") != "off"
+                    else ""
+                )
+                + "`alone` rows are the continuous policy with no teacher at all. Why: the "
+                "project's `docs/ablation.md`."
             )
         )
     blocks.append(

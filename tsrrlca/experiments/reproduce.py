@@ -113,12 +113,14 @@ SIZES = {
 
 #: The named set-ups a reproduction runs (``--setup``). ``paper`` is the paper's method as
 #: written; ``tsrrlca`` is this project's default, chosen on Map 1's held-out tasks and the
-#: validation buildings (``docs/ablation.md``): the goal relation is the next sub-goal in sight
+#: validation buildings (``docs/ablation.md``): navigation relates to the next sub-goal in sight
 #: on the route, unknown r-states act as the most similar known one (while learning, in the
 #: evaluations and when running), the greedy choice keeps the demonstrated r-action until a
 #: pair has been updated 1,000 times, and learning adds a reward of 4 per metre gained towards
-#: the end of the task and a cost of 1 per step. Asking when stuck (``--stuck``) is measured
-#: there and left off: it made following worse.
+#: the end of the task and a cost of 1 per step. Following relates to the latest point of the
+#: target's trail in sight (``trail``), and the policies run on a steering safety layer
+#: (``safety``: :mod:`tsrrlca.control.safety`; learning runs without it, ``learn_safety``).
+#: Asking when stuck (``--stuck``) is measured there and left off: it made following worse.
 SETUPS: dict[str, dict[str, Any]] = {
     "paper": {
         "key_elements": list(KEY_ELEMENTS),
@@ -129,16 +131,18 @@ SETUPS: dict[str, dict[str, Any]] = {
         "min_updates": 0,
         "progress_reward": 0.0,
         "step_reward": 0.0,
+        "safety": "off",
     },
     "tsrrlca": {
         "key_elements": list(KEY_ELEMENTS),
         "similar": True,
-        "goal_relation": "route",
+        "goal_relation": "trail",
         "stuck": False,
         "learn_unknown": "similar",
         "min_updates": 1000,
         "progress_reward": 4.0,
         "step_reward": -1.0,
+        "safety": "steer",
     },
 }
 
@@ -164,6 +168,9 @@ class ReproduceConfig:
     stuck: bool | None = None
     """the experiments ask the teacher also when a run makes no progress, and let it drive
     for a short stretch (:mod:`tsrrlca.control.stuck`); None: the set-up's"""
+    safety: str | None = None
+    """the safety layer under the policies in the experiments, off, slow or steer
+    (:mod:`tsrrlca.control.safety`); None: the set-up's"""
 
     def __post_init__(self) -> None:
         from tsrrlca.traces.route import GoalRelation
@@ -172,6 +179,8 @@ class ReproduceConfig:
             raise TsrrlcaError(f"--setup: expected one of {', '.join(SETUPS)}, got {self.setup!r}")
         if self.goal_relation is not None:
             GoalRelation.parse(self.goal_relation)
+        if self.safety is not None and self.safety not in ("off", "slow", "steer"):
+            raise TsrrlcaError(f"--safety: expected off, slow or steer, got {self.safety!r}")
         if self.key_elements is not None:
             try:
                 check_key_elements(self.key_elements)
@@ -181,7 +190,7 @@ class ReproduceConfig:
     def method(self) -> dict[str, Any]:
         """What the results depend on besides the size: the set-up with its overrides."""
         chosen = dict(SETUPS[self.setup])
-        for name in ("similar", "goal_relation", "stuck"):
+        for name in ("similar", "goal_relation", "stuck", "safety"):
             if getattr(self, name) is not None:
                 chosen[name] = getattr(self, name)
         if self.key_elements is not None:
@@ -361,7 +370,7 @@ def learn_job(
                 step_reward=variant.get("step_reward", 0.0),
                 unknown=variant.get("learn_unknown", "teacher") if relational else "teacher",
                 min_updates=variant.get("min_updates", 0) if relational else 0,
-                safety=variant.get("safety", "off"),
+                safety=variant.get("learn_safety", "off"),
                 **schedule,
             )
             learn(config, run, root / "db" / task)
@@ -422,6 +431,7 @@ def experiment_job(
         save_run,
     )
     from tsrrlca.control.guidance import AutomaticTeacher
+    from tsrrlca.control.run_commands import fresh_generator
     from tsrrlca.control.stuck import StuckRule
     from tsrrlca.experiments.baseline import flat_run
     from tsrrlca.experiments.metrics import run_measures
@@ -468,7 +478,7 @@ def experiment_job(
             planner=demonstrator.planner(),
         )
         for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
-            runs[index]["alone"] = alone.run(spec, np.random.default_rng(task_noise))
+            runs[index]["alone"] = alone.run(spec, fresh_generator(task_noise))
         # One executor for both policies with the teacher: they share the DB, its guidance
         # trace and what was taught, the discrete run of a task going first as in the paper.
         executor = PolicyExecutor(
@@ -484,11 +494,11 @@ def experiment_job(
                 executor.options = ExecutorOptions(
                     continuous=mode == "continuous", similar=similar, stuck=stuck, safety=safety
                 )
-                runs[index][mode] = executor.run(spec, np.random.default_rng(task_noise))
+                runs[index][mode] = executor.run(spec, fresh_generator(task_noise))
             runs[index]["demonstrator"] = demonstrator_run(
-                world, spec, np.random.default_rng(task_noise), demonstrator=demonstrator
+                world, spec, fresh_generator(task_noise), demonstrator=demonstrator
             )
-            runs[index]["flat"] = flat_run(world, spec, flat, np.random.default_rng(task_noise))
+            runs[index]["flat"] = flat_run(world, spec, flat, fresh_generator(task_noise))
     for index in range(len(tasks)):
         for mode in POLICIES:
             path = save_run(runs[index][mode], here / "runs" / f"{index:02d}-{mode}.json")
