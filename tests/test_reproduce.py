@@ -107,7 +107,7 @@ def test_the_default_is_the_projects_set_up_everywhere(quick) -> None:
     default = json.loads((quick / "results.json").read_text())
     config = default["config"]
     assert config["setup"] == "tsrrlca"
-    assert config["key_elements"] == ["doors", "walls@hit", "obstacles@hit"]
+    assert config["key_elements"] == ["doors@close", "walls@hit", "obstacles@hit"]
     assert config["similar"] is True and config["goal_relation"] == "trail"
     assert config["safety"] == "steer"
     learned = json.loads(

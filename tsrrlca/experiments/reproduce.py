@@ -120,6 +120,8 @@ SIZES = {
 #: the end of the task and a cost of 1 per step. Following relates to the latest point of the
 #: target's trail in sight (``trail``), and the policies run on a steering safety layer
 #: (``safety``: :mod:`tsrrlca.control.safety`; learning runs without it, ``learn_safety``).
+#: The r-state key keeps the doors within 1.5 m only (``doors@close``), with the walls and
+#: obstacles at hit distance: far doors split r-states without deciding the step.
 #: Asking when stuck (``--stuck``) is measured there and left off: it made following worse.
 SETUPS: dict[str, dict[str, Any]] = {
     "paper": {
@@ -134,7 +136,7 @@ SETUPS: dict[str, dict[str, Any]] = {
         "safety": "off",
     },
     "tsrrlca": {
-        "key_elements": list(KEY_ELEMENTS),
+        "key_elements": ["doors@close", "walls@hit", "obstacles@hit"],
         "similar": True,
         "goal_relation": "trail",
         "stuck": False,
