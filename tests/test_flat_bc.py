@@ -72,3 +72,32 @@ def test_saved_policy_loads_back_and_predicts_the_same(traces, tmp_path):
 def test_no_frames_is_an_error():
     with pytest.raises(TsrrlcaError, match="no frames"):
         FlatPolicy.fit([])
+
+
+class _Straight:
+    """A stand-in for a flat policy that always drives straight on at 0.5 m/s."""
+
+    def command(self, laser, sonar, distance, bearing) -> tuple[float, float]:
+        return 0.5, 0.0
+
+
+def test_the_flat_baseline_runs_on_the_safety_layer_it_is_given(box_map) -> None:
+    # facing the wall x = 6 from 2 m: straight on runs into it until the step limit; on the
+    # steering layer the same commands never touch it
+    from tsrrlca.control.executor import ExecutorOptions
+    from tsrrlca.experiments.baseline import flat_run
+    from tsrrlca.learning.episodes import Task
+    from tsrrlca.sim.geometry import Pose
+
+    task = Task("navigate", Pose(4.0, 2.0, 0.0), goal=(1.0, 0.8))
+    plain = flat_run(box_map, task, _Straight(), np.random.default_rng(3))
+    steered = flat_run(
+        box_map,
+        task,
+        _Straight(),
+        np.random.default_rng(3),
+        options=ExecutorOptions(safety="steer"),
+    )
+    assert sum(plain.hits) > 0
+    assert sum(steered.hits) == 0
+    assert steered.info["safety"] == "steer" and plain.info["safety"] == "off"

@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from tsrrlca.control.executor import ExecutorOptions, RunLog, RunResult, run_step_limit
+from tsrrlca.control.safety import Safety, safe_command
 from tsrrlca.learning.episodes import Rewards, Task, TaskWorld
 from tsrrlca.learning.flat_bc import FlatPolicy
 from tsrrlca.sim.maps import Map
@@ -31,7 +32,9 @@ def flat_run(
     """Drive ``task`` on ``map`` with the flat policy until it is reached or the step limit.
 
     ``rng`` gives the sensor noise, spawned as :meth:`PolicyExecutor.run` spawns it, so that the
-    same generator seed gives the flat baseline and the policies the same noise.
+    same generator seed gives the flat baseline and the policies the same noise. ``options``
+    gives the goal tolerance, the step limit and the safety layer its commands go through, as
+    the policies' do.
     """
     options = options or ExecutorOptions()
     config = sim_config or SimConfig()
@@ -48,12 +51,15 @@ def flat_run(
         scan = env.world.scan()
         distance, bearing = env.goal_polar()
         command = policy.command(scan.laser_ranges, scan.sonar_ranges, distance, bearing)
+        if options.safety is not Safety.OFF:
+            command = safe_command(options.safety, scan, *command, config.dt)
         decided = time.perf_counter() - started
         result = env.world.step(*command)
         log.add(None, command, result.command, result.hit, True, decided)
         if env.reached():
             reached = True
             break
-    run = log.result(map, task, "flat", reached, limit, config, {"policy": {"method": "flat"}})
+    info = {"policy": {"method": "flat"}, "safety": options.safety.value}
+    run = log.result(map, task, "flat", reached, limit, config, info)
     run.sources[:] = ["flat"] * len(run.sources)
     return run

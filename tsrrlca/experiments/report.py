@@ -345,8 +345,8 @@ def _intro(ctx: _Context) -> list[Block]:
                     else ""
                 )
                 + (
-                    f"The policies run on the `{config['safety']}` safety layer (the flat "
-                    "baseline and the demonstrator without it). "
+                    f"The policies and the flat baseline run on the `{config['safety']}` "
+                    "safety layer (the demonstrator without it). "
                     if config.get("safety", "off") != "off"
                     else ""
                 )

@@ -500,7 +500,13 @@ def experiment_job(
             runs[index]["demonstrator"] = demonstrator_run(
                 world, spec, fresh_generator(task_noise), demonstrator=demonstrator
             )
-            runs[index]["flat"] = flat_run(world, spec, flat, fresh_generator(task_noise))
+            runs[index]["flat"] = flat_run(
+                world,
+                spec,
+                flat,
+                fresh_generator(task_noise),
+                options=ExecutorOptions(safety=safety),  # on the policies' layer too
+            )
     for index in range(len(tasks)):
         for mode in POLICIES:
             path = save_run(runs[index][mode], here / "runs" / f"{index:02d}-{mode}.json")
