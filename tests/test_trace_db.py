@@ -253,3 +253,27 @@ def test_a_db_keeps_the_key_it_was_built_with(db_dir: Path) -> None:
         prolog.configure(default)
     with TraceDB(db_dir) as db:  # the refused open released the DB
         assert len(db) == 1
+
+
+def test_a_command_can_key_itself_as_a_db_was_built(db_dir: Path) -> None:
+    from tsrrlca.relational.trace_db import adopt_key_elements
+
+    prolog = bridge()
+    default = prolog.settings()
+    near = ("doors@close", "walls@hit", "obstacles@hit")
+    try:
+        prolog.configure(dataclasses.replace(default, key_elements=near))
+        with TraceDB(db_dir) as db:
+            db.record([(frame(0), "nav01", 0)])
+        prolog.configure(default)
+        assert adopt_key_elements(db_dir, prolog) is True
+        assert prolog.key_elements == near
+        assert adopt_key_elements(db_dir, prolog) is False  # already keyed so
+        with TraceDB(db_dir) as db:  # no longer refused
+            assert len(db) == 1
+        (db_dir / "key_elements.json").write_text('["doors", "chairs"]\n')
+        with pytest.raises(DatabaseError, match=r"key_elements.json: expected a JSON list"):
+            adopt_key_elements(db_dir, prolog)
+    finally:
+        prolog.configure(default)
+    assert adopt_key_elements(db_dir.parent / "nowhere", prolog) is False

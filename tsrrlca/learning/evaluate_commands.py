@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 from collections.abc import Hashable
+from dataclasses import replace
 from typing import Any
 
 from tsrrlca.cli import nonnegative_int, positive_int
@@ -83,7 +84,7 @@ def evaluate_run(
     )
     from tsrrlca.learning.policy import load_policy
     from tsrrlca.relational.prolog import bridge
-    from tsrrlca.relational.rstate import RActionKey
+    from tsrrlca.relational.rstate import RActionKey, check_key_elements
     from tsrrlca.relational.trace_db import TraceDB
     from tsrrlca.sim.mapfile import load_map, resolve_map_path
     from tsrrlca.traces.demonstrator import Demonstrator
@@ -107,11 +108,16 @@ def evaluate_run(
     learned_key = tuple(
         policy.representation.get("relational_settings", {}).get("key_elements", ())
     )
-    if learned_key != prolog.key_elements:
-        raise TsrrlcaError(
-            f"{files.path}: the policy's r-states are keyed on {list(learned_key)}, the r-state "
-            f"predicates now on {list(prolog.key_elements)}"
-        )
+    if learned_key and learned_key != prolog.key_elements:
+        # the policy was learned with another key (a reproduction's set-up): key on it
+        try:
+            prolog.configure(
+                replace(prolog.settings(), key_elements=check_key_elements(learned_key))
+            )
+        except ValueError as exc:
+            raise TsrrlcaError(
+                f"{files.path}: field 'representation.relational_settings.key_elements': {exc}"
+            ) from None
     heldout = [HeldOutTask.from_json(t) for t in files.read_json(files.heldout)["tasks"]]
     building = load_map(resolve_map_path(str(manifest["map"]["file"])))
     rewards = Rewards(

@@ -64,6 +64,36 @@ def _key(of: RState | RStateKey) -> RStateKey:
     return of.key if isinstance(of, RState) else of
 
 
+def adopt_key_elements(path: str | Path, prolog: PrologBridge | None = None) -> bool:
+    """Key this process's r-state predicates as the DB in directory ``path`` was built (its
+    ``key_elements.json``), for a command that runs a learned policy on a DB made by another
+    process (a reproduction's set-up keys otherwise than the predicates' default); True when
+    the setting changed.
+
+    Raises:
+        DatabaseError: the file is not a JSON list of key-element specifications (named).
+    """
+    from dataclasses import replace
+
+    from tsrrlca.relational.rstate import check_key_elements
+
+    file = Path(path) / KEY_NAME
+    if not file.is_file():
+        return False
+    prolog = prolog or bridge()
+    try:
+        stored = json.loads(file.read_text())
+        if not isinstance(stored, list):
+            raise ValueError(f"expected a JSON list, got {type(stored).__name__}")
+        kinds = check_key_elements([str(k) for k in stored])
+    except (OSError, ValueError) as exc:
+        raise DatabaseError(f"{file}: expected a JSON list of key elements ({exc})") from None
+    if kinds == tuple(prolog.key_elements):
+        return False
+    prolog.configure(replace(prolog.settings(), key_elements=kinds))
+    return True
+
+
 class TraceDB:
     """The trace DB in directory ``path``, opened (and created if needed) on construction.
 
