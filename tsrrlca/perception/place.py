@@ -503,14 +503,18 @@ class PlaceClassifier:
     @classmethod
     def load(cls, path: str | Path) -> PlaceClassifier:
         """Read a model written by :meth:`save`."""
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise TsrrlcaError(f"{path}: cannot read the place model: {exc.strerror}") from None
-        except json.JSONDecodeError as exc:
-            raise TsrrlcaError(f"{path}: not JSON: {exc}") from None
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(read_model_json(path), source=str(path))
+
+
+def read_model_json(path: str | Path) -> dict:
+    """The JSON of a place model file, or TsrrlcaError naming the file."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise TsrrlcaError(f"{path}: cannot read the place model: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise TsrrlcaError(f"{path}: not JSON: {exc}") from None
 
 
 def _rounded(value: object) -> object:

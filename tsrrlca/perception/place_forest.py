@@ -53,6 +53,7 @@ from tsrrlca.perception.place import (
     free_distances,
     gap_line_distance,
     mouth_corner_distance,
+    read_model_json,
     wall_lines,
     walled_pair,
 )
@@ -418,14 +419,7 @@ class ForestClassifier:
     @classmethod
     def load(cls, path: str | Path) -> ForestClassifier:
         """Read a model written by :meth:`save`."""
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise TsrrlcaError(f"{path}: cannot read the place model: {exc.strerror}") from None
-        except json.JSONDecodeError as exc:
-            raise TsrrlcaError(f"{path}: not JSON: {exc}") from None
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(read_model_json(path), source=str(path))
 
 
 @cache
