@@ -164,7 +164,7 @@ def prepare(work: Path, name: str, variant: dict[str, Any]) -> Path:
     rp.use_key(variant["key_elements"])
     if not all((out / "db" / task / "trace_db.journal").exists() for task in rp.TASKS):
         rp.clone_stage(out, variant["goal_relation"])
-    rp.baseline_stage(out)
+    rp.baseline_stage(out, variant.get("goal_relation", "far"))
     return out
 
 

@@ -101,3 +101,16 @@ def test_the_flat_baseline_runs_on_the_safety_layer_it_is_given(box_map) -> None
     assert sum(plain.hits) > 0
     assert sum(steered.hits) == 0
     assert steered.info["safety"] == "steer" and plain.info["safety"] == "off"
+
+
+def test_the_baseline_can_see_the_goal_the_relational_policies_see(traces, tmp_path):
+    # under route a navigation frame's goal is the sub-goal in sight, not the far goal
+    far, _ = trace_samples(traces)
+    route, commands = trace_samples(traces, "route")
+    assert far.shape == route.shape and len(commands) == len(far)
+    assert np.array_equal(far[:, :-3], route[:, :-3])  # the readings are the same
+    assert not np.allclose(far[:, -3:], route[:, -3:])  # the goal is not
+    policy = FlatPolicy.fit(traces, goal_relation="route")
+    loaded = FlatPolicy.load(policy.save(tmp_path / "flat.npz"))
+    assert loaded.goal_relation == "route"
+    assert FlatPolicy.load(FlatPolicy.fit(traces).save(tmp_path / "far.npz")).goal_relation == "far"

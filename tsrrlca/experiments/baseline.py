@@ -18,6 +18,9 @@ from tsrrlca.learning.episodes import Rewards, Task, TaskWorld
 from tsrrlca.learning.flat_bc import FlatPolicy
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.world import SimConfig
+from tsrrlca.traces.demonstrator import Demonstrator
+from tsrrlca.traces.planner import Planner
+from tsrrlca.traces.route import GoalRelation, GoalView
 
 
 def flat_run(
@@ -28,20 +31,29 @@ def flat_run(
     *,
     options: ExecutorOptions | None = None,
     sim_config: SimConfig | None = None,
+    planner: Planner | None = None,
 ) -> RunResult:
     """Drive ``task`` on ``map`` with the flat policy until it is reached or the step limit.
 
     ``rng`` gives the sensor noise, spawned as :meth:`PolicyExecutor.run` spawns it, so that the
     same generator seed gives the flat baseline and the policies the same noise. ``options``
     gives the goal tolerance, the step limit and the safety layer its commands go through, as
-    the policies' do.
+    the policies' do; the goal is perceived under the policy's own goal relation (``planner``:
+    the map's, made here if needed).
     """
     options = options or ExecutorOptions()
     config = sim_config or SimConfig()
     noise, _ = rng.spawn(2)
     limit = run_step_limit(task, options, config.dt)
+    relation = GoalRelation(getattr(policy, "goal_relation", "far"))
+    if relation is not GoalRelation.FAR and planner is None:
+        planner = Demonstrator(map, sim_config=config).planner()
     env = TaskWorld(
-        map, noise, sim_config=config, rewards=Rewards(goal_tolerance=options.goal_tolerance)
+        map,
+        noise,
+        sim_config=config,
+        rewards=Rewards(goal_tolerance=options.goal_tolerance),
+        goal_view=GoalView(relation, planner=planner),
     )
     env.reset(task)
     log = RunLog(env.world, task.kind == "follow")
@@ -59,7 +71,11 @@ def flat_run(
         if env.reached():
             reached = True
             break
-    info = {"policy": {"method": "flat"}, "safety": options.safety.value}
+    info = {
+        "policy": {"method": "flat"},
+        "safety": options.safety.value,
+        "goal_relation": relation.value,
+    }
     run = log.result(map, task, "flat", reached, limit, config, info)
     run.sources[:] = ["flat"] * len(run.sources)
     return run

@@ -346,7 +346,8 @@ def _intro(ctx: _Context) -> list[Block]:
                 )
                 + (
                     f"The policies and the flat baseline run on the `{config['safety']}` "
-                    "safety layer (the demonstrator without it). "
+                    "safety layer (the demonstrator without it), and the flat baseline sees "
+                    "the goal the r-states relate to. "
                     if config.get("safety", "off") != "off"
                     else ""
                 )
@@ -1010,8 +1011,9 @@ def _flat_section(ctx: _Context) -> list[Block]:
             "The flat baseline is behavioural cloning without relations: k-nearest-neighbour "
             "regression of the demonstrated speed and turn on the raw laser (pooled), sonar and "
             "goal readings, fitted on the same Map 1 traces, with no r-states, no learning and "
-            "no guidance. It is not in the paper; it shows what the relational representation "
-            "adds, on the training map and on the maps never seen."
+            "no guidance; its goal is the one the set-up's r-states relate to, and it runs on "
+            "the set-up's safety layer. It is not in the paper; it shows what the relational "
+            "representation adds, on the training map and on the maps never seen."
         )
     )
     path = figures.flat_figure(

@@ -506,6 +506,7 @@ def experiment_job(
                 flat,
                 fresh_generator(task_noise),
                 options=ExecutorOptions(safety=safety),  # on the policies' layer too
+                planner=demonstrator.planner(),
             )
     for index in range(len(tasks)):
         for mode in POLICIES:
@@ -532,15 +533,17 @@ def _copy_db(source: Path, target: Path) -> None:
             shutil.copy2(item, target / item.name)
 
 
-def baseline_stage(out: Path) -> None:
-    """Stage 4: the flat baseline fitted on each task's traces."""
+def baseline_stage(out: Path, goal_relation: str = "far") -> None:
+    """Stage 4: the flat baseline fitted on each task's traces, their goal under the set-up's
+    goal relation (the one its policies relate to)."""
     from tsrrlca.learning.flat_bc import FlatPolicy
     from tsrrlca.traces.format import read_traces
 
     for task in TASKS:
         path = out / "baseline" / f"{task}.npz"
         if not path.exists():
-            FlatPolicy.fit(read_traces(out / "traces" / task)).save(path)
+            traces = read_traces(out / "traces" / task)
+            FlatPolicy.fit(traces, goal_relation=goal_relation).save(path)
 
 
 # ------------------------------------------------------------------------------ the whole
@@ -611,7 +614,7 @@ def reproduce(
 
         recording = timed("record demonstrations", lambda: record_stage(out, size, config.seed))
         bc = timed("behavioural cloning", lambda: clone_stage(out, variant["goal_relation"]))
-        timed("flat baseline", lambda: baseline_stage(out))
+        timed("flat baseline", lambda: baseline_stage(out, variant["goal_relation"]))
 
         learn_jobs: list[Job] = [
             (learn_job, (str(out), task, method, seed, size, variant))

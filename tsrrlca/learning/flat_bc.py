@@ -79,16 +79,33 @@ def frame_features(
     )
 
 
-def trace_samples(traces: Iterable[Trace]) -> tuple[np.ndarray, np.ndarray]:
+def trace_samples(
+    traces: Iterable[Trace], goal_relation: str = "far"
+) -> tuple[np.ndarray, np.ndarray]:
     """Features ``(N, F)`` and demonstrated commands ``(N, 2)`` (speed m/s, turn rad) of every
     frame of ``traces``; the odometer's reading of the step taken from the frame is the command,
-    as for behavioural cloning. Ground truth is not read."""
+    as for behavioural cloning. The goal is the trace's own (``far``), or the one the r-states
+    relate to under ``goal_relation`` (:func:`tsrrlca.learning.cloning.trace_goal`, which reads
+    the robot's localisation on the trace's map)."""
+    from tsrrlca.traces.route import GoalRelation
+
+    relation = GoalRelation.parse(goal_relation, "goal_relation")
+    views: dict = {}
     features, commands = [], []
     for trace in traces:
-        for frame in trace:
+        if relation is GoalRelation.FAR:
+            distances, bearings = trace.goal_distance, trace.goal_bearing
+        else:
+            from tsrrlca.learning.cloning import trace_goal
+
+            distances, bearings = trace_goal(trace, relation, views)
+        for j, frame in enumerate(trace):
             features.append(
                 frame_features(
-                    frame.laser_ranges, frame.sonar_ranges, frame.goal_distance, frame.goal_bearing
+                    frame.laser_ranges,
+                    frame.sonar_ranges,
+                    float(distances[j]),
+                    float(bearings[j]),
                 )
             )
             commands.append((frame.odometry.speed, frame.odometry.turn))
@@ -109,16 +126,24 @@ class FlatPolicy:
     """``(N, F)`` the training frames' features (what :meth:`save` stores)"""
     commands: np.ndarray = dataclasses.field(repr=False, default_factory=lambda: np.zeros((0, 2)))
     """``(N, 2)`` the training frames' commands (speed m/s, turn rad)"""
+    goal_relation: str = "far"
+    """the goal its features hold (:class:`tsrrlca.traces.route.GoalRelation`): the task's
+    own, or the one the relational policies relate to"""
 
     @classmethod
     def fit(
-        cls, traces: Sequence[Trace], neighbours: int = 5, limits: SimConfig | None = None
+        cls,
+        traces: Sequence[Trace],
+        neighbours: int = 5,
+        limits: SimConfig | None = None,
+        goal_relation: str = "far",
     ) -> FlatPolicy:
-        """Fit on the frames of ``traces``."""
+        """Fit on the frames of ``traces``, their goal under ``goal_relation``."""
         if neighbours < 1:
             raise TsrrlcaError(f"neighbours: expected at least 1, got {neighbours}")
-        features, commands = trace_samples(traces)
-        return cls.fit_samples(features, commands, neighbours, limits or SimConfig())
+        features, commands = trace_samples(traces, goal_relation)
+        policy = cls.fit_samples(features, commands, neighbours, limits or SimConfig())
+        return dataclasses.replace(policy, goal_relation=str(goal_relation))
 
     @classmethod
     def fit_samples(
@@ -158,6 +183,7 @@ class FlatPolicy:
             "format": FORMAT,
             "neighbours": self.neighbours,
             "limits": dataclasses.asdict(self.limits),
+            "goal_relation": self.goal_relation,
         }
         text = json.dumps(header, allow_nan=False).encode("utf-8")
         partial = path.with_name(path.name + ".part")
@@ -224,7 +250,14 @@ class FlatPolicy:
                 f"{shown(neighbours)}"
             )
         limits = _limits_from_json(header.get("limits"), path)
-        return cls.fit_samples(features, commands, min(neighbours, 1000), limits)
+        relation = header.get("goal_relation", "far")
+        if relation not in ("far", "route", "trail"):
+            raise TsrrlcaError(
+                f"{path}: field 'header': goal_relation: expected far, route or trail, got "
+                f"{shown(relation)}"
+            )
+        policy = cls.fit_samples(features, commands, min(neighbours, 1000), limits)
+        return dataclasses.replace(policy, goal_relation=relation)
 
 
 _FIELDS = ("header", "features", "commands")
