@@ -176,7 +176,8 @@ class FlatPolicy:
 
     def save(self, path: str | Path) -> Path:
         """Write the policy atomically: an ``.npz`` archive (no pickles) of the training
-        features and commands and a JSON header (format, neighbours, the robot's limits)."""
+        features and commands and a JSON header (format, neighbours, the robot's limits, the
+        goal relation)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         header = {
