@@ -16,7 +16,8 @@ import pytest
 
 
 def _alive(pid: int) -> bool:
-    """The process exists and is not a zombie."""
+    """The process exists and is not a zombie (read from Linux's /proc: the project's platform,
+    which its bootstrap installs on)."""
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
     except OSError:
@@ -37,7 +38,6 @@ def _children(pid: int) -> list[int]:
     return found
 
 
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_kill_9_of_the_parent_ends_its_workers_and_resource_tracker(tmp_path: Path) -> None:
     (tmp_path / "slow_jobs.py").write_text(
         "import os, pathlib, time\n"

@@ -271,15 +271,7 @@ class TraceDB:
     def remove_frames_from(self, prefix: str, first: int) -> int:
         """Remove the registers of every trace whose name starts with ``prefix`` from frame
         ``first`` on (a resumed run going back to its checkpoint); how many were removed."""
-        self._check_open()
-        answer = self._prolog.query_once(
-            "findall(_T-_F, ( trace_db:trace_db_register(_, _, _, _T, _F),"
-            " sub_atom(_T, 0, _, _, Prefix), _F >= First ), _Found),"
-            " forall(member(_T2-_F2, _Found), trace_db:retractall_register(_, _, _, _, _T2, _F2)),"
-            " length(_Found, N)",
-            {"Prefix": str(prefix), "First": int(first)},
-        )
-        return int(answer["N"])
+        return self._remove_frames("sub_atom(_T, 0, _, _, Name)", prefix, first)
 
     def next_frame(self, trace: str) -> int:
         """One past the highest frame number trace ``trace`` holds (0 for no register)."""
@@ -295,13 +287,18 @@ class TraceDB:
     def remove_frames_of(self, trace: str, first: int) -> int:
         """Remove the registers of trace ``trace`` (that name exactly) from frame ``first``
         on (a resumed transfer going back to its last finished run); how many were removed."""
+        return self._remove_frames("atom_string(_T, Name)", trace, first)
+
+    def _remove_frames(self, names: str, name: str, first: int) -> int:
+        """Remove the registers from frame ``first`` on of the traces ``_T`` for which the
+        Prolog goal ``names`` holds with ``Name`` bound to ``name``; how many were removed."""
         self._check_open()
         answer = self._prolog.query_once(
-            "atom_string(_T, Trace),"
-            " findall(_F, ( trace_db:trace_db_register(_, _, _, _T, _F), _F >= First ), _Found),"
-            " forall(member(_F2, _Found), trace_db:retractall_register(_, _, _, _, _T, _F2)),"
+            "findall(_T-_F, ( trace_db:trace_db_register(_, _, _, _T, _F),"
+            f" {names}, _F >= First ), _Found),"
+            " forall(member(_T2-_F2, _Found), trace_db:retractall_register(_, _, _, _, _T2, _F2)),"
             " length(_Found, N)",
-            {"Trace": str(trace), "First": int(first)},
+            {"Name": str(name), "First": int(first)},
         )
         return int(answer["N"])
 

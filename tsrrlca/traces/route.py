@@ -121,8 +121,16 @@ class Route:
         the target now last; m) in sight from ``xy``: the target itself when it is in sight or
         when no point of its trail is."""
         trail = np.asarray(trail, dtype=float).reshape(-1, 2)
-        seen = np.flatnonzero(self.sight_mask(xy, trail))
-        k = int(seen[-1]) if len(seen) else len(trail) - 1
+        target = (float(trail[-1, 0]), float(trail[-1, 1]))
+        # the target first, sampled as the whole trail would be: usually it is in sight, and
+        # one sight line replaces the trail's
+        reach = float(np.hypot(*(trail - np.asarray(xy, dtype=float)).T).max())
+        if self.sight_mask(xy, trail[-1:], reach)[0]:
+            return target
+        seen = np.flatnonzero(self.sight_mask(xy, trail[:-1], reach))
+        if not len(seen):
+            return target
+        k = int(seen[-1])
         return float(trail[k, 0]), float(trail[k, 1])
 
     def to_go(self, xy: tuple[float, float], goal: tuple[float, float]) -> float:
@@ -141,14 +149,18 @@ class Route:
         where a robot that touches a wall stands)."""
         return bool(self.sight_mask(a, np.asarray([b], dtype=float))[0])
 
-    def sight_mask(self, a: tuple[float, float], points: np.ndarray) -> np.ndarray:
-        """:meth:`in_sight` from ``a`` to each of ``points`` ``(K, 2)``, in one array pass."""
+    def sight_mask(
+        self, a: tuple[float, float], points: np.ndarray, reach: float | None = None
+    ) -> np.ndarray:
+        """:meth:`in_sight` from ``a`` to each of ``points`` ``(K, 2)``, in one array pass:
+        every line sampled as finely as the longest (or a line of ``reach`` metres) needs."""
         points = np.asarray(points, dtype=float).reshape(-1, 2)
         origin = np.asarray(a, dtype=float)
         delta = points - origin
         length = np.hypot(delta[:, 0], delta[:, 1])
         step = _EVERY * self.grid.config.resolution
-        n = max(2, math.ceil(float(length.max(initial=0.0)) / step) + 1)
+        longest = float(length.max(initial=0.0)) if reach is None else reach
+        n = max(2, math.ceil(longest / step) + 1)
         t = np.linspace(0.0, 1.0, n)
         along = length[:, None] * t[None, :]  # (K, n) metres from a
         samples = origin + t[None, :, None] * delta[:, None, :]  # (K, n, 2)
