@@ -153,13 +153,17 @@ def trace_goal(
     ``route`` and ``trail`` a navigation trace's frames relate to the sub-goal on the route from
     the robot's localised pose to the trace's goal, on the map the trace was recorded on
     (``views`` caches one :class:`GoalView` per map file); under ``trail`` a following trace's
-    frames relate to the latest of the target's true positions so far in sight.
+    frames relate to the latest of the target's true positions so far in sight. A drive
+    imported from a real log (:mod:`tsrrlca.traces.real_logs`) has no map: its goal columns
+    already hold a point ahead on its own path, and every relation reads them.
 
     Raises:
         TraceError: the trace's map cannot be found or loaded.
     """
     task = trace.header.task
     if relation is GoalRelation.FAR or (task != "navigate" and relation is GoalRelation.ROUTE):
+        return trace.goal_distance, trace.goal_bearing
+    if trace.header.demonstrator.get("kind") == "log":  # a real drive: its goal is its own
         return trace.goal_distance, trace.goal_bearing
     if task != "navigate" and trace.truth.target_poses is None:
         raise TraceError(
