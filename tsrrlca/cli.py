@@ -35,6 +35,7 @@ COMMAND_MODULES = (
     "tsrrlca.perception.commands",
     "tsrrlca.relational.commands",
     "tsrrlca.traces.commands",
+    "tsrrlca.traces.real_log_commands",
     "tsrrlca.learning.commands",
     "tsrrlca.learning.learn_commands",
     "tsrrlca.learning.evaluate_commands",

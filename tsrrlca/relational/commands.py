@@ -77,7 +77,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "sensors with noise, perceive, and count distinct r-states (same key)."
         ),
     )
-    count.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
+    count.add_argument("--map", help="map file (YAML) or bundled map name")
+    count.add_argument(
+        "--traces",
+        type=Path,
+        action="append",
+        metavar="TRACE_DIR",
+        help="instead of a map: the frames, r-states and pairs of these traces (recorded or "
+        "imported by tsrrlca import-log), cloned into a temporary DB; repeat",
+    )
     count.add_argument("--poses", type=positive_int, default=5000, help="poses (default 5000)")
     add_seed_argument(count, "the poses and the sensor noise")
     count.add_argument(
@@ -164,6 +172,12 @@ def _count_rstates(args: argparse.Namespace) -> int:
     from tsrrlca.perception.sampling import random_free_poses
     from tsrrlca.relational.count import count_rstates
 
+    if args.traces:
+        from tsrrlca.traces.real_log_commands import count_trace_rstates
+
+        return count_trace_rstates(args.traces, args.map, args.json)
+    if args.map is None:
+        raise TsrrlcaError("count-rstates: give --map (or --traces)")
     world = _load(args.map)
     if args.goal is None and not world.goals:
         raise TsrrlcaError(f"--goal: map {world.name} names no goals; give --goal X,Y")
