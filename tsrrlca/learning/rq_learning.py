@@ -620,13 +620,16 @@ def learn(
 
 def source_digest() -> str:
     """SHA-256 over the package's Python and Prolog sources (paths and contents): tells
-    whether two runs ran the same code even when the checkout had uncommitted changes."""
-    from tsrrlca import PROJECT_ROOT
+    whether two runs ran the same code even when the checkout had uncommitted changes. The
+    paths are named as in the checkout (``tsrrlca/...``, ``prolog/...``), installed or not."""
+    from tsrrlca import PACKAGE_DIR
 
     digest = hashlib.sha256()
-    files = sorted((PROJECT_ROOT / "tsrrlca").rglob("*.py")) + sorted(PROLOG_DIR.glob("*.pl"))
-    for path in files:
-        digest.update(str(path.relative_to(PROJECT_ROOT)).encode())
+    sources = sorted(PACKAGE_DIR.rglob("*.py"))
+    files = [(f"tsrrlca/{p.relative_to(PACKAGE_DIR)}", p) for p in sources]
+    files += [(f"prolog/{p.name}", p) for p in sorted(PROLOG_DIR.glob("*.pl"))]
+    for name, path in files:
+        digest.update(name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
 

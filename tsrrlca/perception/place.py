@@ -43,6 +43,7 @@ from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +57,7 @@ from tsrrlca.perception.walls import WallSegment
 from tsrrlca.vocabulary import Landmark, Place
 
 #: The committed model, trained on Map 1.
-DEFAULT_MODEL_PATH = Path(__file__).resolve().parent / "place_model.json"
+DEFAULT_MODEL_PATH = Path(str(resources.files("tsrrlca.perception") / "place_model.json"))
 
 MODEL_FORMAT = "tsrrlca-place-model"
 MODEL_VERSION = 2

@@ -37,6 +37,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -62,7 +63,7 @@ from tsrrlca.perception.walls import WallSegment
 from tsrrlca.vocabulary import Landmark, Place
 
 #: The committed forest model, trained on Map 1 (and copies of it stretched along x and y).
-FOREST_MODEL_PATH = Path(__file__).resolve().parent / "place_forest.json"
+FOREST_MODEL_PATH = Path(str(resources.files("tsrrlca.perception") / "place_forest.json"))
 FOREST_FORMAT = "tsrrlca-place-forest"
 FOREST_VERSION = 1
 

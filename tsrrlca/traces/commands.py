@@ -98,12 +98,13 @@ def _load_map(spec: str) -> tuple[Map, Path]:
 
 
 def _display_path(path: Path) -> str:
-    """``path`` relative to the project root when it lies inside it (stable across checkouts)."""
-    from tsrrlca import PROJECT_ROOT
+    """``path`` relative to the folder of the bundled data when it lies inside it
+    (``maps/map1.yaml``: stable across checkouts and installs)."""
+    from tsrrlca import DATA_ROOT
 
     resolved = path.resolve()
     try:
-        return str(resolved.relative_to(PROJECT_ROOT))
+        return str(resolved.relative_to(DATA_ROOT))
     except ValueError:
         return str(resolved)
 

@@ -285,11 +285,12 @@ def demonstrate(
 
 
 def _map_file_on_disk(map_file: str | Path) -> Path:
-    """``map_file`` as given, or, for a path shown relative to the project, under the project."""
-    from tsrrlca import PROJECT_ROOT
+    """``map_file`` as given, or, for a path shown relative to the bundled data
+    (``maps/map1.yaml``), under :data:`tsrrlca.DATA_ROOT`."""
+    from tsrrlca import DATA_ROOT
 
     path = Path(map_file)
-    return path if path.exists() or path.is_absolute() else PROJECT_ROOT / path
+    return path if path.exists() or path.is_absolute() else DATA_ROOT / path
 
 
 def record_traces(
