@@ -131,3 +131,19 @@ def test_the_default_is_the_projects_set_up_everywhere(quick) -> None:
         run = json.loads((quick / row["run"]).read_text())
         assert run["info"]["teacher"] is None and run["mode"] == "continuous"
         assert run["info"]["safety"] == "steer"
+
+
+def test_the_claims_are_computed_without_the_report_module(tmp_path, monkeypatch) -> None:
+    """results.json's claims come from the measures themselves, not through the report: with
+    the report module unimportable (blocked here) they are still every claim, never ``{}``."""
+    import sys
+
+    from tsrrlca.experiments.metrics import compute_claims
+    from tsrrlca.experiments.reproduce import assemble_results
+
+    monkeypatch.setitem(sys.modules, "tsrrlca.experiments.report", None)
+    bc = {"navigate": {"reduction": 0.8}, "follow": {"reduction": 0.7}}
+    results = assemble_results(tmp_path, ReproduceConfig(size="quick"), SIZES["quick"], [1], bc,
+                               [], [])  # fmt: skip
+    claims = results.pop("claims")
+    assert claims == compute_claims(results) and "bc_reduction" in claims

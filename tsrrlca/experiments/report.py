@@ -30,20 +30,10 @@ from typing import TYPE_CHECKING, Any
 from tsrrlca.errors import TsrrlcaError
 
 if TYPE_CHECKING:
-    from tsrrlca.experiments.metrics import Stats, compute_claims
+    from tsrrlca.experiments.metrics import Stats
     from tsrrlca.learning.curves import RunCurves
 
-__all__ = ["compute_claims", "load_results", "register", "write_report"]
-
-
-def __getattr__(name: str) -> Any:
-    """``compute_claims`` is :func:`tsrrlca.experiments.metrics.compute_claims`, imported on
-    first use so that building the command line does not load the measures."""
-    if name == "compute_claims":
-        from tsrrlca.experiments.metrics import compute_claims
-
-        return compute_claims
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ = ["load_results", "register", "write_report"]
 
 
 RESULTS_NAME = "results.json"

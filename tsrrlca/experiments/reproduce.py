@@ -655,13 +655,9 @@ def reproduce(
             "workers": config.workers,
         }
         _write_json(out / "manifest.json", manifest)
-        written = None
-        try:
-            from tsrrlca.experiments.report import write_report
-        except ImportError:
-            write_report = None
-        if write_report is not None:
-            written = timed("report", lambda: write_report(out, {**results, **manifest}))
+        from tsrrlca.experiments.report import write_report
+
+        written = timed("report", lambda: write_report(out, {**results, **manifest}))
         return Reproduction(results, manifest, written)
 
 
@@ -720,11 +716,9 @@ def assemble_results(
         "experiments": experiments,
         "table3": table3,
     }
-    try:
-        from tsrrlca.experiments.report import compute_claims
-    except ImportError:
-        compute_claims = None
-    results["claims"] = compute_claims(results) if compute_claims is not None else {}
+    from tsrrlca.experiments.metrics import compute_claims
+
+    results["claims"] = compute_claims(results)
     return results
 
 
