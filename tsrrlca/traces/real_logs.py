@@ -194,6 +194,7 @@ def laser_layout(angle_min: float, angle_increment: float, beams: int, where: st
     index = np.arange(beams)
     if beams * step >= 2.0 * math.pi - 1e-6:  # a full circle: start behind the robot
         angles = (angle_min + step * index + math.pi) % (2.0 * math.pi) - math.pi
+        angles[angles > math.pi - 1e-6] -= 2.0 * math.pi  # straight behind starts the circle
         keep = np.argsort(angles, kind="stable")
     else:
         angles = angle_min + step * index
