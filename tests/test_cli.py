@@ -1,5 +1,5 @@
-"""The command line's shared argument helpers, checked in the 6 x 4 m box room (distances by
-hand), and the parser's refusal of bad numbers before any command runs."""
+"""The command line's shared argument helpers (tsrrlca.arguments), checked in the 6 x 4 m box
+room (distances by hand), and the parser's refusal of bad numbers before any command runs."""
 
 from __future__ import annotations
 
@@ -12,19 +12,20 @@ import sys
 
 import pytest
 
-from tsrrlca.cli import (
+from tsrrlca.arguments import (
+    GOAL_RELATIONS,
+    SAFETY_LAYERS,
     GoalArg,
     StartArg,
     add_seed_argument,
-    build_parser,
     check_free,
     finite_numbers,
-    main,
     nonnegative_int,
     parse_goal,
     parse_start,
     positive_int,
 )
+from tsrrlca.cli import COMMAND_MODULES, build_parser, main
 from tsrrlca.errors import TsrrlcaError
 
 #: The robot's radius (m): the clearance the commands ask of a goal.
@@ -229,3 +230,60 @@ def test_building_the_parser_loads_no_heavy_package() -> None:
 
 def test_the_probe_sees_a_heavy_package() -> None:
     assert "matplotlib.figure" in heavy_modules_loaded("import tsrrlca.sim.draw")
+
+
+def test_the_shared_choices_are_the_enums_they_name() -> None:
+    from tsrrlca.control.safety import Safety
+    from tsrrlca.traces.route import GoalRelation
+
+    assert tuple(g.value for g in GoalRelation) == GOAL_RELATIONS
+    assert tuple(s.value for s in Safety) == SAFETY_LAYERS
+
+
+@pytest.mark.parametrize(
+    ("command", "option", "default"),
+    [
+        ("clone", "--goal-relation", "far"),
+        ("learn", "--goal-relation", "far"),
+        ("reproduce", "--goal-relation", None),
+        ("run", "--safety", "off"),
+        ("transfer", "--safety", "off"),
+        ("reproduce", "--safety", None),
+        ("run", "--similar", False),
+        ("reproduce", "--similar", None),
+        ("run", "--stuck", False),
+        ("reproduce", "--stuck", None),
+    ],
+)
+def test_an_option_several_commands_take_is_the_same_option(command, option, default) -> None:
+    """One definition (tsrrlca.arguments): the same choices everywhere; ``reproduce`` leaves
+    the default to its set-up (None) and says so."""
+    (action,) = [a for a in sub_parsers()[command]._actions if option in a.option_strings]
+    assert action.default == default
+    if option in ("--goal-relation", "--safety"):
+        assert action.choices == (GOAL_RELATIONS if option == "--goal-relation" else SAFETY_LAYERS)
+    assert ("the set-up's" in action.help) == (default is None)
+
+
+def test_no_command_module_imports_the_command_line() -> None:
+    """cli.py imports the command modules; they take their helpers from tsrrlca.arguments."""
+    import importlib.util
+
+    for name in COMMAND_MODULES:
+        spec = importlib.util.find_spec(name)
+        assert spec is not None and spec.origin is not None
+        with open(spec.origin, encoding="utf-8") as source:
+            tree = ast.parse(source.read())
+        imported = {
+            node.module for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)
+        } | {alias.name for node in ast.walk(tree) if isinstance(node, ast.Import)
+             for alias in node.names}  # fmt: skip
+        assert "tsrrlca.cli" not in imported, name
+
+
+def test_reproduce_help_names_each_set_ups_key() -> None:
+    from tsrrlca.experiments.reproduce import SETUPS
+
+    (action,) = [a for a in sub_parsers()["reproduce"]._actions if a.dest == "key_elements"]
+    for setup in SETUPS.values():
+        assert ",".join(setup["key_elements"]) in action.help

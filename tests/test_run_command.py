@@ -9,12 +9,12 @@ from pathlib import Path
 import pytest
 
 from tsrrlca.cli import main
-from tsrrlca.control.run_commands import fresh_generator
 from tsrrlca.control.transfer_dir import run_from_json
 from tsrrlca.learning.policy import Policy, relational_representation, save_policy
 from tsrrlca.learning.qtable import QTable
 from tsrrlca.relational.prolog import bridge
 from tsrrlca.relational.trace_db import TraceDB
+from tsrrlca.seeding import fresh_generator
 
 #: Down Map 3's hallway, 2 m.
 HALLWAY = ["--start", "4.05,6.5,-90", "--goal", "4.05,4.5"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from tsrrlca.cli import add_seed_argument
+from tsrrlca.arguments import add_seed_argument
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

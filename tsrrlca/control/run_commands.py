@@ -26,10 +26,13 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from tsrrlca.cli import (
+from tsrrlca.arguments import (
     GoalArg,
     StartArg,
+    add_safety_argument,
     add_seed_argument,
+    add_similar_argument,
+    add_stuck_argument,
     nonnegative_int,
     parse_goal,
     parse_start,
@@ -75,31 +78,15 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         help="who answers in r-states the DB does not hold: the demonstrator (auto, default), "
         "you at the terminal (prompt), nobody (none: a random r-action)",
     )
-    parser.add_argument(
-        "--similar",
-        action="store_true",
-        help="in an unknown r-state, first act as the most similar known r-state",
-    )
+    add_similar_argument(parser)
     parser.add_argument(
         "--min-shared",
         type=nonnegative_int,
         default=1,
         help="landmark descriptions a similar r-state must share (default %(default)s)",
     )
-    parser.add_argument(
-        "--stuck",
-        action="store_true",
-        help="also ask the teacher when the run makes no progress (a cycle of r-states, no "
-        "gain towards the goal, repeated hits) and let it drive for 2 s",
-    )
-    parser.add_argument(
-        "--safety",
-        choices=("off", "slow", "steer"),
-        default="off",
-        help="a safety layer under the policy, reading the laser: slow the forward speed, or "
-        "steer round what the step would touch (the project's set-up; docs/ablation.md); "
-        "default off, the command as the policy gives it",
-    )
+    add_stuck_argument(parser)
+    add_safety_argument(parser)
     parser.add_argument(
         "--recompute",
         choices=("step", "rstate"),
@@ -296,17 +283,6 @@ def run_seeds(seed: int) -> tuple[np.random.Generator, np.random.SeedSequence]:
     return np.random.default_rng(tasks), runs
 
 
-def fresh_generator(seed: np.random.SeedSequence) -> np.random.Generator:
-    """A generator of ``seed`` as it was before any spawning: ``Generator.spawn`` (each run
-    spawns its noise) advances the seed sequence the generator was made from, so a second
-    ``default_rng(seed)`` would not give the same noise."""
-    import numpy as np
-
-    return np.random.default_rng(
-        np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key, pool_size=seed.pool_size)
-    )
-
-
 def run_modes(
     demonstrator: Demonstrator,
     task: Task,
@@ -326,6 +302,7 @@ def run_modes(
     from tsrrlca.control.executor import PolicyExecutor, demonstrator_run
     from tsrrlca.relational.prolog import bridge
     from tsrrlca.relational.trace_db import TraceDB, adopt_key_elements
+    from tsrrlca.seeding import fresh_generator
 
     map = demonstrator.map
     prolog = bridge()

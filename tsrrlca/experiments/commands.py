@@ -7,7 +7,14 @@ import os
 import sys
 from pathlib import Path
 
-from tsrrlca.cli import add_seed_argument, positive_int
+from tsrrlca.arguments import (
+    add_goal_relation_argument,
+    add_safety_argument,
+    add_seed_argument,
+    add_similar_argument,
+    add_stuck_argument,
+    positive_int,
+)
 from tsrrlca.errors import TsrrlcaError
 
 
@@ -45,8 +52,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--key-elements",
         type=_key_elements,
         metavar="LIST",
-        help="the r-state key: comma-separated kinds or kind@distance (default: "
-        "doors,walls@hit,obstacles@hit; e.g. doors,walls@close)",
+        help="the r-state key: comma-separated kinds or kind@distance (default: the "
+        "set-up's, doors@close,walls@hit,obstacles@hit; the paper's: "
+        "doors,walls@hit,obstacles@hit)",
     )
     parser.add_argument(
         "--setup",
@@ -68,35 +76,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="also run the paper's set-up into DIR/paper (same size and seeds) and put it "
         "beside this one in the report",
     )
-    parser.add_argument(
-        "--similar",
-        action="store_true",
-        default=None,
-        help="in an unknown r-state, act as the most similar known one: in the held-out "
-        "evaluations and before asking for guidance (default: the set-up's)",
-    )
-    parser.add_argument(
-        "--goal-relation",
-        choices=("far", "route", "trail"),
-        help="navigation: the goal the r-states relate to: the task's goal (far, the paper's) "
-        "or the next sub-goal in sight on the route planned on the map (route; default: the "
-        "set-up's); trail: route, and following relates to the latest point of the target's "
-        "trail in sight",
-    )
-    parser.add_argument(
-        "--stuck",
-        action="store_true",
-        default=None,
-        help="the experiments ask the teacher also when a run makes no progress (a cycle, "
-        "no gain towards the goal, repeated hits) and let it drive for 2 s (default: the "
-        "set-up's)",
-    )
-    parser.add_argument(
-        "--safety",
-        choices=("off", "slow", "steer"),
-        help="the safety layer under the policies in the experiments: slow the forward speed, "
-        "or steer round what the laser says the step would touch (default: the set-up's)",
-    )
+    add_similar_argument(parser, setup=True)
+    add_goal_relation_argument(parser, None)
+    add_stuck_argument(parser, setup=True)
+    add_safety_argument(parser, None, under="the policies in the experiments")
     parser.set_defaults(func=_reproduce)
 
 

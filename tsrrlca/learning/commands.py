@@ -14,6 +14,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from tsrrlca.arguments import add_goal_relation_argument
+
 if TYPE_CHECKING:
     from tsrrlca.learning.cloning import CloneSummary
 
@@ -38,15 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     clone.add_argument(
         "--append", action="store_true", help="add to a DB that already holds other traces"
     )
-    clone.add_argument(
-        "--goal-relation",
-        choices=("far", "route", "trail"),
-        default="far",
-        help="navigation traces: the goal the r-states relate to: the trace's goal (far, the "
-        "paper's; default) or the next sub-goal in sight on the route to it, planned on the "
-        "trace's map (route); trail: route, and following traces relate to the latest point "
-        "of the target's trail in sight",
-    )
+    add_goal_relation_argument(clone, note="; the route is planned on each trace's map")
     clone.add_argument("--json", action="store_true", help="print the summary as JSON")
     clone.add_argument("--quiet", action="store_true", help="no progress bar")
     clone.set_defaults(func=_clone)

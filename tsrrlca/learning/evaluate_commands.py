@@ -24,7 +24,7 @@ from collections.abc import Hashable
 from dataclasses import replace
 from typing import Any
 
-from tsrrlca.cli import nonnegative_int, positive_int
+from tsrrlca.arguments import nonnegative_int, positive_int
 from tsrrlca.errors import TsrrlcaError
 
 #: What the robot does in an r-state the policy does not hold.

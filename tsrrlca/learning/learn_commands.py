@@ -16,7 +16,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from tsrrlca.cli import add_seed_argument, nonnegative_int, positive_int
+from tsrrlca.arguments import (
+    add_goal_relation_argument,
+    add_seed_argument,
+    nonnegative_int,
+    positive_int,
+)
 from tsrrlca.errors import TsrrlcaError
 
 
@@ -68,15 +73,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the evaluation, an r-state the policy does not hold: a random r-action (default) "
         "or, tsrrlca, the best of the most similar r-state of the run's DB",
     )
-    learn.add_argument(
-        "--goal-relation",
-        choices=("far", "route", "trail"),
-        default="far",
-        help="navigation: the goal the r-states relate to: the task's goal (far, the paper's; "
-        "default) or the next sub-goal in sight on the route planned on the map (route); trail: "
-        "route, and following relates to the latest point of the target's trail in sight; the "
-        "DB must be cloned with the same",
-    )
+    add_goal_relation_argument(learn, note="; the DB must be cloned with the same")
     learn.add_argument(
         "--min-updates",
         type=nonnegative_int,

@@ -18,7 +18,7 @@ import json
 import math
 from pathlib import Path
 
-from tsrrlca.cli import add_seed_argument, positive_int
+from tsrrlca.arguments import add_seed_argument, positive_int
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.commands import parse_robot_pose
 

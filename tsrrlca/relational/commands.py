@@ -18,12 +18,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from tsrrlca import PROLOG_DIR
-from tsrrlca.cli import add_seed_argument, parse_goal, positive_int
+from tsrrlca.arguments import add_seed_argument, parse_goal, positive_int
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.commands import ROBOT_METAVAR, robot_pose
 
 if TYPE_CHECKING:
-    from tsrrlca.cli import GoalArg
+    from tsrrlca.arguments import GoalArg
     from tsrrlca.sim.maps import Map
 
 

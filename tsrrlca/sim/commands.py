@@ -6,7 +6,7 @@ first problem found (exit 1). ``show-map FILE -o OUT.png`` draws the map; with
 with its noise-free laser and sonar rays. ``FILE`` may also be the name of a bundled map
 (``map1``, ``map2``, ``map3``).
 
-Building the parser imports nothing beyond the standard library and :mod:`tsrrlca.cli`; the
+Building the parser imports nothing beyond the standard library and :mod:`tsrrlca.arguments`; the
 map, drawing and geometry modules are imported when a command runs.
 """
 
@@ -17,7 +17,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tsrrlca.cli import finite_numbers, parse_start
+from tsrrlca.arguments import finite_numbers, parse_start
 from tsrrlca.errors import TsrrlcaError
 
 if TYPE_CHECKING:

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tsrrlca.cli import add_seed_argument, parse_goal, parse_start, positive_int
+from tsrrlca.arguments import add_seed_argument, parse_goal, parse_start, positive_int
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.geometry import Pose
 

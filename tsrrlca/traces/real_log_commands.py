@@ -20,7 +20,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from tsrrlca.cli import nonnegative_int
+from tsrrlca.arguments import nonnegative_int
 from tsrrlca.errors import TsrrlcaError
 
 
