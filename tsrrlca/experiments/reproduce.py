@@ -433,7 +433,6 @@ def experiment_job(
         save_run,
     )
     from tsrrlca.control.guidance import AutomaticTeacher
-    from tsrrlca.control.run_commands import fresh_generator
     from tsrrlca.control.stuck import StuckRule
     from tsrrlca.experiments.baseline import flat_run
     from tsrrlca.experiments.metrics import run_measures
@@ -441,6 +440,7 @@ def experiment_job(
     from tsrrlca.learning.policy import load_policy
     from tsrrlca.relational.prolog import bridge
     from tsrrlca.relational.trace_db import TraceDB
+    from tsrrlca.seeding import fresh_generator
     from tsrrlca.sim.mapfile import bundled_map
     from tsrrlca.traces.demonstrator import Demonstrator
 
