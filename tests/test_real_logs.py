@@ -404,6 +404,12 @@ def test_a_ros2_bag_is_read_back_frame_by_frame(tmp_path, capsys):
     assert "drive" in capsys.readouterr().out
 
 
+def test_perceive_reads_a_bag_too(tmp_path, capsys):
+    bag = _write_ros2(tmp_path / "drive", LIDAR_270, sonars=False)
+    assert main(["perceive", "--log", str(bag), "--scan", "3"]) == 0
+    assert "541 beams" in capsys.readouterr().out
+
+
 def test_an_mcap_file_is_read_too(tmp_path):
     bag = _write_ros2(tmp_path / "drive", LIDAR_270, sonars=False, storage="mcap")
     (mcap,) = bag.glob("*.mcap")

@@ -55,7 +55,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="robot pose: position in metres, heading in degrees (counter-clockwise from +x)",
     )
     perceive.add_argument(
-        "--log", type=Path, help="a CARMEN laser log (.log or .log.gz) instead of a map"
+        "--log",
+        type=Path,
+        help="a real laser log instead of a map: CARMEN (.log, .log.gz) or a ROS bag (the one "
+        "sensor_msgs/LaserScan topic)",
     )
     perceive.add_argument(
         "--scan",
@@ -214,11 +217,11 @@ def _print_percept(percept, landmark_table) -> None:
 
 
 def _perceive_log(args: argparse.Namespace) -> int:
-    from tsrrlca.perception.logs import read_carmen_log
+    from tsrrlca.perception.logs import read_log
     from tsrrlca.perception.overlay import draw_analysis, landmark_table
     from tsrrlca.perception.percept import analyse
 
-    scans = read_carmen_log(args.log)
+    scans = read_log(args.log).scans
     if not 0 <= args.scan < len(scans):
         raise TsrrlcaError(
             f"--scan: {args.scan} is not a scan of {args.log} "
@@ -295,13 +298,13 @@ def _eval_log(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from tsrrlca.perception.logs import read_carmen_log
+    from tsrrlca.perception.logs import read_log
     from tsrrlca.perception.overlay import draw_log_places
     from tsrrlca.perception.percept import analyse
     from tsrrlca.vocabulary import Place
 
     classifier = _classifier(args.model, args.place_model)
-    scans = read_carmen_log(args.log)
+    scans = read_log(args.log).scans
     places, clouds = [], []
     for logged in scans:
         analysis = analyse(logged.scan, classifier=classifier)

@@ -10,7 +10,7 @@ This module is the one reader of real logs: :func:`read_log` reads a CARMEN log 
 ``.bag``, ROS 2 directory, ``.mcap`` or ``.db3``) with
 :func:`tsrrlca.perception.ros_logs.read_ros_bag`, and gives a :class:`RealLog`: one
 :class:`LoggedScan` per laser scan, with the robot's pose and its odometry at the scan's time.
-``tsrrlca import-log`` reads through it (``perceive --log`` through :func:`read_carmen_log`).
+``tsrrlca import-log``, ``perceive --log`` and ``eval-perception --log`` read through it.
 
 A CARMEN log holds one scan per line. :func:`read_carmen_log` reads
 
