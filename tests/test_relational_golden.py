@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 
 import pytest
 
@@ -135,16 +136,54 @@ def test_goal_is_right_front_and_far_by_hand() -> None:
     assert metres == pytest.approx(math.sqrt(34.0))
 
 
+#: Table 2 as the paper prints it, in the notation of ``RState.notation()``: the corners at
+#: 31.68 and 22.33 degrees labelled ``front`` and ``left-front``, and ``turn(right, 92)``.
+PAPER_TABLE_2_TEXT = """\
+place(in-room),
+doors_detected([[front, close, -12.57, 1.27]]),
+walls_detected([[right-front, close, medium, -35.70, 0.87], [front, far, small, -8.55, 4.62], \
+[front, near, medium, -6.54, 2.91], [left-front, near, small, 23.63, 1.73], \
+[left-front, near, medium, 53.80, 2.13]]),
+corners_detected([[front, far, -14.58, 5.79], [front, near, 31.68, 2.30], \
+[left-front, near, 22.33, 1.68]]),
+obstacles_detected([[back, near, -170.00, 1.87], [right-back, near, -150.00, 1.63], \
+[back, close, 170.00, 1.22], [left-back, close, 150.00, 1.43]]),
+goal_position([right-front, far]),
+goal_reached(false).
+go(nil, 0.00),
+turn(right, 92.00)."""
+
+
+def _elements(line: str) -> list[list[str]]:
+    """The ``[a, b, ...]`` elements of one notation line, each as its fields."""
+    return [item.split(", ") for item in re.findall(r"\[([^\[\]]*)\]", line)]
+
+
 def test_corrections_are_the_only_departures_from_the_paper() -> None:
-    paper_corners = [("front", "far"), ("front", "near"), ("left-front", "near")]
-    ours = [c.nominal for c in TABLE_2.corners]
-    assert [i for i, (a, b) in enumerate(zip(paper_corners, ours, strict=True)) if a != b] == [
-        1,
-        2,
-    ]
+    """What the Prolog predicates give for Table 1, against Table 2 as printed: the same but
+    for the two corner labels, each the sector the stated ranges give its angle, and the sign
+    of the turn (docs/relational.md, "Where the paper contradicts itself")."""
+    prolog = bridge()
+    rstate, raction = prolog.rstate_raction(table_1_frame())
+    ours = f"{rstate.notation()}\n{raction.notation()}".splitlines()
+    paper = PAPER_TABLE_2_TEXT.splitlines()
+    differing = [i for i, (a, b) in enumerate(zip(paper, ours, strict=True)) if a != b]
+    assert [ours[i].split("(")[0] for i in differing] == ["corners_detected", "turn"]
+
+    corners, paper_corners = _elements(ours[differing[0]]), _elements(paper[differing[0]])
+    moved = [j for j, (a, b) in enumerate(zip(paper_corners, corners, strict=True)) if a != b]
+    assert moved == [1, 2]
+    for j in moved:
+        orientation, *rest = corners[j]
+        assert rest == paper_corners[j][1:]  # only the label departs
+        sector = prolog.query_once("discretization:orientation(A, O)", {"A": float(rest[1])})
+        assert orientation == sector["O"] == reference.orientation(float(rest[1])).value
+
     # The paper's right turn of 92 degrees: right is defined on negative angles only.
-    assert reference.turn_description(92.0) == Turn.LEFT
-    assert reference.turn_description(-92.0) == Turn.RIGHT
+    assert ours[differing[1]] == "turn(right, -92.00)."
+    for angle, turn in ((92.0, Turn.LEFT), (-92.0, Turn.RIGHT)):
+        assert prolog.query_once("discretization:turn_description(A, T)", {"A": angle})["T"] == turn
+        assert reference.turn_description(angle) == turn
 
 
 def test_notation_is_table_2() -> None:
