@@ -307,12 +307,13 @@ def agreement_text(result: Any) -> str:
 
 
 def trace_pair_counts(
-    paths: list[Path], key_elements: tuple[str, ...] | None = None
+    paths: list[Path], key_elements: tuple[str, ...] | None = None, goal_relation: str = "far"
 ) -> dict[str, dict[str, int]]:
     """Frames, distinct r-states and distinct r-state/r-action pairs of each trace of ``paths``
     (by file name) and of all together (``"all"``: the union), each trace cloned into a
     temporary DB of its own (a DB holds one sensor set-up, and drives of real robots differ)
-    with the r-state key of ``key_elements`` (default: the predicates' own; put back after)."""
+    with the r-state key of ``key_elements`` (default: the predicates' own; put back after)
+    and the goal relation ``goal_relation`` (a real drive's goal is its own under any)."""
     import dataclasses
     import tempfile
 
@@ -335,7 +336,7 @@ def trace_pair_counts(
                 tempfile.TemporaryDirectory(prefix="tsrrlca-count-") as tmp,
                 TraceDB(Path(tmp) / "db", prolog) as db,
             ):
-                clone_traces([trace], db, prolog)
+                clone_traces([trace], db, prolog, goal_relation=goal_relation)
                 for key in db.rstate_keys():
                     for register in db.registers(key):
                         seen["frames"].add((n, register.frame))
@@ -351,26 +352,32 @@ def trace_pair_counts(
 
 
 def count_trace_rstates(paths: list[Path], map_arg: str | None, as_json: bool) -> int:
-    """``count-rstates --traces``: the counts of :func:`trace_pair_counts` under the paper's
-    r-state key and under the reproduction's (``tsrrlca`` set-up), per trace and in all."""
+    """``count-rstates --traces``: the counts of :func:`trace_pair_counts` under the r-state
+    key and goal relation of the paper's set-up and of the reproduction's (``tsrrlca``), per
+    trace and in all."""
     from tsrrlca.experiments.reproduce import SETUPS
-    from tsrrlca.relational.rstate import KEY_ELEMENTS
 
     if map_arg is not None:
         raise TsrrlcaError("count-rstates: give --map or --traces, not both")
-    keys = {
-        "paper": tuple(KEY_ELEMENTS),
-        "tsrrlca": tuple(SETUPS["tsrrlca"]["key_elements"]),
-    }
-    counts = {setup: trace_pair_counts(paths, key) for setup, key in keys.items()}
+    keys = {setup: tuple(SETUPS[setup]["key_elements"]) for setup in ("paper", "tsrrlca")}
+    relations = {setup: str(SETUPS[setup]["goal_relation"]) for setup in keys}
+    counts = {setup: trace_pair_counts(paths, key, relations[setup]) for setup, key in keys.items()}
     if as_json:
         document = {
-            setup: {"key_elements": list(keys[setup]), "traces": counts[setup]} for setup in keys
+            setup: {
+                "key_elements": list(keys[setup]),
+                "goal_relation": relations[setup],
+                "traces": counts[setup],
+            }
+            for setup in keys
         }
         print(json.dumps(document, indent=1))
         return 0
     for setup, per in counts.items():
-        print(f"r-state key of the {setup} set-up ({', '.join(keys[setup])}):")
+        print(
+            f"the {setup} set-up: r-state key {', '.join(keys[setup])}; goal relation "
+            f"{relations[setup]}"
+        )
         for name, c in sorted(per.items(), key=lambda item: (item[0] == "all", item[0])):
             print(
                 f"  {name:<28} {c['frames']:>6,} frames  {c['rstates']:>5,} r-states  "
