@@ -54,8 +54,21 @@ def db_ractions(db: Path) -> dict:
 
 
 @pytest.fixture(scope="module")
-def run_a(tmp_path_factory: pytest.TempPathFactory, tiny_db: Path) -> LearnResult:
-    return learn(RQConfig(seed=3, **SHORT), tmp_path_factory.mktemp("a") / "run", tiny_db)
+def run_a_episodes() -> dict[int, int]:
+    """The episodes ``run_a`` had begun after each iteration, as its progress reports them."""
+    return {}
+
+
+@pytest.fixture(scope="module")
+def run_a(
+    tmp_path_factory: pytest.TempPathFactory, tiny_db: Path, run_a_episodes: dict[int, int]
+) -> LearnResult:
+    def seen(iteration: int, _total: int, status: dict) -> None:
+        run_a_episodes[iteration] = status["episodes"]
+
+    return learn(
+        RQConfig(seed=3, **SHORT), tmp_path_factory.mktemp("a") / "run", tiny_db, progress=seen
+    )
 
 
 @pytest.fixture(scope="module")
@@ -137,6 +150,35 @@ def test_a_resumed_run_goes_on_from_its_checkpoint(run_a, tmp_path: Path) -> Non
         assert state in more.policy.qtable
     with pytest.raises(TsrrlcaError, match="alpha"):
         learn(replace(RQConfig(seed=3, **SHORT), iterations=200, alpha=0.2), run, resume=True)
+
+
+def test_a_run_resumed_where_an_episode_ended_is_the_uninterrupted_run(
+    run_a, run_a_episodes, tiny_db, tmp_path
+) -> None:
+    """The checkpoint holds all the loop carries from one episode to the next (Q-table,
+    counters, generator states, the pairs the teacher taught): a run stopped where an episode
+    ended and resumed learns what the run that was never stopped (``run_a``) learns, row for
+    row. (Stopped inside an episode, the resumed run starts a fresh one there:
+    docs/learning.md.)"""
+    episodes = run_a_episodes
+    ends = [i for i in sorted(episodes) if episodes.get(i + 1, episodes[i]) > episodes[i]]
+    assert ends, "no episode of run_a ended before its last iteration"
+    stop = ends[0]
+    config = RQConfig(seed=3, **SHORT)
+    learn(replace(config, iterations=stop), tmp_path / "run", tiny_db)
+    resumed = learn(config, tmp_path / "run", resume=True)
+
+    assert resumed.policy.qtable == run_a.policy.qtable
+    for counter in ("iteration", "episodes", "reached", "hits", "guidance", "unknown_rstates"):
+        assert getattr(resumed.counters, counter) == getattr(run_a.counters, counter), counter
+
+    def after_stop(rows: list[dict]) -> list[dict]:
+        return [
+            {k: v for k, v in r.items() if k != "wall_time"} for r in rows if r["iteration"] > stop
+        ]
+
+    assert after_stop(resumed.rows) == after_stop(run_a.rows) != []
+    assert db_ractions(tmp_path / "run" / "db") == db_ractions(run_a.run / "db")
 
 
 def test_a_new_run_does_not_overwrite_one(run_a, tiny_db) -> None:
