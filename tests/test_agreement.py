@@ -144,6 +144,13 @@ def test_agree_with_the_drivers_own_choices(drive, capsys):
     best = sum(n for n, _ in frames_of.values())
     assert result["exact_agreement"] == pytest.approx(best / 6)
     assert result["agreement"] >= result["exact_agreement"]
+    picture = traces.parent / "agree.png"
+    args = ["agree", "--policy", str(run), "--traces", str(traces), "--markdown"]
+    assert main([*args, "-o", str(picture)]) == 0
+    rows = capsys.readouterr().out.splitlines()
+    assert rows[0].startswith("| policy | frames | agreement |")
+    assert rows[2].split("|")[2].strip() == "6"
+    assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_the_flat_baseline_on_its_own_frames_agrees_exactly(drive):

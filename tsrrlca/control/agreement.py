@@ -405,3 +405,79 @@ MARKDOWN_HEADER = (
     "| policy | frames | agreement | exact | same go | speed MAE (m/s) | turn-rate MAE (deg/s) "
     "| unknown r-states | no choice |\n|---|---|---|---|---|---|---|---|---|"
 )
+
+
+# ------------------------------------------------------------------------------ picture
+
+#: Colours of a frame in :func:`draw_agreement`, by outcome.
+OUTCOME_COLOURS = {
+    "agrees": "#2a9d3f",
+    "differs": "#d62728",
+    "no choice": "#999999",
+}
+
+
+def frame_outcome(choice: FrameChoice) -> str:
+    """``agrees``, ``differs`` or ``no choice`` (:func:`ractions_agree`)."""
+    if choice.policy is None:
+        return "no choice"
+    return "agrees" if ractions_agree(choice.policy, choice.driver) else "differs"
+
+
+def draw_agreement(
+    traces: Sequence[Trace], choices: Sequence[FrameChoice], path: Any, *, title: str = ""
+) -> Any:
+    """Draw each drive's path (the log's poses, for the picture only) with every frame coloured
+    by whether the policy agrees with the driver there, and the laser echoes of every frame in
+    grey; one panel per trace. Writes the PNG ``path`` and returns it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    by_frame = {(c.trace, c.frame): c for c in choices}
+    fig, axes = plt.subplots(1, len(traces), figsize=(6.0 * len(traces), 6.0), dpi=100)
+    axes = np.atleast_1d(axes)
+    for ax, trace in zip(axes, traces, strict=True):
+        name = trace.source.stem if trace.source is not None else trace.task
+        poses = trace.truth.poses
+        angles = trace.laser_angles
+        cloud = []
+        for j in range(len(trace)):
+            r = np.minimum(trace.laser_ranges[j], 8.0)
+            seen = r < 8.0
+            x, y, th = poses[j]
+            cloud.append(
+                np.stack(
+                    [
+                        x + r[seen] * np.cos(th + angles[seen]),
+                        y + r[seen] * np.sin(th + angles[seen]),
+                    ],
+                    1,
+                )
+            )
+        points = np.vstack(cloud) if cloud else np.zeros((0, 2))
+        ax.scatter(points[:, 0], points[:, 1], s=0.1, color="#555555", linewidths=0)
+        ax.plot(poses[:, 0], poses[:, 1], color="#bbbbbb", lw=0.6)
+        outcomes = [frame_outcome(by_frame[(name, j)]) if (name, j) in by_frame else "no choice"
+                    for j in range(len(trace))]  # fmt: skip
+        for outcome, colour in OUTCOME_COLOURS.items():
+            mine = [j for j, o in enumerate(outcomes) if o == outcome]
+            if mine:
+                ax.scatter(poses[mine, 0], poses[mine, 1], s=12, color=colour,
+                           label=f"{outcome} ({len(mine)})", zorder=3)  # fmt: skip
+        ax.set_aspect("equal")
+        ax.set_title(name, fontsize=10)
+        ax.set_xlabel("x (m)")
+        ax.legend(loc="best", fontsize=8)
+        ax.grid(True, lw=0.3, alpha=0.5)
+    axes[0].set_ylabel("y (m)")
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

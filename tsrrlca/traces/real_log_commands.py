@@ -142,6 +142,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="pass the continuous action through a safety layer reading the frame's laser "
         "(default off: the policy's action as it gives it)",
     )
+    agree.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        metavar="PNG",
+        help="draw each drive's path, every frame coloured by whether the first policy (or the "
+        "flat baseline, without --policy) agrees with the driver",
+    )
+    agree.add_argument(
+        "--markdown", action="store_true", help="print the measures as a Markdown table"
+    )
     agree.add_argument("--json", action="store_true", help="print the measures as JSON")
     agree.set_defaults(func=_agree)
 
@@ -233,9 +244,8 @@ def _agree(args: argparse.Namespace) -> int:
     if any(t.header.task != "navigate" for t in traces):
         raise TsrrlcaError("--traces: expected navigation traces (tsrrlca import-log writes them)")
     period = traces[0].header.sensors.control_period
-    results: list[Agreement] = [
-        Agreement.of(str(run), choices, period) for run, choices in agreement_choices(args, traces)
-    ]
+    measured = agreement_choices(args, traces)
+    results: list[Agreement] = [Agreement.of(str(run), c, period) for run, c in measured]
     if args.flat is not None:
         from tsrrlca.control.agreement import flat_choices
         from tsrrlca.learning.flat_bc import FlatPolicy
@@ -245,6 +255,19 @@ def _agree(args: argparse.Namespace) -> int:
         flat = FlatPolicy.load(args.flat)
         choices = flat_choices(traces, flat, settings.go_nil_band, settings.turn_nil_band)
         results.append(Agreement.of(f"flat {args.flat}", choices, period))
+        measured.append((args.flat, choices))
+    if args.output is not None:
+        from tsrrlca.control.agreement import draw_agreement
+
+        run, choices = measured[0]
+        draw_agreement(traces, choices, args.output, title=f"{run}: r-action beside the driver's")
+    if args.markdown:
+        from tsrrlca.control.agreement import MARKDOWN_HEADER, markdown_row
+
+        print(MARKDOWN_HEADER)
+        for result in results:
+            print(markdown_row(result))
+        return 0
     if args.json:
         print(json.dumps([r.to_json() for r in results], indent=1))
         return 0
