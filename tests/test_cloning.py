@@ -9,7 +9,7 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
+import textwrap
 from collections import Counter
 from pathlib import Path
 
@@ -200,32 +200,56 @@ def test_interrupted_trace_is_removed_and_cloned_again(nav_dir, nav_traces, tmp_
     assert CloneRecord.read(db_dir).state == {trace_id(t): "done" for t in nav_traces}
 
 
+#: ``tsrrlca clone`` (argv[2:]) in a process that kills itself with SIGKILL just after the
+#: ``begin`` of the N-th trace (argv[1]) is synced to the clone record: the traces before it
+#: committed, it under way.
+KILLING_CLONE = textwrap.dedent(
+    """
+    import os, signal, sys
+    from tsrrlca.cli import main
+    from tsrrlca.learning.cloning import CloneRecord
+    n, begun = int(sys.argv[1]), 0
+    write = CloneRecord.write
+    def killing(self, event, *args, **kwargs):
+        global begun
+        write(self, event, *args, **kwargs)
+        begun += event == "begin"
+        if begun == n:
+            os.kill(os.getpid(), signal.SIGKILL)
+    CloneRecord.write = killing
+    sys.exit(main(sys.argv[2:]))
+    """
+)
+
+
 def test_killed_clone_leaves_whole_traces_and_rerun_completes(nav_dir, follow_dir, tmp_path):
+    """kill -9 once the first of four traces is committed, while the second is cloned: the DB
+    holds whole traces only, and a re-run skips the committed one and completes the DB."""
     db_dir, traces = tmp_path / "db", tmp_path / "traces"
     traces.mkdir()
     for source in [*nav_dir.glob("*.npz"), *follow_dir.glob("*.npz")]:
         shutil.copy(source, traces / source.name)
-    command = [sys.executable, "-m", "tsrrlca.cli", "clone", str(traces), "-o", str(db_dir)]
-    child = subprocess.Popen([*command, "--quiet"], stdout=subprocess.DEVNULL)
-    record = db_dir / RECORD_NAME
-    deadline = time.monotonic() + 60.0
-    # Kill it as soon as the first trace is committed, while it works on the second.
-    while not (record.exists() and '"done"' in record.read_text()):
-        assert child.poll() is None and time.monotonic() < deadline
-        time.sleep(0.001)
-    child.send_signal(signal.SIGKILL)
-    assert child.wait() == -signal.SIGKILL
+    command = ["clone", str(traces), "-o", str(db_dir)]
+    killed = subprocess.run(
+        [sys.executable, "-c", KILLING_CLONE, "2", *command, "--quiet"],
+        capture_output=True,
+        timeout=120,
+    )
+    assert killed.returncode == -signal.SIGKILL, killed.stderr[-2000:]
     lengths = {trace_id(t): len(t) for t in read_traces(traces)}
+    record = CloneRecord.read(db_dir).state
+    (committed,) = [t for t, event in record.items() if event == "done"]
+    (cut,) = [t for t, event in record.items() if event == "begin"]
     with TraceDB(db_dir) as db:
         per_trace = Counter(r.trace for r in all_registers(db))
-    assert 1 <= len(per_trace) < len(lengths) == 4
-    assert all(per_trace[t] == lengths[t] for t in per_trace)
+    assert per_trace == {committed: lengths[committed]} and cut in lengths and len(lengths) == 4
 
-    rerun = subprocess.run([*command, "--json"], capture_output=True, text=True, timeout=120)
+    cli = [sys.executable, "-m", "tsrrlca.cli", *command, "--json"]
+    rerun = subprocess.run(cli, capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
     summary = json.loads(rerun.stdout)
     assert summary["frames"] == sum(lengths.values())
-    assert sorted(summary["run"]["traces_skipped"]) == sorted(per_trace)
+    assert summary["run"]["traces_skipped"] == [committed]
     with TraceDB(db_dir) as db:
         frames = Counter((r.trace, r.frame) for r in all_registers(db))
     assert frames == Counter((t, j) for t, n in lengths.items() for j in range(n))
