@@ -153,6 +153,22 @@ def test_agree_with_the_drivers_own_choices(drive, capsys):
     assert picture.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_going_straight_ahead_is_the_yardstick(drive):
+    from tsrrlca.control.agreement import straight_choices
+    from tsrrlca.traces.format import read_traces
+
+    traces, _run, _ = drive
+    (trace,) = read_traces(traces)
+    result = Agreement.of("straight", straight_choices([trace]), 0.5)
+    pairs = zip(trace.odometry_speed, trace.odometry_turn, strict=True)
+    drivers = [raction_of_command(s, t) for s, t in pairs]
+    # the driver's go front with a turn of nil or slight agrees with (front, nil)
+    assert result.agree == sum(
+        a.go == "front" and a.turn in ("nil", "slight-left", "slight-right") for a in drivers
+    )
+    assert result.speed_mae == pytest.approx(np.mean(np.abs(trace.odometry_speed - 0.5)))
+
+
 def test_the_flat_baseline_on_its_own_frames_agrees_exactly(drive):
     from tsrrlca.learning.flat_bc import FlatPolicy, frame_features
     from tsrrlca.sim.world import SimConfig

@@ -26,9 +26,11 @@ Per frame (:class:`FrameChoice`) and over a drive (:class:`Agreement`):
   where the policy chose;
 * the **share of frames in r-states never met**: not in the policy's DB.
 
-The flat baseline (:mod:`tsrrlca.learning.flat_bc`) gets the same measure
-(:func:`flat_choices`): its command, described as an r-action with the r-state predicates'
-bands (:func:`raction_of_command`), against the driver's. Its features are the readings it was
+Going straight ahead in every frame (:func:`straight_choices`) is the yardstick: a driver who
+mostly drives down corridors agrees with it often. The flat baseline
+(:mod:`tsrrlca.learning.flat_bc`) gets the same measure (:func:`flat_choices`): its command,
+described as an r-action with the r-state predicates' bands (:func:`raction_of_command`),
+against the driver's. Its features are the readings it was
 trained on: the laser read as the 8 m one, and its sonars as no echo when the log has none.
 """
 
@@ -360,6 +362,33 @@ def flat_choices(
                     None,
                     speed,
                     turn,
+                )
+            )
+    return choices
+
+
+def straight_choices(
+    traces: Iterable[Trace], speed: float = 0.5, go_band: float = 0.1, turn_band: float = 5.0
+) -> list[FrameChoice]:
+    """The yardstick: going straight ahead at ``speed`` (m/s) in every frame, the paper's
+    ``(front, nil)``, beside the driver (described with the predicates' bands)."""
+    choices = []
+    for trace in traces:
+        name = trace.source.stem if trace.source is not None else trace.task
+        for j in range(len(trace)):
+            d_speed, d_turn = float(trace.odometry_speed[j]), float(trace.odometry_turn[j])
+            choices.append(
+                FrameChoice(
+                    name,
+                    j,
+                    raction_of_command(d_speed, d_turn, go_band, turn_band),
+                    d_speed,
+                    d_turn,
+                    raction_of_command(speed, 0.0, go_band, turn_band),
+                    "straight",
+                    None,
+                    speed,
+                    0.0,
                 )
             )
     return choices

@@ -143,6 +143,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(default off: the policy's action as it gives it)",
     )
     agree.add_argument(
+        "--straight",
+        action="store_true",
+        help="measure going straight ahead at 0.5 m/s in every frame too (the yardstick)",
+    )
+    agree.add_argument(
         "-o",
         "--output",
         type=Path,
@@ -236,8 +241,8 @@ def _agree(args: argparse.Namespace) -> int:
     from tsrrlca.control.agreement import Agreement, confusion_table
     from tsrrlca.learning.cloning import load_traces
 
-    if not args.policy and args.flat is None:
-        raise TsrrlcaError("agree: give --policy RUN (one or more) and/or --flat FILE")
+    if not args.policy and args.flat is None and not args.straight:
+        raise TsrrlcaError("agree: give --policy RUN (one or more), --flat FILE or --straight")
     if args.db is not None and len(args.policy) != 1:
         raise TsrrlcaError("--db: only with exactly one --policy")
     traces = load_traces(args.traces)
@@ -256,6 +261,14 @@ def _agree(args: argparse.Namespace) -> int:
         choices = flat_choices(traces, flat, settings.go_nil_band, settings.turn_nil_band)
         results.append(Agreement.of(f"flat {args.flat}", choices, period))
         measured.append((args.flat, choices))
+    if args.straight:
+        from tsrrlca.control.agreement import straight_choices
+        from tsrrlca.relational.prolog import bridge
+
+        settings = bridge().settings()
+        choices = straight_choices(traces, 0.5, settings.go_nil_band, settings.turn_nil_band)
+        results.append(Agreement.of("straight ahead", choices, period))
+        measured.append((Path("straight ahead"), choices))
     if args.output is not None:
         from tsrrlca.control.agreement import draw_agreement
 
