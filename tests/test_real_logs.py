@@ -95,6 +95,29 @@ def test_the_imported_drive_is_cloned_and_counted(tmp_path, capsys):
         assert 1 <= c["rstates"] <= c["pairs"] <= 6
 
 
+def test_robotlaser1_lines_of_another_laser(tmp_path):
+    # a made-up log in the ROBOTLASER1 layout: 361 beams over 180 degrees, 0.5 apart, to 30 m;
+    # the robot drives 0.3 m along x each second
+    lines = []
+    for k in range(3):
+        ranges = " ".join(f"{1.0 + 0.01 * i + k:.2f}" for i in range(361))
+        lines.append(
+            f"ROBOTLASER1 0 {-math.pi / 2} {math.pi} {math.pi / 360} 30.0 0.01 0 361 {ranges} 0 "
+            f"{0.3 * k} 0 0 {0.3 * k} 0 0 0.3 0 0 0 0 {10.0 + k} host {10.0 + k}"
+        )
+    log = tmp_path / "other.clf"
+    log.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    assert main(["import-log", str(log), "-o", str(out)]) == 0
+    trace = read_trace(out / "other.npz")
+    laser = trace.header.sensors.laser
+    assert (laser.beams, laser.max_range) == (361, 30.0)
+    assert laser.fov == pytest.approx(math.pi)
+    assert trace.laser_ranges[2, :3].tolist() == pytest.approx([3.0, 3.01, 3.02])
+    assert trace.odometry_speed.tolist() == pytest.approx([0.3, 0.3, 0.0])
+    assert trace.time.tolist() == [0.0, 1.0, 2.0]
+
+
 def _write(tmp_path: Path, text: str) -> Path:
     path = tmp_path / "bad.log"
     path.write_text(text)
