@@ -2,13 +2,15 @@
           [ rstate_descriptions/2,      % +RState, -Descriptions
             shared_descriptions/3,      % +Descriptions1, +Descriptions2, -Shared
             rstate_similarity/4,        % +RState, +Other, -Shared, -Unshared
-            most_similar_rstate/4       % +RState, +MinShared, -Key, -Shared
+            most_similar_rstate/4,      % +RState, +MinShared, -Key, -Shared
+            py_most_similar/3,          % +PyRState, +MinShared, -PyAnswer
+            py_similarity/3             % +PyRState, +PyOther, -PyAnswer
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
-:- use_module(library(apply), [maplist/3]).
+:- use_module(library(apply), [maplist/3, foldl/4]).
 :- use_module(library(lists), [append/2]).
-:- use_module(library(aggregate), [aggregate_all/3]).
-:- use_module(trace_db, [trace_db_register/5]).
+:- use_module(trace_db, [trace_db_shapes/2]).
+:- use_module(tsrrlca_bridge, [rstate_py/2, key_py/2]).
 
 /** <module> The known r-state most similar to an unknown one
 
@@ -140,33 +142,72 @@ most_similar_rstate(RState, MinShared, Key, Shared) :-
     must_be(nonneg, MinShared),
     rstate_parts(RState, Context, _, _, _, _),
     rstate_descriptions(RState, Descriptions),
-    context_key(Context, Pattern),
-    aggregate_all(max(Score, Key0-Shared0),
-                  candidate(Pattern, Descriptions, MinShared, Key0, Shared0, Score),
-                  max(_, Key-Shared)).
+    length(Descriptions, N),
+    trace_db_shapes(Context, Shapes),
+    foldl(better_shape(Descriptions, N, MinShared), Shapes, none, best(_, Key, Shared)).
 
-%   candidate(+Pattern, +Descriptions, +MinShared, -Key, -Shared, -Score) is nondet: a DB
-%   register whose key unifies with Pattern shares Shared >= MinShared descriptions.  Score
-%   orders candidates by Shared, then by fewer Unshared: descriptions are per frame (tens),
-%   so Shared * 10000 - Unshared keeps the two apart.
-candidate(Pattern, Descriptions, MinShared, Key, Shared, Score) :-
-    copy_term(Pattern, Key),
-    trace_db_register(Key, Other, _RAction, _Trace, _Frame),
-    rstate_descriptions(Other, OtherDescriptions),
-    match(Descriptions, OtherDescriptions, Shared, Unshared),
-    Shared >= MinShared,
-    Score is Shared * 10000 - Unshared.
+%   better_shape(+Descriptions, +N, +MinShared, +Shape, +Best0, -Best): Best is the better
+%   of Best0 and the DB's Shape (trace_db_shapes/2: the registers with one nominal
+%   description, in the order of their first register), `best(Score, Key, Shared)` or
+%   `none`.  Score orders candidates by Shared, then by fewer Unshared: descriptions are per
+%   frame (tens), so Shared * 10000 - Unshared keeps the two apart; a later shape must
+%   score higher to win, so ties go to the register added first.
+better_shape(Descriptions, N, MinShared, shape(_, ShapeId, Shape, Key), Best0, Best) :-
+    shape_descriptions(ShapeId, Shape, OtherDescriptions, M),
+    shared_descriptions(Descriptions, OtherDescriptions, Shared),
+    Score is Shared * 10000 - (N + M - 2 * Shared),
+    (   Shared >= MinShared,
+        (   Best0 == none
+        ;   Best0 = best(Score0, _, _),
+            Score > Score0
+        )
+    ->  Best = best(Score, Key, Shared)
+    ;   Best = Best0
+    ).
 
-%   A key with the given context and any element lists.
-context_key(context(Place, Goal, Reached),
-            ( place(Place),
-              doors_detected(_),
-              walls_detected(_),
-              corners_detected(_),
-              obstacles_detected(_),
-              goal_position(Goal),
-              goal_reached(Reached)
-            )).
+:- dynamic
+    shape_cache/3.                      % ShapeId, Descriptions, Length
+
+%   The descriptions of a DB shape (its id is never reused in a process, so they are kept).
+shape_descriptions(ShapeId, shape(Doors, Walls, Corners, Obstacles), Descriptions, N) :-
+    (   shape_cache(ShapeId, Descriptions, N)
+    ->  true
+    ;   element_descriptions(Doors, Walls, Corners, Obstacles, All),
+        msort(All, Descriptions),
+        length(Descriptions, N),
+        assertz(shape_cache(ShapeId, Descriptions, N))
+    ).
+
+%!  py_most_similar(+PyRState, +MinShared, -PyAnswer) is det.
+%!  py_similarity(+PyRState, +PyOther, -PyAnswer) is det.
+%
+%   most_similar_rstate/4 and rstate_similarity/4 on r-states in their Python shape
+%   (module tsrrlca_bridge): PyAnswer is `-(PyKey, Shared)`, resp. `-(Shared, Unshared)`,
+%   or `none` when the predicate fails.
+%
+%   @error domain_error(py_rstate, PyRState) for a term that is not in that shape.
+
+py_most_similar(PyRState, MinShared, PyAnswer) :-
+    py_rstate(PyRState, RState),
+    (   most_similar_rstate(RState, MinShared, Key, Shared)
+    ->  key_py(Key, PyKey),
+        PyAnswer = -(PyKey, Shared)
+    ;   PyAnswer = none
+    ).
+
+py_similarity(PyRState, PyOther, PyAnswer) :-
+    py_rstate(PyRState, RState),
+    py_rstate(PyOther, Other),
+    (   rstate_similarity(RState, Other, Shared, Unshared)
+    ->  PyAnswer = -(Shared, Unshared)
+    ;   PyAnswer = none
+    ).
+
+py_rstate(PyRState, RState) :-
+    (   rstate_py(RState, PyRState)
+    ->  true
+    ;   domain_error(py_rstate, PyRState)
+    ).
 
 rstate_parts(RState, context(Place, Goal, Reached), Doors, Walls, Corners, Obstacles) :-
     (   ground(RState),

@@ -10,20 +10,23 @@
             trace_db_ractions/2,        % +Key, -Counts
             trace_db_rstate/1,          % ?Key
             trace_db_size/1,            % -Count
-            trace_db_remove_trace/1     % +Trace
+            trace_db_trace_sizes/1,     % -Sizes
+            trace_db_next_frame/2,      % +Trace, -Next
+            trace_db_remove_trace/1,    % +Trace
+            trace_db_remove_frames/4,   % +Match, +Name, +First, -Count
+            trace_db_key_elements/1,    % -Kinds
+            trace_db_stored_key/2,      % +Dir, -Kinds
+            trace_db_shapes/2,          % +Context, -Shapes
+            trace_db_snapshot/0
           ]).
-:- use_module(library(error), [must_be/2]).
-:- use_module(library(lists), [clumped/2, member/2, nextto/3]).
-:- use_module(library(apply), [maplist/2, maplist/3]).
-:- use_module(library(persistency),
-              [ (persistent)/1,
-                db_attach/2,
-                db_detach/0,
-                op(1150, fx, (persistent))
-              ]).
+:- use_module(library(error), [must_be/2, domain_error/2]).
+:- use_module(library(lists), [member/2, nextto/3, append/3, max_list/2]).
+:- use_module(library(apply), [maplist/2, maplist/3, foldl/4, include/3, exclude/3]).
+:- use_module(library(pairs), [pairs_keys/2, pairs_values/2]).
+:- use_module(library(ordsets), [ord_subtract/3, ord_memberchk/2, ord_union/3]).
+:- use_module(library(settings), [setting/2]).
 :- use_module(library(filesex), [make_directory_path/1, directory_file_path/3]).
 :- use_module(library(readutil), [read_line_to_string/2]).
-:- use_module(library(solution_sequences), [distinct/2]).
 :- use_module(rstate, [rstate_key/2, rstate_key_hash/2, raction_key/2]).
 
 /** <module> The trace DB: r-state/r-action registers of the demonstrations
@@ -34,23 +37,39 @@ raction/1 give them), the trace it came from and the frame number.  Stage 1 asks
 which r-actions were demonstrated in an r-state; stage 2 asks for all registers of an
 r-state.
 
-The registers of one r-state are found in time independent of the size of the DB: each
-register stores term_hash/2 of its r-state's key (rstate_key/2) as its first argument,
-which SWI-Prolog indexes; the key itself is stored too and compared with ==/2, so hash
-collisions cannot mix r-states.
-
 The DB lives in a directory:
 
-  - `trace_db.journal`: the library(persistency) journal, one term per line, flushed after
-    every write (a process killed with SIGKILL loses nothing it has written);
+  - `trace_db.journal`: the journal, one term per line: `created(Time)`, then
+    `key_elements(Kinds)` (the r-state key the registers were made with, the setting
+    `rstate:key_elements`), then `assert(register(Hash, Key, RState, RAction, Trace,
+    Frame))` per register and `retractall(register(...), Count)` per removal.  Every write
+    is flushed before the call returns (a process killed with SIGKILL loses no complete
+    register).  It is the DB: everything else is derived from it.
+  - `trace_db.snapshot`: the index of the journal up to some line, written (atomically)
+    once the DB holds `trace_db_snapshot_registers` registers or more (a Prolog flag,
+    default 10,000), so that opening reads the index and only the journal lines after it.
+    It is recognised as the index of this journal by the journal's `created` time, key,
+    length and last bytes it covers; anything else and it is ignored (and rewritten).
   - `lock`: held (an exclusive lock on the open file, released when the process ends)
     while a process has the DB open, and holding that process's id.  A second process
     gets an error naming it.
 
-Opening checks the whole journal before loading it, so a bad journal never half-loads.  A
+In memory the DB is an index, not the registers: for each r-state key (rstate_key/2, found
+through term_hash/2 of the key, first-argument indexed, and compared with ==/2 so that hash
+collisions cannot mix r-states) the journal offsets of its registers and the count of each
+r-action demonstrated; for each trace its frames; and, from the first trace_db_shapes/2
+call on, for each *shape* (the nominal descriptions of every element of an r-state, what
+similar.pl matches) its offsets.  A register's r-state
+and r-action are read from the journal when asked for, and kept for the r-states asked
+about, until one of their registers changes.
+
+Opening checks every journal line it reads (syntax, a known entry, a register whose key is
+that of its r-state and whose hash that of its key), so a bad journal never half-loads.  A
 last line without its newline is kept (the newline added) when it is a complete entry, and
-cut off when it is not (a write cut short by a crash), with a warning saying which; any other
-damage raises `tsrrlca_db(corrupt_journal(File, Line, Reason))`.
+cut off when it is not (a write cut short by a crash), with a warning saying which; any
+other damage raises `tsrrlca_db(corrupt_journal(File, Line, Reason))`.  A journal whose
+key is not the r-state predicates' key raises `tsrrlca_db(key_mismatch(Dir, Stored,
+Current))`: its registers could never be found.
 
 ```
 ?- trace_db_open('/tmp/db'),
@@ -61,20 +80,34 @@ Counts = [(go(nil), turn(right))-1].
 ```
 */
 
-:- persistent
-    register(hash:nonneg,
-             key:ground,
-             rstate:ground,
-             raction:ground,
-             trace:atom,
-             frame:nonneg).
+:- create_prolog_flag(trace_db_snapshot_registers, 10000, [type(integer), keep(true)]).
 
 :- dynamic
-    opened/3.                           % Dir, Journal, LockStream
+    opened/3,                           % Dir, Journal, LockStream
+    journal_out/2,                      % AppendStream, BytesBefore
+    journal_in/1,                       % ReadStream
+    journal_key/1,                      % Kinds or none
+    journal_created/1,                  % Time
+    snapshot_covers/2,                  % Bytes, Lines of the journal in trace_db.snapshot
+    rkey/3,                             % Hash, KeyId, Key
+    key_counts/2,                       % KeyId, [RActionKey-Count, ...]
+    key_base/2,                         % KeyId, Offsets (ascending)
+    key_added/2,                        % KeyId, Offset
+    key_cache/2,                        % KeyId, [Offset-register(S, A, T, F), ...]
+    rshape/5,                           % Hash, ShapeId, Shape, KeyId, Context
+    context_shape/2,                    % ContextHash, ShapeId
+    shape_base/2,                       % ShapeId, Offsets (ascending)
+    shape_added/2,                      % ShapeId, Offset
+    trace_base/2,                       % Trace, [Frame-Offset, ...] (ascending offsets)
+    trace_added/3,                      % Trace, Frame, Offset
+    shapes_indexed/0.                   % the shape index is built (on first use)
 
 :- multifile
     prolog:error_message//1,
     prolog:message//1.
+
+journal_name('trace_db.journal').
+snapshot_name('trace_db.snapshot').
 
 %!  trace_db_open(+Dir) is det.
 %!  trace_db_open(+Dir, -Recovery) is det.
@@ -82,10 +115,12 @@ Counts = [(go(nil), turn(right))-1].
 %   Open (creating it if needed) the trace DB in directory Dir.  Recovery is `none`,
 %   `cut(Bytes)` if a half-written last line of Bytes bytes was removed from the journal, or
 %   `newline(Line)` if its complete last line Line lacked its newline and was given one.
-%   Opening the DB that is already open does nothing.
+%   Opening the DB that is already open does nothing.  A new journal records the r-state
+%   key of the setting `rstate:key_elements`.
 %
 %   @error tsrrlca_db(locked(Dir, Pid)) if another process has the DB open.
 %   @error tsrrlca_db(corrupt_journal(File, Line, Reason)) if the journal is damaged.
+%   @error tsrrlca_db(key_mismatch(Dir, Stored, Current)) if its key is not the setting's.
 %   @error tsrrlca_db(already_open(OtherDir)) if another DB is open in this process.
 
 trace_db_open(Dir) :-
@@ -104,19 +139,133 @@ trace_db_open(Dir0, Recovery) :-
     ).
 
 open_db(Dir, Recovery) :-
-    directory_file_path(Dir, 'trace_db.journal', Journal),
+    journal_name(Name),
+    directory_file_path(Dir, Name, Journal),
     lock_db(Dir, Lock),
-    catch(load_journal(Journal, Recovery),
+    catch(load_journal(Dir, Journal, Recovery),
           Error,
-          ( close(Lock),
+          ( clear_index,
+            close(Lock),
             throw(Error)
           )),
-    assertz(opened(Dir, Journal, Lock)).
+    assertz(opened(Dir, Journal, Lock)),
+    catch(maybe_snapshot, Error, print_message(warning, Error)).
 
-load_journal(Journal, Recovery) :-
+load_journal(Dir, Journal, Recovery) :-
     cut_partial_line(Journal, Recovery),
-    check_journal(Journal),
-    db_attach(Journal, [sync(flush)]).
+    (   exists_file(Journal),
+        size_file(Journal, Size),
+        Size > 0
+    ->  true
+    ;   new_journal(Journal)
+    ),
+    journal_header(Journal, Created, Kinds),
+    check_key(Dir, Kinds),
+    open(Journal, read, In, [encoding(utf8)]),
+    assertz(journal_in(In)),
+    assertz(journal_created(Created)),
+    assertz(journal_key(Kinds)),
+    (   load_snapshot(Dir, Journal, Created, Kinds, Bytes, Lines)
+    ->  assertz(snapshot_covers(Bytes, Lines)),
+        seek(In, Bytes, bof, _),
+        load_terms(In, Journal, Lines, later)
+    ;   load_terms(In, Journal, 0, first)
+    ),
+    size_file(Journal, End),
+    open(Journal, append, Out, [encoding(utf8), close_on_abort(false)]),
+    assertz(journal_out(Out, End)).
+
+%   A new (or empty) journal: its creation time and the key of the r-state predicates.
+new_journal(Journal) :-
+    get_time(Now),
+    setting(rstate:key_elements, Kinds),
+    setup_call_cleanup(open(Journal, write, Out, [encoding(utf8)]),
+                       ( write_entry(Out, created(Now)),
+                         write_entry(Out, key_elements(Kinds))
+                       ),
+                       close(Out)).
+
+write_entry(Out, Entry) :-
+    format(Out, '~W.~n', [Entry, [quoted(true), numbervars(true), module(db)]]).
+
+%   journal_header(+Journal, -Created, -Kinds): the journal's created/1 time (0 if it
+%   has none) and key_elements/1 (`none` for a journal written before the key was
+%   recorded).
+journal_header(Journal, Created, Kinds) :-
+    setup_call_cleanup(open(Journal, read, In, [encoding(utf8)]),
+                       read_header(In, Journal, Created, Kinds),
+                       close(In)).
+
+read_header(In, Journal, Created, Kinds) :-
+    read_journal_term(In, Journal, First, _),
+    (   First = created(Time),
+        number(Time)
+    ->  Created = Time,
+        read_journal_term(In, Journal, Second, _),
+        (   Second = key_elements(Kinds0),
+            is_list(Kinds0)
+        ->  Kinds = Kinds0
+        ;   Kinds = none
+        )
+    ;   Created = 0,
+        Kinds = none
+    ).
+
+%   The registers of a DB are keyed on the key it was built with: refuse to open one
+%   built with another.  A journal without a key_elements/1 line (older versions) is
+%   checked against key_elements.json beside it, when there is one.
+check_key(Dir, Kinds0) :-
+    (   Kinds0 == none
+    ->  (   json_key(Dir, Kinds)
+        ->  true
+        ;   Kinds = none
+        )
+    ;   Kinds = Kinds0
+    ),
+    setting(rstate:key_elements, Current),
+    (   ( Kinds == none ; Kinds == Current )
+    ->  true
+    ;   throw(error(tsrrlca_db(key_mismatch(Dir, Kinds, Current)), _))
+    ).
+
+%   key_elements.json, a JSON list of strings, read as a Prolog list of atoms.
+json_key(Dir, Kinds) :-
+    directory_file_path(Dir, 'key_elements.json', File),
+    exists_file(File),
+    catch(setup_call_cleanup(open(File, read, In, [encoding(utf8)]),
+                             read_term(In, Kinds, [double_quotes(atom), syntax_errors(fail)]),
+                             close(In)),
+          _, fail),
+    is_list(Kinds),
+    maplist(atom, Kinds).
+
+%!  trace_db_stored_key(+Dir, -Kinds) is semidet.
+%
+%   Kinds is the r-state key the trace DB in directory Dir was built with: its journal's
+%   key_elements/1 line, else (a DB of an older version) its key_elements.json.  Fails if
+%   neither records it.  The DB need not be open.
+
+trace_db_stored_key(Dir, Kinds) :-
+    must_be(text, Dir),
+    journal_name(Name),
+    directory_file_path(Dir, Name, Journal),
+    (   exists_file(Journal),
+        catch(journal_header(Journal, _, Kinds0), error(tsrrlca_db(_), _), fail),
+        Kinds0 \== none
+    ->  Kinds = Kinds0
+    ;   json_key(Dir, Kinds)
+    ).
+
+%!  trace_db_key_elements(-Kinds) is det.
+%
+%   Kinds is the r-state key of the open DB (`none` for a DB of an older version that
+%   did not record it).
+%
+%   @error tsrrlca_db(not_open) if no DB is open.
+
+trace_db_key_elements(Kinds) :-
+    check_open,
+    journal_key(Kinds).
 
 lock_db(Dir, Lock) :-
     directory_file_path(Dir, lock, LockFile),
@@ -143,14 +292,38 @@ locked_error(Dir, LockFile) :-
 
 %!  trace_db_close is det.
 %
-%   Close the open trace DB (if any): its registers leave memory and its lock is released.
+%   Close the open trace DB (if any): its index leaves memory (after the snapshot is
+%   brought up to date, when the DB is large enough to have one) and its lock is released.
 
 trace_db_close :-
-    (   retract(opened(_, _, Lock))
-    ->  db_detach,
+    (   opened(_, _, _)
+    ->  catch(maybe_snapshot, Error, print_message(warning, Error)),
+        retract(opened(_, _, Lock)),
+        clear_index,
         close(Lock)
     ;   true
     ).
+
+clear_index :-
+    forall(retract(journal_out(Out, _)), close(Out)),
+    forall(retract(journal_in(In)), close(In)),
+    retractall(journal_key(_)),
+    retractall(journal_created(_)),
+    retractall(snapshot_covers(_, _)),
+    retractall(rkey(_, _, _)),
+    retractall(key_counts(_, _)),
+    retractall(key_base(_, _)),
+    retractall(key_added(_, _)),
+    retractall(key_cache(_, _)),
+    retractall(rshape(_, _, _, _, _)),
+    retractall(context_shape(_, _)),
+    retractall(shape_base(_, _)),
+    retractall(shape_added(_, _)),
+    retractall(trace_base(_, _)),
+    retractall(trace_added(_, _, _)),
+    retractall(shapes_indexed),
+    flag(trace_db_size, _, 0),
+    flag(trace_db_lines, _, 0).
 
 %!  trace_db_opened(?Dir) is semidet.
 %
@@ -158,6 +331,16 @@ trace_db_close :-
 
 trace_db_opened(Dir) :-
     opened(Dir, _, _).
+
+check_open :-
+    (   opened(_, _, _)
+    ->  true
+    ;   throw(error(tsrrlca_db(not_open), _))
+    ).
+
+                 /*******************************
+                 *            ADDING            *
+                 *******************************/
 
 %!  trace_db_add(+RState, +RAction, +Trace, +Frame) is det.
 %
@@ -174,20 +357,20 @@ trace_db_add(RState, RAction, Trace, Frame) :-
 %!  trace_db_add_all(+Registers) is det.
 %
 %   Add each `register(RState, RAction, Trace, Frame)` of Registers, as trace_db_add/4.
-%   All are checked before any is added, so on an error none is.
+%   All are checked before any is added, so on an error none is.  The journal is flushed
+%   once, after the last.
 %
 %   @error as trace_db_add/4, and tsrrlca_db(duplicate_register(Trace, Frame)) if
 %   Registers hold the same frame of a trace twice.
 
 trace_db_add_all(Registers) :-
     must_be(list, Registers),
-    (   opened(_, _, _)
-    ->  true
-    ;   throw(error(tsrrlca_db(not_open), _))
-    ),
+    check_open,
     maplist(checked_register, Registers, Checked),
     no_duplicate_frames(Checked),
-    maplist(assert_checked, Checked).
+    journal_out(Out, Before),
+    maplist(append_register(Out, Before), Checked),
+    flush_output(Out).
 
 checked_register(Register, checked(Hash, Key, RState, RAction, Trace, Frame)) :-
     (   Register = register(RState, RAction, Trace, Frame)
@@ -205,27 +388,242 @@ no_duplicate_frames(Checked) :-
     msort(Frames, Sorted),
     (   (   nextto(Trace-Frame, Trace-Frame, Sorted)
         ;   member(Trace-Frame, Sorted),
-            register(_, _, _, _, Trace, Frame)
+            trace_frame(Trace, Frame, _)
         )
     ->  throw(error(tsrrlca_db(duplicate_register(Trace, Frame)), _))
     ;   true
     ).
 
-assert_checked(checked(Hash, Key, RState, RAction, Trace, Frame)) :-
-    assert_register(Hash, Key, RState, RAction, Trace, Frame).
+append_register(Out, Before, checked(Hash, Key, RState, RAction, Trace, Frame)) :-
+    byte_count(Out, Written),
+    Offset is Before + Written,
+    write_entry(Out, assert(register(Hash, Key, RState, RAction, Trace, Frame))),
+    index_register(Offset, Hash, Key, RState, RAction, Trace, Frame),
+    flag(trace_db_lines, L, L + 1).
+
+                 /*******************************
+                 *           THE INDEX          *
+                 *******************************/
+
+%   index_register(+Offset, +Hash, +Key, +RState, +RAction, +Trace, +Frame): the register
+%   written at byte Offset of the journal joins the index.
+index_register(Offset, Hash, Key, RState, RAction, Trace, Frame) :-
+    key_id(Hash, Key, KeyId),
+    raction_key(RAction, ActionKey),
+    change_count(KeyId, ActionKey, 1),
+    assertz(key_added(KeyId, Offset)),
+    retractall(key_cache(KeyId, _)),
+    (   shapes_indexed
+    ->  index_shape(Offset, KeyId, RState)
+    ;   true
+    ),
+    assertz(trace_added(Trace, Frame, Offset)),
+    flag(trace_db_size, N, N + 1).
+
+index_shape(Offset, KeyId, RState) :-
+    rstate_shape(RState, Shape, Context),
+    term_hash(Shape, ShapeHash),
+    shape_id(ShapeHash, Shape, KeyId, Context, ShapeId),
+    assertz(shape_added(ShapeId, Offset)).
+
+%   The shape index is built on its first use (trace_db_shapes/2), reading every register,
+%   and kept up to date from then on: opening a large DB does not pay for it.
+ensure_shapes :-
+    (   shapes_indexed
+    ->  true
+    ;   findall(Offset-KeyId,
+                ( rkey(_, KeyId, _),
+                  key_offsets(KeyId, Offsets),
+                  member(Offset, Offsets)
+                ),
+                Pairs),
+        msort(Pairs, Sorted),
+        forall(member(Offset-KeyId, Sorted),
+               ( read_register(Offset, _, RState, _, _, _),
+                 index_shape(Offset, KeyId, RState)
+               )),
+        assertz(shapes_indexed)
+    ).
+
+key_id(Hash, Key, KeyId) :-
+    (   rkey(Hash, KeyId0, Key0),
+        Key0 == Key
+    ->  KeyId = KeyId0
+    ;   flag(trace_db_ids, KeyId, KeyId + 1),
+        assertz(rkey(Hash, KeyId, Key)),
+        assertz(key_counts(KeyId, []))
+    ).
+
+shape_id(Hash, Shape, KeyId, Context, ShapeId) :-
+    (   rshape(Hash, ShapeId0, Shape0, _, _),
+        Shape0 == Shape
+    ->  ShapeId = ShapeId0
+    ;   flag(trace_db_ids, ShapeId, ShapeId + 1),
+        assertz(rshape(Hash, ShapeId, Shape, KeyId, Context)),
+        term_hash(Context, ContextHash),
+        assertz(context_shape(ContextHash, ShapeId))
+    ).
+
+change_count(KeyId, ActionKey, Delta) :-
+    retract(key_counts(KeyId, Counts0)),
+    (   nextto_count(Counts0, ActionKey, Delta, Counts)
+    ->  true
+    ;   Counts = Counts0
+    ),
+    assertz(key_counts(KeyId, Counts)).
+
+%   The standard-order list of ActionKey-Count, with Delta added to ActionKey's count
+%   (entries that reach 0 are dropped).
+nextto_count([], ActionKey, Delta, Counts) :-
+    (   Delta > 0
+    ->  Counts = [ActionKey-Delta]
+    ;   Counts = []
+    ).
+nextto_count([K-C|Rest], ActionKey, Delta, Counts) :-
+    compare(Order, ActionKey, K),
+    (   Order == (=)
+    ->  C1 is C + Delta,
+        (   C1 > 0
+        ->  Counts = [K-C1|Rest]
+        ;   Counts = Rest
+        )
+    ;   Order == (<)
+    ->  (   Delta > 0
+        ->  Counts = [ActionKey-Delta, K-C|Rest]
+        ;   Counts = [K-C|Rest]
+        )
+    ;   Counts = [K-C|Counts1],
+        nextto_count(Rest, ActionKey, Delta, Counts1)
+    ).
+
+%   rstate_shape(+RState, -Shape, -Context): Shape is the nominal description of every
+%   element of RState (each list sorted), Context its place, goal position and
+%   goal_reached, `context(Place, Goal, Reached)`.
+rstate_shape(( place(Place),
+               doors_detected(Doors),
+               walls_detected(Walls),
+               corners_detected(Corners),
+               obstacles_detected(Obstacles),
+               goal_position(Goal),
+               goal_reached(Reached)
+             ),
+             shape(DoorShape, WallShape, CornerShape, ObstacleShape),
+             context(Place, Goal, Reached)) :-
+    nominal(Doors, 2, DoorShape),
+    nominal(Walls, 3, WallShape),
+    nominal(Corners, 2, CornerShape),
+    nominal(Obstacles, 2, ObstacleShape).
+
+nominal(Elements, Arity, Sorted) :-
+    maplist(nominal_prefix(Arity), Elements, Nominals),
+    msort(Nominals, Sorted).
+
+nominal_prefix(2, [Orientation, Distance|_], [Orientation, Distance]).
+nominal_prefix(3, [Orientation, Distance, Length|_], [Orientation, Distance, Length]).
+
+%   The offsets of the registers of a key or shape, ascending (the order they were added).
+key_offsets(KeyId, Offsets) :-
+    (   key_base(KeyId, Base)
+    ->  true
+    ;   Base = []
+    ),
+    findall(Offset, key_added(KeyId, Offset), Added),
+    append(Base, Added, Offsets).
+
+shape_offsets(ShapeId, Offsets) :-
+    (   shape_base(ShapeId, Base)
+    ->  true
+    ;   Base = []
+    ),
+    findall(Offset, shape_added(ShapeId, Offset), Added),
+    append(Base, Added, Offsets).
+
+%   The Frame-Offset pairs of a trace, ascending by offset.
+trace_pairs(Trace, Pairs) :-
+    (   trace_base(Trace, Base)
+    ->  true
+    ;   Base = []
+    ),
+    findall(Frame-Offset, trace_added(Trace, Frame, Offset), Added),
+    append(Base, Added, Pairs).
+
+trace_frame(Trace, Frame, Offset) :-
+    (   trace_base(Trace, Base),
+        memberchk(Frame-Offset, Base)
+    ->  true
+    ;   trace_added(Trace, Frame, Offset)
+    ->  true
+    ).
+
+%   The registers of KeyId as Offset-register(RState, RAction, Trace, Frame), in the order
+%   they were added: read from the journal once, then kept until the key's registers change.
+key_registers(KeyId, Pairs) :-
+    (   key_cache(KeyId, Pairs0)
+    ->  Pairs = Pairs0
+    ;   key_offsets(KeyId, Offsets),
+        rkey(_, KeyId, Key),
+        maplist(register_at(Key), Offsets, Pairs0),
+        assertz(key_cache(KeyId, Pairs0)),
+        Pairs = Pairs0
+    ).
+
+register_at(Key, Offset, Offset-register(RState, RAction, Trace, Frame)) :-
+    read_register(Offset, Key0, RState, RAction, Trace, Frame),
+    (   Key0 == Key
+    ->  true
+    ;   journal_changed(Offset)
+    ).
+
+%   read_register(+Offset, -Key, -RState, -RAction, -Trace, -Frame): the register at byte
+%   Offset of the journal (its arguments are unified once it is read).
+read_register(Offset, Key, RState, RAction, Trace, Frame) :-
+    read_register(Offset, Register),
+    Register = register(_, Key, RState, RAction, Trace, Frame).
+
+read_register(Offset, Register) :-
+    journal_in(In),
+    seek(In, Offset, bof, _),
+    catch(read_term(In, Term, [module(db), syntax_errors(error)]), _, fail),
+    Term = assert(Register),
+    Register = register(_, _, _, _, _, _),
+    !.
+read_register(Offset, _) :-
+    journal_changed(Offset).
+
+journal_changed(Offset) :-
+    opened(_, Journal, _),
+    throw(error(tsrrlca_db(corrupt_journal(Journal, offset(Offset), changed_while_open)), _)).
+
+                 /*******************************
+                 *           LOOK-UPS           *
+                 *******************************/
 
 %!  trace_db_register(?Key, ?RState, ?RAction, ?Trace, ?Frame) is nondet.
 %
 %   The DB holds a register of frame Frame of trace Trace with r-state RState, whose key
-%   (rstate_key/2) is Key, and r-action RAction.  With Key ground, only the registers of
-%   that r-state are visited (indexed on its hash), in the order they were added.
+%   (rstate_key/2) is Key, and r-action RAction, in the order they were added.  With Key
+%   ground only the registers of that r-state are read (indexed on its hash); otherwise
+%   those of every key that unifies with Key.
 
 trace_db_register(Key, RState, RAction, Trace, Frame) :-
     (   ground(Key)
     ->  rstate_key_hash(Key, Hash),
-        register(Hash, Key0, RState, RAction, Trace, Frame),
-        Key0 == Key
-    ;   register(_, Key, RState, RAction, Trace, Frame)
+        rkey(Hash, KeyId, Key0),
+        Key0 == Key,
+        !,
+        key_registers(KeyId, Pairs),
+        member(_-register(RState, RAction, Trace, Frame), Pairs)
+    ;   findall(Offset-KeyId,
+                ( rkey(_, KeyId, Key0),
+                  \+ Key0 \= Key,
+                  key_offsets(KeyId, Offsets),
+                  member(Offset, Offsets)
+                ),
+                Found),
+        msort(Found, Sorted),
+        member(Offset-KeyId, Sorted),
+        rkey(_, KeyId, Key),
+        read_register(Offset, Key, RState, RAction, Trace, Frame)
     ).
 
 %!  trace_db_registers(+Key, -Registers) is det.
@@ -237,27 +635,31 @@ trace_db_register(Key, RState, RAction, Trace, Frame) :-
 
 trace_db_registers(Key, Registers) :-
     must_be(ground, Key),
-    findall(register(RState, RAction, Trace, Frame),
-            trace_db_register(Key, RState, RAction, Trace, Frame),
-            Registers).
+    (   rstate_key_hash(Key, Hash),
+        rkey(Hash, KeyId, Key0),
+        Key0 == Key
+    ->  key_registers(KeyId, Pairs),
+        pairs_values(Pairs, Registers)
+    ;   Registers = []
+    ).
 
 %!  trace_db_ractions(+Key, -Counts) is det.
 %
 %   Counts lists `RActionKey-Count`, in the standard order of RActionKey
 %   (raction_key/2), for every r-action demonstrated in the r-state with key Key, with the
 %   number of registers that demonstrate it.  Empty for an r-state never demonstrated.
+%   Kept up to date on every change: the look-up reads no register.
 %
 %   @error instantiation_error if Key is not ground.
 
 trace_db_ractions(Key, Counts) :-
     must_be(ground, Key),
-    findall(ActionKey,
-            ( trace_db_register(Key, _, RAction, _, _),
-              raction_key(RAction, ActionKey)
-            ),
-            ActionKeys),
-    msort(ActionKeys, Sorted),
-    clumped(Sorted, Counts).
+    (   rstate_key_hash(Key, Hash),
+        rkey(Hash, KeyId, Key0),
+        Key0 == Key
+    ->  key_counts(KeyId, Counts)
+    ;   Counts = []
+    ).
 
 %!  trace_db_rstate(?Key) is nondet.
 %
@@ -265,16 +667,82 @@ trace_db_ractions(Key, Counts) :-
 %   of its first register.
 
 trace_db_rstate(Key) :-
-    distinct(Key, register(_, Key, _, _, _, _)).
+    findall(First-KeyId,
+            ( rkey(_, KeyId, _),
+              key_offsets(KeyId, [First|_])
+            ),
+            Pairs),
+    msort(Pairs, Sorted),
+    member(_-KeyId, Sorted),
+    rkey(_, KeyId, Key).
+
+%!  trace_db_shapes(+Context, -Shapes) is det.
+%
+%   Shapes lists `shape(First, ShapeId, Shape, Key)` for every distinct nominal
+%   description Shape (`shape(Doors, Walls, Corners, Obstacles)`, the nominal values of
+%   every element, each list sorted) of the registers whose r-state has place, goal
+%   position and goal_reached `context(Place, Goal, Reached)`, ordered by First, the
+%   offset of its first register; Key is the r-state key of its registers and ShapeId a
+%   number that no other shape has in this process.
+
+trace_db_shapes(Context, Shapes) :-
+    must_be(ground, Context),
+    (   opened(_, _, _)
+    ->  ensure_shapes
+    ;   true
+    ),
+    term_hash(Context, ContextHash),
+    findall(shape(First, ShapeId, Shape, Key),
+            ( context_shape(ContextHash, ShapeId),
+              rshape(_, ShapeId, Shape, KeyId, Context0),
+              Context0 == Context,
+              shape_offsets(ShapeId, [First|_]),
+              rkey(_, KeyId, Key)
+            ),
+            Unsorted),
+    msort(Unsorted, Shapes).
 
 %!  trace_db_size(-Count) is det.
 %
-%   Count is the number of registers in the DB.
+%   Count is the number of registers in the DB (0 when none is open).
 
 trace_db_size(Count) :-
-    predicate_property(register(_, _, _, _, _, _), number_of_clauses(Count)),
-    !.
-trace_db_size(0).
+    flag(trace_db_size, Count, Count).
+
+%!  trace_db_trace_sizes(-Sizes) is det.
+%
+%   Sizes lists `Trace-Count` for every trace with registers in the DB, in the order of
+%   each trace's first register.
+
+trace_db_trace_sizes(Sizes) :-
+    findall(First-(Trace-Count),
+            ( distinct_trace(Trace),
+              trace_pairs(Trace, Pairs),
+              Pairs = [_-First|_],
+              length(Pairs, Count)
+            ),
+            Keyed),
+    msort(Keyed, Sorted),
+    pairs_values(Sorted, Sizes).
+
+%!  trace_db_next_frame(+Trace, -Next) is det.
+%
+%   Next is one past the highest frame number of trace Trace (an atom or string) in the
+%   DB (0 if it has none).
+
+trace_db_next_frame(Trace0, Next) :-
+    must_be(text, Trace0),
+    atom_string(Trace, Trace0),
+    trace_pairs(Trace, Pairs),
+    pairs_keys(Pairs, Frames),
+    (   max_list(Frames, Max)
+    ->  Next is Max + 1
+    ;   Next = 0
+    ).
+
+                 /*******************************
+                 *           REMOVING           *
+                 *******************************/
 
 %!  trace_db_remove_trace(+Trace) is det.
 %
@@ -284,10 +752,328 @@ trace_db_size(0).
 
 trace_db_remove_trace(Trace) :-
     must_be(atom, Trace),
-    (   opened(_, _, _)
-    ->  retractall_register(_, _, _, _, Trace, _)
-    ;   throw(error(tsrrlca_db(not_open), _))
+    check_open,
+    trace_pairs(Trace, Pairs),
+    length(Pairs, Count),
+    (   Count > 0
+    ->  journal_out(Out, _),
+        write_entry(Out, retractall(register(_, _, _, _, Trace, _), Count)),
+        flush_output(Out),
+        flag(trace_db_lines, L, L + 1),
+        pairs_values(Pairs, Offsets),
+        unindex(Offsets)
+    ;   true
     ).
+
+%!  trace_db_remove_frames(+Match, +Name, +First, -Count) is det.
+%
+%   Remove the registers from frame First on of the traces named Name (Match `name`) or
+%   whose name starts with Name (Match `prefix`); Count is how many were removed.
+%
+%   @error tsrrlca_db(not_open) if no DB is open.
+
+trace_db_remove_frames(Match, Name0, First, Count) :-
+    must_be(oneof([name, prefix]), Match),
+    must_be(nonneg, First),
+    check_open,
+    atom_string(Name, Name0),
+    findall(Trace-Frame-Offset,
+            ( matching_trace(Match, Name, Trace),
+              trace_pairs(Trace, Pairs),
+              member(Frame-Offset, Pairs),
+              Frame >= First
+            ),
+            Found),
+    length(Found, Count),
+    (   Count > 0
+    ->  journal_out(Out, _),
+        forall(member(Trace-Frame-_, Found),
+               write_entry(Out, retractall(register(_, _, _, _, Trace, Frame), 1))),
+        flush_output(Out),
+        flag(trace_db_lines, L, L + Count),
+        findall(Offset, member(_-_-Offset, Found), Offsets),
+        unindex(Offsets)
+    ;   true
+    ).
+
+matching_trace(name, Name, Name).
+matching_trace(prefix, Prefix, Trace) :-
+    findall(T, ( trace_base(T, _) ; trace_added(T, _, _) ), Traces0),
+    sort(Traces0, Traces),
+    member(Trace, Traces),
+    sub_atom(Trace, 0, _, _, Prefix).
+
+%   unindex(+Offsets): the registers at Offsets leave the index.
+unindex(Offsets0) :-
+    sort(Offsets0, Offsets),
+    maplist(unindex_register, Offsets, KeyIds0),
+    sort(KeyIds0, KeyIds),
+    forall(( member(KeyId, KeyIds),
+             key_counts(KeyId, [])
+           ),
+           ( retractall(rkey(_, KeyId, _)),
+             retractall(key_counts(KeyId, _)),
+             retractall(key_base(KeyId, _)),
+             retractall(key_cache(KeyId, _))
+           )).
+
+unindex_register(Offset, KeyId) :-
+    read_register(Offset, Key, RState, RAction, Trace, Frame),
+    term_hash(Key, Hash),
+    rkey(Hash, KeyId, Key0),
+    Key0 == Key,
+    !,
+    raction_key(RAction, ActionKey),
+    change_count(KeyId, ActionKey, -1),
+    remove_offset(key_base, key_added, KeyId, Offset),
+    retractall(key_cache(KeyId, _)),
+    (   shapes_indexed
+    ->  unindex_shape(Offset, RState)
+    ;   true
+    ),
+    (   retract(trace_added(Trace, Frame, Offset))
+    ->  true
+    ;   retract(trace_base(Trace, Pairs0)),
+        exclude(==(Frame-Offset), Pairs0, Pairs),
+        (   Pairs == []
+        ->  true
+        ;   assertz(trace_base(Trace, Pairs))
+        )
+    ),
+    flag(trace_db_size, N, N - 1).
+
+unindex_shape(Offset, RState) :-
+    rstate_shape(RState, Shape, _),
+    term_hash(Shape, ShapeHash),
+    rshape(ShapeHash, ShapeId, Shape0, _, _),
+    Shape0 == Shape,
+    !,
+    remove_offset(shape_base, shape_added, ShapeId, Offset),
+    (   shape_offsets(ShapeId, [])
+    ->  retractall(rshape(_, ShapeId, _, _, _)),
+        retractall(context_shape(_, ShapeId)),
+        retractall(shape_base(ShapeId, _))
+    ;   true
+    ).
+
+remove_offset(Base, Added, Id, Offset) :-
+    Retract =.. [Added, Id, Offset],
+    (   retract(Retract)
+    ->  true
+    ;   BaseGoal =.. [Base, Id, Offsets0],
+        retract(BaseGoal),
+        ord_subtract(Offsets0, [Offset], Offsets),
+        NewBase =.. [Base, Id, Offsets],
+        assertz(NewBase)
+    ).
+
+                 /*******************************
+                 *       LOADING THE JOURNAL    *
+                 *******************************/
+
+%   load_terms(+In, +Journal, +LinesBefore, +Position): check and index every entry of
+%   the journal from In's position (the start of a line) on, LinesBefore lines preceding
+%   it; Position is `first` at the start of the journal.  A stream's line count goes on
+%   across seek/4, so lines are counted from the count at the start.
+load_terms(In, Journal, LinesBefore, Position) :-
+    line_count(In, Start),
+    Origin is LinesBefore + 1 - Start,
+    load_terms_(In, Journal, Origin, Position).
+
+load_terms_(In, Journal, Origin, Position) :-
+    byte_count(In, Offset),
+    read_journal_term(In, Journal, Origin, Term, Line),
+    (   Term == end_of_file
+    ->  true
+    ;   (   journal_term_problem(Position, Term, Reason)
+        ->  throw(error(tsrrlca_db(corrupt_journal(Journal, Line, Reason)), _))
+        ;   true
+        ),
+        load_entry(Term, Offset),
+        flag(trace_db_lines, _, Line),
+        next_position(Position, Term, Next),
+        load_terms_(In, Journal, Origin, Next)
+    ).
+
+next_position(first, created(_), second) :-
+    !.
+next_position(_, _, later).
+
+load_entry(created(_), _).
+load_entry(key_elements(_), _).
+load_entry(assert(register(Hash, Key, RState, RAction, Trace, Frame)), Offset) :-
+    index_register(Offset, Hash, Key, RState, RAction, Trace, Frame).
+load_entry(retract(Register), _) :-
+    (   matching_offsets(Register, [Offset|_])
+    ->  unindex([Offset])
+    ;   true
+    ).
+load_entry(retractall(Register, _Count), _) :-
+    matching_offsets(Register, Offsets),
+    unindex(Offsets).
+
+%   The offsets of the registers that unify with Register, ascending.  Registers are read
+%   from the journal only when Register constrains more than their trace and frame.
+matching_offsets(register(Hash, Key, RState, RAction, Trace, Frame), Offsets) :-
+    (   atom(Trace)
+    ->  Traces = [Trace]
+    ;   findall(T, ( trace_base(T, _) ; trace_added(T, _, _) ), Traces0),
+        sort(Traces0, Traces)
+    ),
+    Rest = r(Hash, Key, RState, RAction),
+    findall(Offset,
+            ( member(T, Traces),
+              trace_pairs(T, Pairs),
+              member(F-Offset, Pairs),
+              \+ F \= Frame,
+              (   \+ \+ Rest = r(_, _, _, _), term_variables(Rest, Vs), Vs = [_, _, _, _]
+              ->  true
+              ;   read_register(Offset, K, S, A, T, F),
+                  \+ r(_, K, S, A) \= r(Hash, Key, RState, RAction)
+              )
+            ),
+            Offsets0),
+    sort(Offsets0, Offsets).
+
+                 /*******************************
+                 *           SNAPSHOT           *
+                 *******************************/
+
+%!  trace_db_snapshot is det.
+%
+%   Write the open DB's index to `trace_db.snapshot` now (atomically), covering the whole
+%   journal.
+%
+%   @error tsrrlca_db(not_open) if no DB is open.
+
+trace_db_snapshot :-
+    check_open,
+    write_snapshot.
+
+%   Bring the snapshot up to date when the DB is large enough to have one and enough
+%   journal lines lie beyond it (at least the flag's number and 1% of the registers).
+maybe_snapshot :-
+    current_prolog_flag(trace_db_snapshot_registers, Min),
+    trace_db_size(Size),
+    flag(trace_db_lines, Lines, Lines),
+    (   snapshot_covers(_, Covered)
+    ->  true
+    ;   Covered = 0
+    ),
+    (   Size >= Min,
+        Lines - Covered >= max(Min // 10, Size // 100),
+        Lines > Covered
+    ->  write_snapshot
+    ;   true
+    ).
+
+snapshot_version(2).
+
+write_snapshot :-
+    opened(Dir, Journal, _),
+    journal_out(Out, _),
+    flush_output(Out),
+    size_file(Journal, Bytes),
+    flag(trace_db_lines, Lines, Lines),
+    journal_tail(Journal, Bytes, Tail),
+    journal_created(Created),
+    journal_key(Kinds),
+    trace_db_size(Size),
+    snapshot_version(Version),
+    snapshot_name(Name),
+    directory_file_path(Dir, Name, File),
+    atom_concat(File, '.part', Part),
+    setup_call_cleanup(
+        open(Part, write, Stream, [type(binary)]),
+        ( fast_write(Stream, snapshot(Version, Created, Kinds, Bytes, Lines, Tail, Size)),
+          forall(rkey(Hash, KeyId, Key),
+                 ( key_counts(KeyId, Counts),
+                   key_offsets(KeyId, Offsets),
+                   fast_write(Stream, k(Hash, KeyId, Key, Counts, Offsets))
+                 )),
+          forall(distinct_trace(Trace),
+                 ( trace_pairs(Trace, Pairs),
+                   fast_write(Stream, t(Trace, Pairs))
+                 )),
+          fast_write(Stream, end)
+        ),
+        close(Stream)),
+    rename_file(Part, File),
+    retractall(snapshot_covers(_, _)),
+    assertz(snapshot_covers(Bytes, Lines)).
+
+distinct_trace(Trace) :-
+    findall(T, ( trace_base(T, _) ; trace_added(T, _, _) ), Traces0),
+    sort(Traces0, Traces),
+    member(Trace, Traces).
+
+%   The last (up to 256) bytes of the first Bytes bytes of Journal, as a string.
+journal_tail(Journal, Bytes, Tail) :-
+    Start is max(0, Bytes - 256),
+    Length is Bytes - Start,
+    setup_call_cleanup(open(Journal, read, In, [type(binary)]),
+                       ( seek(In, Start, bof, _),
+                         read_string(In, Length, Tail)
+                       ),
+                       close(In)).
+
+%   load_snapshot(+Dir, +Journal, +Created, +Kinds, -Bytes, -Lines) is semidet: the
+%   snapshot beside Journal is the index of its first Bytes bytes (Lines lines), and is
+%   now loaded; fails (loading nothing) if there is none or it belongs to another journal.
+load_snapshot(Dir, Journal, Created, Kinds, Bytes, Lines) :-
+    snapshot_name(Name),
+    directory_file_path(Dir, Name, File),
+    exists_file(File),
+    snapshot_version(Version),
+    catch(setup_call_cleanup(
+              open(File, read, In, [type(binary)]),
+              ( fast_read(In, Header),
+                Header = snapshot(Version, Created, Kinds, Bytes, Lines, Tail, Size),
+                size_file(Journal, JournalBytes),
+                JournalBytes >= Bytes,
+                journal_tail(Journal, Bytes, Tail),
+                flag(trace_db_ids, Base, Base),
+                load_snapshot_items(In, Base, Base, MaxId),
+                flag(trace_db_ids, _, MaxId + 1),
+                flag(trace_db_size, _, Size),
+                flag(trace_db_lines, _, Lines)
+              ),
+              close(In)),
+          _,
+          fail),
+    !.
+load_snapshot(_, _, _, _, _, _) :-
+    clear_loaded_index,
+    fail.
+
+clear_loaded_index :-
+    retractall(rkey(_, _, _)),
+    retractall(key_counts(_, _)),
+    retractall(key_base(_, _)),
+    retractall(rshape(_, _, _, _, _)),
+    retractall(context_shape(_, _)),
+    retractall(shape_base(_, _)),
+    retractall(trace_base(_, _)),
+    flag(trace_db_size, _, 0),
+    flag(trace_db_lines, _, 0).
+
+%   Snapshot ids are shifted by Base, so that they stay unique in this process.
+load_snapshot_items(In, Base, Max0, Max) :-
+    fast_read(In, Item),
+    (   Item == end
+    ->  Max = Max0
+    ;   snapshot_item(Item, Base, Id),
+        Max1 is max(Max0, Id),
+        load_snapshot_items(In, Base, Max1, Max)
+    ).
+
+snapshot_item(k(Hash, KeyId0, Key, Counts, Offsets), Base, KeyId) :-
+    KeyId is Base + KeyId0,
+    assertz(rkey(Hash, KeyId, Key)),
+    assertz(key_counts(KeyId, Counts)),
+    assertz(key_base(KeyId, Offsets)).
+snapshot_item(t(Trace, Pairs), Base, Base) :-
+    assertz(trace_base(Trace, Pairs)).
 
                  /*******************************
                  *      JOURNAL RECOVERY        *
@@ -297,7 +1083,7 @@ trace_db_remove_trace(Trace) :-
 %
 %   If Journal does not end in a newline, its last line was either cut short by a crash or
 %   written whole with its newline lost.  A last line that reads as one complete journal
-%   entry (check_journal/1's rules) is kept and given its newline; any other is removed.
+%   entry (the rules of journal_term_problem/3) is kept and given its newline; any other is removed.
 %   Recovery is `none`, `newline(Line)` (line Line kept, its newline added) or `cut(Bytes)`
 %   (a torn last line of Bytes bytes removed); each but `none` is reported as a warning.
 
@@ -331,35 +1117,37 @@ complete_last_line(Journal, Start, _Size, Line) :-
           _, fail),
     Term \== end_of_file,
     Rest == end_of_file,
-    (   Start =:= 0
-    ->  Position = first
-    ;   Position = later
-    ),
-    \+ journal_term_problem(Position, Term, _),
-    line_of_offset(Journal, Start, Line).
+    line_of_offset(Journal, Start, Line),
+    line_position(Line, Position),
+    \+ journal_term_problem(Position, Term, _).
+
+line_position(1, first) :-
+    !.
+line_position(2, second) :-
+    !.
+line_position(_, later).
 
 append_newline(File) :-
     setup_call_cleanup(open(File, append, Out, [type(binary)]),
                        put_byte(Out, 0'\n),
                        close(Out)).
 
-%   Line is the number of the line that starts at byte Offset of File.
+%   Line is the number of the line that starts at byte Offset of File (read in blocks:
+%   the journal of a large DB has hundreds of megabytes).
 line_of_offset(File, Offset, Line) :-
-    setup_call_cleanup(open(File, read, In, [type(binary)]),
-                       count_newlines(In, Offset, 0, Newlines),
-                       close(In)),
-    Line is Newlines + 1.
+    setup_call_cleanup(open(File, read, In, [encoding(octet)]),
+                       ( skip_bytes(In, Offset),
+                         line_count(In, Line)
+                       ),
+                       close(In)).
 
-count_newlines(_, 0, N, N) :-
+skip_bytes(_, 0) :-
     !.
-count_newlines(In, Left, N0, N) :-
-    get_byte(In, Byte),
-    (   Byte == 0'\n
-    ->  N1 is N0 + 1
-    ;   N1 = N0
-    ),
-    Left1 is Left - 1,
-    count_newlines(In, Left1, N1, N).
+skip_bytes(In, Left) :-
+    Block is min(Left, 1048576),
+    read_string(In, Block, _),
+    Left1 is Left - Block,
+    skip_bytes(In, Left1).
 
 last_byte_is_newline(File, Size) :-
     Last is Size - 1,
@@ -396,45 +1184,30 @@ truncate_file(File, Size) :-
                        ),
                        close(Out)).
 
-%!  check_journal(+Journal) is det.
-%
-%   Every term of Journal is one persistency writes for this module, with a register
-%   whose hash is term_hash/2 of its key and whose key is that of its r-state.
-%
-%   @error tsrrlca_db(corrupt_journal(Journal, Line, Reason)) for the first bad term.
+                 /*******************************
+                 *        CHECKING ENTRIES      *
+                 *******************************/
 
-check_journal(Journal) :-
-    (   exists_file(Journal)
-    ->  setup_call_cleanup(open(Journal, read, In, [encoding(utf8)]),
-                           check_terms(In, Journal, first),
-                           close(In))
-    ;   true
-    ).
-
-check_terms(In, Journal, Position) :-
-    read_journal_term(In, Journal, Term, Line),
-    (   Term == end_of_file
-    ->  true
-    ;   (   journal_term_problem(Position, Term, Reason)
-        ->  throw(error(tsrrlca_db(corrupt_journal(Journal, Line, Reason)), _))
-        ;   check_terms(In, Journal, later)
-        )
-    ).
-
+%   read_journal_term(+In, +Journal, +Origin, -Term, -Line): the next term of the journal
+%   and its line, Origin plus the stream's line count.
 read_journal_term(In, Journal, Term, Line) :-
+    read_journal_term(In, Journal, 0, Term, Line).
+
+read_journal_term(In, Journal, Origin, Term, Line) :-
     catch(read_term(In, Term, [module(db), term_position(Pos), syntax_errors(error)]),
           error(syntax_error(What), Context),
-          syntax_problem(Journal, What, Context)),
+          syntax_problem(Journal, Origin, What, Context)),
     (   Term == end_of_file
-    ->  line_count(In, Line)
-    ;   stream_position_data(line_count, Pos, Line)
-    ).
+    ->  line_count(In, Line0)
+    ;   stream_position_data(line_count, Pos, Line0)
+    ),
+    Line is Origin + Line0.
 
-syntax_problem(Journal, What, Context) :-
-    (   (   Context = file(_, Line, _, _)
-        ;   Context = stream(_, Line, _, _)
+syntax_problem(Journal, Origin, What, Context) :-
+    (   (   Context = file(_, Line0, _, _)
+        ;   Context = stream(_, Line0, _, _)
         )
-    ->  true
+    ->  Line is Origin + Line0
     ;   Line = unknown
     ),
     throw(error(tsrrlca_db(corrupt_journal(Journal, Line, syntax_error(What))), _)).
@@ -443,6 +1216,11 @@ syntax_problem(Journal, What, Context) :-
 journal_term_problem(first, created(Time), not_a_number(Time)) :-
     !,
     \+ number(Time).
+journal_term_problem(second, key_elements(Kinds), not_a_key(Kinds)) :-
+    !,
+    \+ ( is_list(Kinds),
+         maplist(atom, Kinds)
+       ).
 journal_term_problem(_, assert(Register), Reason) :-
     !,
     register_problem(Register, Reason).
@@ -490,6 +1268,11 @@ db_error(corrupt_journal(File, Line, Reason)) -->
     [ 'trace DB journal ~w, line ~w: '-[File, Line] ],
     journal_reason(Reason),
     [ '; the journal was not loaded' ].
+db_error(key_mismatch(Dir, Stored, Current)) -->
+    [ 'trace DB ~w: its r-state keys are made of ~q, but the r-state predicates '-[Dir, Stored],
+      'now key on ~q; rebuild the DB (tsrrlca clone) or key the predicates '-[Current],
+      'the same (set_setting(rstate:key_elements, ~q))'-[Stored]
+    ].
 db_error(already_open(Dir)) -->
     [ 'trace DB ~w is already open in this process; close it first'-[Dir] ].
 db_error(not_open) -->
@@ -508,6 +1291,15 @@ journal_reason(hash_mismatch) -->
 journal_reason(key_not_of_rstate) -->
     !,
     [ 'the stored key is not the key of the stored r-state' ].
+journal_reason(changed_while_open) -->
+    !,
+    [ 'the register indexed here is no longer there (the journal was changed by ',
+      'another program while the DB was open, or its snapshot is not its own: ',
+      'remove trace_db.snapshot and open it again)'
+    ].
+journal_reason(not_a_key(Kinds)) -->
+    !,
+    [ 'key_elements/1 holds ~q, not a list of key element specifications'-[Kinds] ].
 journal_reason(unexpected_term(Term)) -->
     !,
     [ 'not a journal entry: ~q'-[Term] ].

@@ -162,7 +162,8 @@ written_db(Dir, Journal) :-
 
 :- begin_tests(journal).
 
-% Each test starts from a closed DB of two registers (journal lines 1 to 3).
+% Each test starts from a closed DB of two registers (journal lines 1 to 4: created/1,
+% key_elements/1, the registers).
 
 % A write cut short by a crash: the partial last line goes, the complete ones stay.
 test(half_written_line, [Recovery-Size == cut(31)-2, setup(written_db(Dir, Journal)), cleanup(drop_db(Dir))]) :-
@@ -175,17 +176,17 @@ test(recovered_file_ends_in_newline, [true(sub_string(Text, _, 1, 0, "\n")), set
     trace_db_open(Dir, _),
     trace_db_close,
     read_file_to_string(Journal, Text, []).
-test(garbage_line, [ error(tsrrlca_db(corrupt_journal(Journal, 4, syntax_error(_)))),
+test(garbage_line, [ error(tsrrlca_db(corrupt_journal(Journal, 5, syntax_error(_)))),
                      setup(written_db(Dir, Journal)), cleanup(drop_db(Dir))
                    ]) :-
     append_text(Journal, 'assert(register(1, ]x)).\n'),
     trace_db_open(Dir).
-test(foreign_term, [ error(tsrrlca_db(corrupt_journal(Journal, 4, unexpected_term(hello(world))))),
+test(foreign_term, [ error(tsrrlca_db(corrupt_journal(Journal, 5, unexpected_term(hello(world))))),
                      setup(written_db(Dir, Journal)), cleanup(drop_db(Dir))
                    ]) :-
     append_text(Journal, 'hello(world).\n'),
     trace_db_open(Dir).
-test(wrong_hash, [ error(tsrrlca_db(corrupt_journal(Journal, 4, hash_mismatch))),
+test(wrong_hash, [ error(tsrrlca_db(corrupt_journal(Journal, 5, hash_mismatch))),
                    setup(written_db(Dir, Journal)), cleanup(drop_db(Dir))
                  ]) :-
     numbered_rstate(9, S),

@@ -113,8 +113,7 @@ def test_learn_killed_between_manifest_and_first_checkpoint_can_start_again(tmp_
 
 
 def test_a_read_only_db_is_copied_writable(tmp_path: Path) -> None:
-    from tsrrlca.learning.rq_learning import copy_db
-    from tsrrlca.relational.trace_db import JOURNAL_NAME
+    from tsrrlca.relational.trace_db import JOURNAL_NAME, copy_db
 
     source = tmp_path / "db"
     source.mkdir()

@@ -175,12 +175,13 @@ def test_corrupt_journal_names_file_and_line(db_dir: Path) -> None:
         db.record([(frame(0), "nav01", 0), (frame(1), "nav01", 1)])
     journal = db_dir / "trace_db.journal"
     lines = journal.read_text().splitlines(keepends=True)
-    lines[1] = lines[1].replace("register(", "register(x y ", 1)
+    assert lines[1].startswith("key_elements(")  # line 1 is created/1, line 2 the key
+    lines[2] = lines[2].replace("register(", "register(x y ", 1)
     journal.write_text("".join(lines))
     with pytest.raises(DatabaseError) as error:
         TraceDB(db_dir)
     message = str(error.value)
-    assert f"{journal.resolve()}, line 2" in message
+    assert f"{journal.resolve()}, line 3" in message
     assert "syntax error" in message
     assert "not loaded" in message
 
@@ -193,7 +194,7 @@ def test_tampered_register_is_rejected(db_dir: Path) -> None:
     tampered = text.replace("place('in-room')", "place('in-corridor')", 1)
     assert tampered != text
     journal.write_text(tampered)
-    with pytest.raises(DatabaseError, match="line 2: the stored key is not the key"):
+    with pytest.raises(DatabaseError, match="line 3: the stored key is not the key"):
         TraceDB(db_dir)
 
 
@@ -246,7 +247,7 @@ def test_a_db_keeps_the_key_it_was_built_with(db_dir: Path) -> None:
     try:
         with pytest.raises(
             DatabaseError,
-            match=r"made of \['doors', 'walls@hit', 'obstacles@hit'\].*key on \['doors', 'walls'\]",
+            match=r"made of \[doors,'walls@hit','obstacles@hit'\].*key on \[doors,walls\]",
         ):
             TraceDB(db_dir)
     finally:
@@ -271,8 +272,9 @@ def test_a_command_can_key_itself_as_a_db_was_built(db_dir: Path) -> None:
         assert adopt_key_elements(db_dir, prolog) is False  # already keyed so
         with TraceDB(db_dir) as db:  # no longer refused
             assert len(db) == 1
-        (db_dir / "key_elements.json").write_text('["doors", "chairs"]\n')
-        with pytest.raises(DatabaseError, match=r"key_elements.json: expected a JSON list"):
+        journal = db_dir / "trace_db.journal"
+        journal.write_text(journal.read_text().replace("key_elements([", "key_elements([chairs,"))
+        with pytest.raises(DatabaseError, match=r"recorded key is not usable"):
             adopt_key_elements(db_dir, prolog)
     finally:
         prolog.configure(default)

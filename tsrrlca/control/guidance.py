@@ -215,13 +215,8 @@ class GuidanceStore:
     def __init__(self, db: TraceDB, trace: str, prolog: PrologBridge) -> None:
         self.db = db
         self.trace = trace
-        answer = prolog.query_once(
-            "( aggregate_all(max(_F), trace_db:trace_db_register(_K, _S, _A, Trace, _F), _M)"
-            " -> Next is _M + 1 ; Next = 0 )",
-            {"Trace": trace},
-        )
         #: The frame number the next taught pair gets.
-        self.next_frame: int = int(answer["Next"])
+        self.next_frame: int = db.next_frame(trace)
 
     def add(self, rstate: RState, raction: RAction) -> Register:
         """Store one pair now (flushed to the DB's journal before returning)."""

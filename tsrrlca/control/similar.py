@@ -4,8 +4,9 @@ A policy moved to a new building meets r-states its trace DB does not hold. Befo
 guidance, the robot can act as in the most similar r-state the DB does hold: one with the same
 place, goal position and goal_reached, sharing the most nominal landmark descriptions (doors,
 walls, corners, obstacles) with the robot's r-state, at least ``min_shared`` of them. The match
-is written in Prolog over the DB's registers (``similar:most_similar_rstate/4``); this module
-sends the r-state across in one call and reads the key back.
+is written in Prolog over the DB's index of distinct nominal descriptions
+(``similar:most_similar_rstate/4`` on ``trace_db:trace_db_shapes/2``); this module sends the
+r-state across in one call (``similar:py_most_similar/3``) and reads the key back.
 
 >>> found = most_similar(rstate, min_shared=2)      # doctest: +SKIP
 >>> found.key, found.shared                         # doctest: +SKIP
@@ -23,17 +24,6 @@ from tsrrlca.relational.prolog import (
     rstate_to_prolog,
 )
 from tsrrlca.relational.rstate import RState, RStateKey
-
-_MOST_SIMILAR = (
-    "tsrrlca_bridge:rstate_py(_RState, PyRState),"
-    "similar:most_similar_rstate(_RState, MinShared, _Key, Shared),"
-    "tsrrlca_bridge:key_py(_Key, PyKey)"
-)
-_SIMILARITY = (
-    "tsrrlca_bridge:rstate_py(_A, PyA),"
-    "tsrrlca_bridge:rstate_py(_B, PyB),"
-    "similar:rstate_similarity(_A, _B, Shared, Unshared)"
-)
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,12 +52,13 @@ def most_similar(
     if min_shared < 0:
         raise ValueError(f"min_shared: expected an integer >= 0, got {min_shared!r}")
     prolog = prolog or bridge()
-    answer = prolog.query_once(
-        _MOST_SIMILAR, {"PyRState": rstate_to_prolog(rstate), "MinShared": int(min_shared)}
+    answer = prolog.call(
+        "py_most_similar", rstate_to_prolog(rstate), int(min_shared), module="similar"
     )
-    if not answer["truth"]:
+    if answer == "none":
         return None
-    return SimilarRState(key_from_prolog(answer["PyKey"]), int(answer["Shared"]))
+    key, shared = answer
+    return SimilarRState(key_from_prolog(key), int(shared))
 
 
 def similarity(
@@ -76,9 +67,10 @@ def similarity(
     """``(shared, unshared)`` landmark descriptions of two r-states with the same place and
     goal (``similar:rstate_similarity/4``), or None when place or goal differ."""
     prolog = prolog or bridge()
-    answer = prolog.query_once(
-        _SIMILARITY, {"PyA": rstate_to_prolog(a), "PyB": rstate_to_prolog(b)}
+    answer = prolog.call(
+        "py_similarity", rstate_to_prolog(a), rstate_to_prolog(b), module="similar"
     )
-    if not answer["truth"]:
+    if answer == "none":
         return None
-    return int(answer["Shared"]), int(answer["Unshared"])
+    shared, unshared = answer
+    return int(shared), int(unshared)

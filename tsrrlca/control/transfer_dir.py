@@ -43,21 +43,13 @@ from tsrrlca.learning.policy import atomic_write_json
 from tsrrlca.limits import shown
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.rstate import RActionKey, RStateKey
-from tsrrlca.relational.trace_db import JOURNAL_NAME, LOCK_NAME, TraceDB
+from tsrrlca.relational.trace_db import JOURNAL_NAME, TraceDB, copy_db
 from tsrrlca.traces.format import creation_info, file_sha256
 
 PROGRESS_NAME = "progress.json"
 PROGRESS_FORMAT = "tsrrlca-transfer-progress"
 PROGRESS_VERSION = 1
 SUMMARY_NAME = "summary.json"
-
-
-def copy_db(source: Path, target: Path) -> None:
-    """Copy the trace DB directory ``source`` (every file but its lock) to ``target``."""
-    target.mkdir(parents=True, exist_ok=True)
-    for item in source.iterdir():
-        if item.is_file() and item.name != LOCK_NAME:
-            shutil.copyfile(item, target / item.name)  # contents only: a read-only DB too
 
 
 def journal_sha256(db_dir: Path) -> str | None:

@@ -287,10 +287,8 @@ def count_pairs(db: TraceDB, bridge: PrologBridge | None = None) -> PairCounts:
 def registers_per_trace(bridge: PrologBridge | None = None) -> Counter[str]:
     """How many registers each trace has in the open trace DB."""
     prolog = bridge or default_bridge()
-    answer = prolog.query_once(
-        "findall(_T, trace_db:trace_db_register(_K, _S, _A, _T, _F), Traces)"
-    )
-    return Counter(str(t) for t in answer["Traces"])
+    sizes = prolog.call("trace_db_trace_sizes", module="trace_db")  # one query, one pair a trace
+    return Counter({str(trace): int(n) for trace, n in sizes})
 
 
 # --------------------------------------------------------------------------- the clone record

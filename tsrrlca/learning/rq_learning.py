@@ -36,7 +36,6 @@ bit-identical to a run that was never interrupted). Deterministic given the seed
 from __future__ import annotations
 
 import hashlib
-import shutil
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -88,7 +87,7 @@ from tsrrlca.learning.qtable import QTable
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.prolog import bridge as default_bridge
 from tsrrlca.relational.rstate import RActionKey, RStateKey
-from tsrrlca.relational.trace_db import JOURNAL_NAME, Register, TraceDB
+from tsrrlca.relational.trace_db import JOURNAL_NAME, Register, TraceDB, copy_db
 from tsrrlca.sim.mapfile import load_map, resolve_map_path
 from tsrrlca.traces.demonstrator import Demonstrator
 from tsrrlca.traces.format import creation_info, file_sha256
@@ -274,21 +273,6 @@ class LearnResult:
             "wall_time": c.wall_time,
             "iterations_per_second": c.iteration / c.wall_time if c.wall_time else None,
         }
-
-
-def copy_db(source: Path, target: Path) -> None:
-    """Copy trace DB ``source`` (its journal and clone record) to directory ``target``.
-
-    Raises:
-        TsrrlcaError: ``source`` holds no trace DB journal.
-    """
-    journal = source / JOURNAL_NAME
-    if not journal.is_file():
-        raise TsrrlcaError(f"--db {source}: no trace DB there (no {JOURNAL_NAME})")
-    target.mkdir(parents=True, exist_ok=True)
-    for item in source.iterdir():
-        if item.is_file() and item.name != "lock":
-            shutil.copyfile(item, target / item.name)  # contents only: a read-only DB too
 
 
 def saved_counters(data: dict[str, Any]) -> Counters:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -64,30 +65,47 @@ def _key(of: RState | RStateKey) -> RStateKey:
     return of.key if isinstance(of, RState) else of
 
 
-def adopt_key_elements(path: str | Path, prolog: PrologBridge | None = None) -> bool:
-    """Key this process's r-state predicates as the DB in directory ``path`` was built (its
-    ``key_elements.json``), for a command that runs a learned policy on a DB made by another
-    process (a reproduction's set-up keys otherwise than the predicates' default); True when
-    the setting changed.
+def copy_db(source: str | Path, target: str | Path) -> None:
+    """Copy the trace DB in directory ``source`` to directory ``target`` (created if
+    needed): every file but its lock, contents only (a copy of a read-only DB is writable).
 
     Raises:
-        DatabaseError: the file is not a JSON list of key-element specifications (named).
+        DatabaseError: ``source`` holds no trace DB journal.
+    """
+    source, target = Path(source), Path(target)
+    if not (source / JOURNAL_NAME).is_file():
+        raise DatabaseError(f"{source}: no trace DB there (no {JOURNAL_NAME})")
+    target.mkdir(parents=True, exist_ok=True)
+    for item in source.iterdir():
+        if item.is_file() and item.name != LOCK_NAME and not item.name.endswith(".part"):
+            shutil.copyfile(item, target / item.name)
+
+
+def adopt_key_elements(path: str | Path, prolog: PrologBridge | None = None) -> bool:
+    """Key this process's r-state predicates as the DB in directory ``path`` was built (the
+    key its journal records, or the ``key_elements.json`` of a DB of an older version), for
+    a command that runs a learned policy on a DB made by another process (a reproduction's
+    set-up keys otherwise than the predicates' default); True when the setting changed.
+
+    Raises:
+        DatabaseError: the recorded key is not a list of key-element specifications (named).
     """
     from dataclasses import replace
 
     from tsrrlca.relational.rstate import check_key_elements
 
-    file = Path(path) / KEY_NAME
-    if not file.is_file():
-        return False
     prolog = prolog or bridge()
+    answer = prolog.query_once(
+        "trace_db:trace_db_stored_key(Dir, Kinds)", {"Dir": os.path.abspath(path)}
+    )
+    if not answer["truth"]:
+        if (Path(path) / KEY_NAME).is_file():
+            raise DatabaseError(f"{Path(path) / KEY_NAME}: expected a JSON list of key elements")
+        return False
     try:
-        stored = json.loads(file.read_text())
-        if not isinstance(stored, list):
-            raise ValueError(f"expected a JSON list, got {type(stored).__name__}")
-        kinds = check_key_elements([str(k) for k in stored])
-    except (OSError, ValueError) as exc:
-        raise DatabaseError(f"{file}: expected a JSON list of key elements ({exc})") from None
+        kinds = check_key_elements([str(k) for k in answer["Kinds"]])
+    except ValueError as exc:
+        raise DatabaseError(f"{path}: the DB's recorded key is not usable ({exc})") from None
     if kinds == tuple(prolog.key_elements):
         return False
     prolog.configure(replace(prolog.settings(), key_elements=kinds))
@@ -108,7 +126,6 @@ class TraceDB:
         self._prolog = prolog or bridge()
         if self.path.exists() and not self.path.is_dir():
             raise DatabaseError(f"{self.path}: a trace DB is a directory, this is a file")
-        self._check_key_elements()
         self._lock_directory()
         try:
             answer = self._open_in_prolog()
@@ -171,29 +188,14 @@ class TraceDB:
             {"Dir": os.path.abspath(self.path)},
         )
 
-    def _check_key_elements(self) -> None:
-        """Registers are indexed on their r-state key, so a DB is only usable with the key
-        it was built with (recorded on creation): refuse a process keyed otherwise."""
-        path = self.path / KEY_NAME
-        if not path.exists():
-            return
-        current = list(self._prolog.key_elements)
-        try:
-            stored = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise DatabaseError(f"{path}: expected a JSON list of element kinds ({exc})") from exc
-        if stored != current:
-            raise DatabaseError(
-                f"{path}: this DB's r-state keys are made of {stored}, but the r-state "
-                f"predicates now key on {current}; rebuild the DB (tsrrlca clone) or "
-                "configure the same key_elements"
-            )
-
     def _write_key_elements(self) -> None:
+        """A copy of the key the journal records, as JSON, for readers of the directory
+        (the journal's is the one ``trace_db_open/2`` checks)."""
         path = self.path / KEY_NAME
-        if not path.exists():
+        kinds = self.key_elements()
+        if kinds is not None and not path.exists():
             partial = path.with_suffix(".part")
-            partial.write_text(json.dumps(list(self._prolog.key_elements)) + "\n")
+            partial.write_text(json.dumps(list(kinds)) + "\n")
             os.replace(partial, path)
 
     @property
@@ -271,36 +273,45 @@ class TraceDB:
     def remove_frames_from(self, prefix: str, first: int) -> int:
         """Remove the registers of every trace whose name starts with ``prefix`` from frame
         ``first`` on (a resumed run going back to its checkpoint); how many were removed."""
-        return self._remove_frames("sub_atom(_T, 0, _, _, Name)", prefix, first)
+        return self._remove_frames("prefix", prefix, first)
 
     def next_frame(self, trace: str) -> int:
         """One past the highest frame number trace ``trace`` holds (0 for no register)."""
         self._check_open()
-        answer = self._prolog.query_once(
-            "atom_string(_T, Trace),"
-            " ( aggregate_all(max(_F), trace_db:trace_db_register(_, _, _, _T, _F), _M)"
-            " -> Next is _M + 1 ; Next = 0 )",
-            {"Trace": str(trace)},
-        )
-        return int(answer["Next"])
+        return int(self._prolog.call("trace_db_next_frame", str(trace), module="trace_db"))
+
+    def trace_sizes(self) -> dict[str, int]:
+        """How many registers each trace has, for every trace with registers."""
+        self._check_open()
+        sizes = self._prolog.call("trace_db_trace_sizes", module="trace_db")
+        return {str(trace): int(n) for trace, n in sizes}
 
     def remove_frames_of(self, trace: str, first: int) -> int:
         """Remove the registers of trace ``trace`` (that name exactly) from frame ``first``
         on (a resumed transfer going back to its last finished run); how many were removed."""
-        return self._remove_frames("atom_string(_T, Name)", trace, first)
+        return self._remove_frames("name", trace, first)
 
-    def _remove_frames(self, names: str, name: str, first: int) -> int:
-        """Remove the registers from frame ``first`` on of the traces ``_T`` for which the
-        Prolog goal ``names`` holds with ``Name`` bound to ``name``; how many were removed."""
+    def _remove_frames(self, match: str, name: str, first: int) -> int:
         self._check_open()
         answer = self._prolog.query_once(
-            "findall(_T-_F, ( trace_db:trace_db_register(_, _, _, _T, _F),"
-            f" {names}, _F >= First ), _Found),"
-            " forall(member(_T2-_F2, _Found), trace_db:retractall_register(_, _, _, _, _T2, _F2)),"
-            " length(_Found, N)",
-            {"Name": str(name), "First": int(first)},
+            "trace_db:trace_db_remove_frames(Match, Name, First, N)",
+            {"Match": match, "Name": str(name), "First": int(first)},
         )
         return int(answer["N"])
+
+    def key_elements(self) -> tuple[str, ...] | None:
+        """The r-state key the DB's registers were made with (its journal records it), or
+        None for a DB of an older version that recorded none."""
+        self._check_open()
+        kinds = self._prolog.call("trace_db_key_elements", module="trace_db")
+        return None if kinds == "none" else tuple(str(k) for k in kinds)
+
+    def snapshot(self) -> None:
+        """Write the DB's index beside its journal now (``trace_db.snapshot``), so that the
+        next opening reads only what is added after it (done by itself on closing a DB of
+        ``trace_db_snapshot_registers`` registers or more)."""
+        self._check_open()
+        self._prolog.query_once("trace_db:trace_db_snapshot")
 
     def __len__(self) -> int:
         self._check_open()
