@@ -40,6 +40,7 @@ import numpy as np
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.machine import machine_info
 from tsrrlca.relational.rstate import KEY_ELEMENTS, check_key_elements
+from tsrrlca.relational.trace_db import copy_db
 
 TASKS = ("navigate", "follow")
 MAPS = ("map1", "map2", "map3")
@@ -454,7 +455,7 @@ def experiment_job(
         shutil.rmtree(here)
     (here / "runs").mkdir(parents=True)
     learned = learning_dir(root, task, "tsrrlca", seed)
-    _copy_db(learned / "db", here / "db")
+    copy_db(learned / "db", here / "db")
     world = bundled_map(map_name)
     policy = load_policy(learned / "policy.json")
     flat = FlatPolicy.load(root / "baseline" / f"{task}.npz")
@@ -524,13 +525,6 @@ def experiment_job(
             )
     done.write_text(json.dumps(rows))
     return rows
-
-
-def _copy_db(source: Path, target: Path) -> None:
-    target.mkdir(parents=True, exist_ok=True)
-    for item in source.iterdir():
-        if item.is_file() and item.name != "lock":
-            shutil.copy2(item, target / item.name)
 
 
 def baseline_stage(out: Path, goal_relation: str = "far") -> None:
