@@ -6,9 +6,10 @@ Rows:
   (assert the frame's facts, evaluate the predicates in Prolog, return typed values), the
   Prolog call alone, the plain-Python reference, and the ratio bridge / reference;
 - trace DB look-ups of one r-state (10 registers each) in DBs of 1k and 100k registers:
-  all its registers as Python values (stage 2), the demonstrated r-actions (stage 1), and for
-  comparison the same registers found by comparing every stored key (no index);
-- reopening the large DB (journal check + load).
+  all its registers as Python values (stage 2) and the demonstrated r-actions (stage 1);
+- reopening the large DB (its snapshot and the journal lines after it).
+
+``bench_trace_db.py`` has the DB at a million registers.
 """
 
 from __future__ import annotations
@@ -58,13 +59,6 @@ TABLE_1 = [
     (1.43, 150.00, 0.00, "o"),
 ]
 REGISTERS_PER_RSTATE = 10
-# The look-up without the hash index: compare every stored key (for comparison only).
-SCAN_GOAL = (
-    "tsrrlca_bridge:key_py(_Key, PyKey),"
-    "aggregate_all(count, (trace_db:register(_, _K, _, _, _, _), _K == _Key), N)"
-)
-
-
 def median_us(fn: Callable[[], object], calls: int, blocks: int) -> float:
     """Median over ``blocks`` of the mean time of one call (µs) in a block of ``calls``."""
     fn()
@@ -138,11 +132,7 @@ def lookup_rows(size: int, quick: bool) -> list[dict]:
             calls, blocks = (20, 5) if quick else (200, 15)
             registers_us = median_us(lambda: db.registers(next(probe)), calls, blocks)
             ractions_us = median_us(lambda: prolog.call("py_ractions", next(key)), calls, blocks)
-            scan_us = median_us(
-                lambda: prolog.query_once(SCAN_GOAL, {"PyKey": next(key)}), 5, 3 if quick else 7
-            )
             assert len(db.registers(probes[0])) == REGISTERS_PER_RSTATE
-            assert prolog.query_once(SCAN_GOAL, {"PyKey": keys[0]})["N"] == REGISTERS_PER_RSTATE
         note = (
             f"{size:,} registers, {size // REGISTERS_PER_RSTATE:,} r-states; "
             f"{REGISTERS_PER_RSTATE} registers returned"
@@ -163,14 +153,6 @@ def lookup_rows(size: int, quick: bool) -> list[dict]:
                 "note": note + "; counts per r-action (stage 1's question)",
             }
         )
-        rows.append(
-            {
-                "benchmark": f"trace DB: registers of one r-state without the index, {size:,}",
-                "value": round(scan_us, 1),
-                "unit": "us",
-                "note": note + "; every stored key compared with ==/2 (what the hash saves)",
-            }
-        )
         if size >= 10_000:
             start = time.perf_counter()
             TraceDB(path).close()
@@ -179,7 +161,7 @@ def lookup_rows(size: int, quick: bool) -> list[dict]:
                     "benchmark": f"trace DB: reopen {size:,} registers",
                     "value": round(time.perf_counter() - start, 2),
                     "unit": "s",
-                    "note": "journal checked term by term, then loaded by library(persistency)",
+                    "note": "the snapshot written on closing, then the journal lines after it",
                 }
             )
     return rows

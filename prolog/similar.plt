@@ -1,5 +1,11 @@
 :- use_module(similar).
-:- use_module(trace_db, [trace_db_open/1, trace_db_close/0, trace_db_add/4]).
+:- use_module(trace_db, [trace_db_open/1, trace_db_close/0, trace_db_add/4,
+                         trace_db_remove_trace/1]).
+:- use_module(library(yall)).
+:- use_module(library(random), [random_member/2, random_between/3]).
+:- use_module(library(apply), [maplist/2, foldl/4]).
+:- use_module(library(aggregate), [aggregate_all/3]).
+:- use_module(library(lists), [nth0/3]).
 :- use_module(rstate, [rstate_key/2]).
 :- use_module(library(filesex), [delete_directory_and_contents/1]).
 
@@ -162,3 +168,76 @@ test(nothing_open, [fail]) :-
     most_similar_rstate(Q, 0, _, _).
 
 :- end_tests(no_db).
+
+% The index against the scan it replaced: on a DB of random r-states (two places, two goal
+% positions, random doors, walls, corners and obstacles, some registers repeating an earlier
+% r-state, one trace removed), most_similar_rstate/4 gives the answer of a scan over every
+% register in the order added, scored as before (Shared * 10000 - Unshared, the first
+% register of the best score), for random queries and every MinShared from 0 to 3.
+
+random_rstate(S) :-
+    random_member(Place, ['in-room', 'in-corridor']),
+    random_member(Goal, [[front, far], [left, near]]),
+    random_elements(point, Doors),
+    random_elements(wall, Walls),
+    random_elements(point, Corners),
+    random_elements(point, Obstacles),
+    rstate(Place, Goal, Doors, Walls, Corners, Obstacles, S).
+
+random_elements(Shape, Elements) :-
+    random_between(0, 3, N),
+    length(Elements, N),
+    maplist(random_element(Shape), Elements).
+
+random_element(point, [O, D, 1.0, 2.0]) :-
+    random_member(O, [front, left, right]),
+    random_member(D, [hit, close, far]).
+random_element(wall, [O, D, L, 1.0, 2.0]) :-
+    random_member(O, [front, left]),
+    random_member(D, [close, far]),
+    random_member(L, [small, large]).
+
+scan_most_similar(RState, MinShared, Key, Shared) :-
+    rstate_descriptions(RState, Descriptions),
+    RState = (place(P), _, _, _, _, goal_position(G), goal_reached(R)),
+    Pattern = (place(P), doors_detected(_), walls_detected(_), corners_detected(_),
+               obstacles_detected(_), goal_position(G), goal_reached(R)),
+    aggregate_all(max(Score, Key0-Shared0),
+                  ( copy_term(Pattern, Key0),
+                    trace_db:trace_db_register(Key0, Other, _, _, _),
+                    rstate_descriptions(Other, OtherDescriptions),
+                    shared_descriptions(Descriptions, OtherDescriptions, Shared0),
+                    length(Descriptions, N),
+                    length(OtherDescriptions, M),
+                    Shared0 >= MinShared,
+                    Score is Shared0 * 10000 - (N + M - 2 * Shared0)
+                  ),
+                  max(_, Key-Shared)).
+
+answer(Goal, Key-Shared) :-
+    (   call(Goal, Key, Shared)
+    ->  true
+    ;   Key = none,
+        Shared = none
+    ).
+
+:- begin_tests(index_as_scan, [setup(fresh_db(Dir)), cleanup(drop_db(Dir))]).
+
+test(random_queries, Differences == []) :-
+    set_random(seed(16)),
+    findall(S, ( between(1, 150, _), random_rstate(S) ), States),
+    foldl([S, F0, F]>>( add(t, F0, S), F is F0 + 1 ), States, 0, _),
+    forall(( between(0, 20, I), nth0(I, States, S) ), add(again, I, S)),
+    forall(( between(1, 10, F) ), ( random_rstate(S), add(gone, F, S) )),
+    trace_db_remove_trace(gone),
+    findall(Q-Min-Scan-Index,
+            ( between(1, 60, _),
+              random_rstate(Q),
+              between(0, 3, Min),
+              answer(scan_most_similar(Q, Min), Scan),
+              answer(most_similar_rstate(Q, Min), Index),
+              Scan \== Index
+            ),
+            Differences).
+
+:- end_tests(index_as_scan).

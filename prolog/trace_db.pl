@@ -161,16 +161,18 @@ load_journal(Dir, Journal, Recovery) :-
     ),
     journal_header(Journal, Created, Kinds),
     check_key(Dir, Kinds),
-    open(Journal, read, In, [encoding(utf8)]),
+    open(Journal, read, In, [encoding(utf8)]),      % registers are read through it
     assertz(journal_in(In)),
     assertz(journal_created(Created)),
     assertz(journal_key(Kinds)),
-    (   load_snapshot(Dir, Journal, Created, Kinds, Bytes, Lines)
-    ->  assertz(snapshot_covers(Bytes, Lines)),
-        seek(In, Bytes, bof, _),
-        load_terms(In, Journal, Lines, later)
-    ;   load_terms(In, Journal, 0, first)
-    ),
+    setup_call_cleanup(open(Journal, read, Load, [encoding(utf8)]),
+                       (   load_snapshot(Dir, Journal, Created, Kinds, Bytes, Lines)
+                       ->  assertz(snapshot_covers(Bytes, Lines)),
+                           seek(Load, Bytes, bof, _),
+                           load_terms(Load, Journal, Lines, later)
+                       ;   load_terms(Load, Journal, 0, first)
+                       ),
+                       close(Load)),
     size_file(Journal, End),
     open(Journal, append, Out, [encoding(utf8), close_on_abort(false)]),
     assertz(journal_out(Out, End)).

@@ -1,6 +1,8 @@
 :- use_module(trace_db).
 :- use_module(rstate, [rstate_key/2, rstate_key_hash/2, same_rstate/2]).
-:- use_module(library(filesex), [delete_directory_and_contents/1, directory_file_path/3]).
+:- use_module(library(filesex), [delete_directory_and_contents/1, directory_file_path/3,
+                                 copy_file/2]).
+:- use_module(library(settings), [setting/2, set_setting/2]).
 :- use_module(library(lists), [nth0/3, nextto/3]).
 :- use_module(library(apply), [maplist/3]).
 :- use_module(library(aggregate), [aggregate_all/3]).
@@ -208,3 +210,94 @@ test(nothing_half_loaded, [ Opened-Size == none-0,
     trace_db_size(Size).
 
 :- end_tests(journal).
+
+% The journal records the key its registers were made with, and opening checks it.
+keyed_db(Dir) :-
+    fresh_db(Dir),
+    add_numbered(t1, 1),
+    trace_db_close.
+
+with_key(Kinds, Goal) :-
+    setting(rstate:key_elements, Old),
+    setup_call_cleanup(set_setting(rstate:key_elements, Kinds),
+                       Goal,
+                       set_setting(rstate:key_elements, Old)).
+
+:- begin_tests(key).
+
+test(recorded, [Kinds == [doors, 'walls@hit', 'obstacles@hit'], setup(keyed_db(Dir)), cleanup(delete_directory_and_contents(Dir))]) :-
+    trace_db_stored_key(Dir, Kinds).
+test(other_key_refused, [ error(tsrrlca_db(key_mismatch(_, [doors, 'walls@hit', 'obstacles@hit'], [doors]))),
+                          setup(keyed_db(Dir)), cleanup(delete_directory_and_contents(Dir))
+                        ]) :-
+    with_key([doors], trace_db_open(Dir)).
+test(refused_open_releases, [Size == 1, setup(keyed_db(Dir)), cleanup(drop_db(Dir))]) :-
+    catch(with_key([doors], trace_db_open(Dir)), error(tsrrlca_db(key_mismatch(_, _, _)), _), true),
+    \+ trace_db_opened(_),
+    trace_db_open(Dir),
+    trace_db_size(Size).
+
+:- end_tests(key).
+
+% A DB large enough for a snapshot (the flag lowered to 4): reopening reads it and the
+% journal lines after it, and gives the DB the journal alone gives.
+with_snapshots(Goal) :-
+    current_prolog_flag(trace_db_snapshot_registers, Old),
+    setup_call_cleanup(set_prolog_flag(trace_db_snapshot_registers, 4),
+                       Goal,
+                       set_prolog_flag(trace_db_snapshot_registers, Old)).
+
+db_state(state(Size, Keys, Counts, Traces, Frames)) :-
+    trace_db_size(Size),
+    findall(K, trace_db_rstate(K), Keys),
+    findall(C, ( member(K, Keys), trace_db_ractions(K, C) ), Counts),
+    trace_db_trace_sizes(Traces),
+    findall(T-F, trace_db_register(_, _, _, T, F), Frames).
+
+snapshot_file(Dir, File) :-
+    directory_file_path(Dir, 'trace_db.snapshot', File).
+
+:- begin_tests(snapshot).
+
+test(reopened_the_same, [ true(Before-After-Exists == Rebuilt-Rebuilt-true),
+                          setup(fresh_db(Dir)), cleanup(drop_db(Dir))
+                        ]) :-
+    with_snapshots(( forall(between(1, 6, N), add_numbered(t1, N)),
+                     trace_db_close,
+                     snapshot_file(Dir, File),
+                     ( exists_file(File) -> Exists = true ; Exists = false ),
+                     trace_db_open(Dir),
+                     add_numbered(t2, 7),
+                     numbered_rstate(1, S), action(1, A), trace_db_add(S, A, t2, 8),
+                     trace_db_remove_trace(t1),
+                     add_numbered(t3, 9),
+                     db_state(Before),
+                     trace_db_close,
+                     trace_db_open(Dir),
+                     db_state(After),
+                     trace_db_close,
+                     delete_file(File)
+                   )),
+    trace_db_open(Dir),
+    db_state(Rebuilt).
+test(another_journals_snapshot_ignored, [ State == Expected,
+                                          setup(fresh_db(Dir)), cleanup(drop_db(Dir))
+                                        ]) :-
+    with_snapshots(( forall(between(1, 6, N), add_numbered(t1, N)),
+                     trace_db_close,
+                     tmp_file(other_db, Other),
+                     trace_db_open(Other),
+                     forall(between(1, 5, N), add_numbered(t9, N)),
+                     db_state(Expected),
+                     trace_db_close,
+                     snapshot_file(Dir, Mine),
+                     snapshot_file(Other, Theirs),
+                     copy_file(Mine, Theirs),
+                     trace_db_open(Other),
+                     db_state(State),
+                     trace_db_close,
+                     delete_directory_and_contents(Other),
+                     trace_db_open(Dir)
+                   )).
+
+:- end_tests(snapshot).
