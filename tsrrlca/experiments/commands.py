@@ -32,7 +32,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("-o", "--output", type=Path, required=True, help="output directory DIR")
     parser.add_argument(
-        "--quick", action="store_true", help="a small version (a couple of minutes) of every stage"
+        "--quick",
+        action="store_true",
+        help="a small version of every stage (about 40 s on 2 idle cores)",
     )
     parser.add_argument("--seeds", type=positive_int, help="learning seeds (default: 3; quick: 1)")
     add_seed_argument(parser, "every stage; learning runs use SEED, SEED+1, ...", default=2010)
