@@ -273,7 +273,8 @@ def _agree(args: argparse.Namespace) -> int:
         from tsrrlca.control.agreement import draw_agreement
 
         run, choices = measured[0]
-        draw_agreement(traces, choices, args.output, title=f"{run}: r-action beside the driver's")
+        title = f"{Path(run).name}: its r-action beside the driver's"
+        draw_agreement(traces, choices, args.output, title=title)
     if args.markdown:
         from tsrrlca.control.agreement import MARKDOWN_HEADER, markdown_row
 
