@@ -65,7 +65,9 @@ def test_the_wheel_carries_the_modules_prolog_maps_and_place_models(wheel: Path)
     modules = {
         f"tsrrlca/{p.relative_to(PACKAGE_DIR).as_posix()}" for p in PACKAGE_DIR.rglob("*.py")
     }
-    assert {n for n in names if n.endswith(".py")} == modules  # pyproject lists every package
+    missing = sorted(modules - {n for n in names if n.endswith(".py")})
+    assert not missing, f"not in the wheel (list their packages in pyproject.toml): {missing}"
+    assert {n for n in names if n.endswith(".py")} == modules
     data = {
         *(f"tsrrlca/_data/prolog/{p.name}" for p in PROLOG_DIR.glob("*.pl")),
         *(
