@@ -172,11 +172,11 @@ test(nothing_open, [fail]) :-
 % The index against the scan it replaced: on a DB of random r-states (two places, two goal
 % positions, random doors, walls, corners and obstacles, some registers repeating an earlier
 % r-state, one trace removed), most_similar_rstate/4 gives the answer of a scan over every
-% register in the order added, scored as before (Shared * 10000 - Unshared, the first
+% register in the order added (the same landmarks in another place among them), scored as before (Shared * 10000 - Unshared, the first
 % register of the best score), for random queries and every MinShared from 0 to 3.
 
 random_rstate(S) :-
-    random_member(Place, ['in-room', 'in-corridor']),
+    random_member(Place, ['in-room', 'in-corridor', 'in-door']),
     random_member(Goal, [[front, far], [left, near]]),
     random_elements(point, Doors),
     random_elements(wall, Walls),
@@ -228,6 +228,10 @@ test(random_queries, Differences == []) :-
     findall(S, ( between(1, 150, _), random_rstate(S) ), States),
     foldl([S, F0, F]>>( add(t, F0, S), F is F0 + 1 ), States, 0, _),
     forall(( between(0, 20, I), nth0(I, States, S) ), add(again, I, S)),
+    forall(( between(0, 20, I), nth0(I, States, S0) ),
+           ( S0 = (_, Ds, Ws, Cs, Os, _, R),
+             add(moved, I, (place('in-door'), Ds, Ws, Cs, Os, goal_position([front, far]), R))
+           )),
     forall(( between(1, 10, F) ), ( random_rstate(S), add(gone, F, S) )),
     trace_db_remove_trace(gone),
     findall(Q-Min-Scan-Index,

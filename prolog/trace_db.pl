@@ -424,7 +424,7 @@ index_register(Offset, Hash, Key, RState, RAction, Trace, Frame) :-
 
 index_shape(Offset, KeyId, RState) :-
     rstate_shape(RState, Shape, Context),
-    term_hash(Shape, ShapeHash),
+    term_hash(Context-Shape, ShapeHash),
     shape_id(ShapeHash, Shape, KeyId, Context, ShapeId),
     assertz(shape_added(ShapeId, Offset)).
 
@@ -457,8 +457,9 @@ key_id(Hash, Key, KeyId) :-
     ).
 
 shape_id(Hash, Shape, KeyId, Context, ShapeId) :-
-    (   rshape(Hash, ShapeId0, Shape0, _, _),
-        Shape0 == Shape
+    (   rshape(Hash, ShapeId0, Shape0, _, Context0),
+        Shape0 == Shape,
+        Context0 == Context
     ->  ShapeId = ShapeId0
     ;   flag(trace_db_ids, ShapeId, ShapeId + 1),
         assertz(rshape(Hash, ShapeId, Shape, KeyId, Context)),
@@ -845,10 +846,11 @@ unindex_register(Offset, KeyId) :-
     flag(trace_db_size, N, N - 1).
 
 unindex_shape(Offset, RState) :-
-    rstate_shape(RState, Shape, _),
-    term_hash(Shape, ShapeHash),
-    rshape(ShapeHash, ShapeId, Shape0, _, _),
+    rstate_shape(RState, Shape, Context),
+    term_hash(Context-Shape, ShapeHash),
+    rshape(ShapeHash, ShapeId, Shape0, _, Context0),
     Shape0 == Shape,
+    Context0 == Context,
     !,
     remove_offset(shape_base, shape_added, ShapeId, Offset),
     (   shape_offsets(ShapeId, [])
