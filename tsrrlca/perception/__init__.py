@@ -18,6 +18,7 @@ from tsrrlca.perception.doors import Doorway, find_doors
 from tsrrlca.perception.obstacles import obstacles
 from tsrrlca.perception.percept import Percept, perceive
 from tsrrlca.perception.place import PlaceClassifier, default_classifier, place_features
+from tsrrlca.perception.place_filter import PlaceFilter, smooth_places
 from tsrrlca.perception.readings import LaserReadings, SonarReadings, laser_readings, sonar_readings
 from tsrrlca.perception.walls import WallSegment, walls
 
@@ -28,6 +29,7 @@ __all__ = [
     "Percept",
     "PerceptionConfig",
     "PlaceClassifier",
+    "PlaceFilter",
     "SonarReadings",
     "WallSegment",
     "corners",
@@ -38,6 +40,7 @@ __all__ = [
     "obstacles",
     "perceive",
     "place_features",
+    "smooth_places",
     "sonar_readings",
     "walls",
 ]

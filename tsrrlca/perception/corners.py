@@ -16,6 +16,7 @@ Corners closer together than ``corner_merge_distance`` are reported once.
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -44,33 +45,37 @@ def wall_angle_deg(a: WallSegment, b: WallSegment) -> float:
     return math.degrees(math.acos(min(c, 1.0)))
 
 
-def is_seen(point: np.ndarray, readings: LaserReadings, tolerance: float) -> bool:
-    """True if a beam within one step of ``point``'s bearing reads its distance (m) within
-    ``tolerance``."""
-    if len(readings) == 0:
+def is_seen(
+    point: np.ndarray | tuple[float, float], readings: LaserReadings, tolerance: float
+) -> bool:
+    """True if a beam within one step of ``point``'s bearing (``(2,)``, m) reads its distance
+    (m) within ``tolerance``."""
+    x, y = float(point[0]), float(point[1])
+    return _seen(math.atan2(y, x), math.hypot(x, y), readings, tolerance)
+
+
+def _seen(bearing: float, distance: float, readings: LaserReadings, tolerance: float) -> bool:
+    """:func:`is_seen` of the point at ``bearing`` (rad) and ``distance`` (m)."""
+    angles = readings.angle_list
+    n = len(angles)
+    if n == 0 or bearing < angles[0] or bearing > angles[-1]:
         return False
-    bearing = math.atan2(point[1], point[0])
-    distance = math.hypot(point[0], point[1])
-    angles = readings.angles
-    if bearing < angles[0] or bearing > angles[-1]:
-        return False
-    i = int(np.searchsorted(angles, bearing))
-    near = readings.ranges[max(i - 1, 0) : min(i + 2, len(readings))]
-    return bool(np.any(np.abs(near - distance) <= tolerance))
+    i = bisect.bisect_left(angles, bearing)  # numpy's searchsorted, side "left"
+    ranges = readings.range_list
+    return any(abs(ranges[j] - distance) <= tolerance for j in range(max(i - 1, 0), min(i + 2, n)))
 
 
 def seen_mask(points: np.ndarray, readings: LaserReadings, tolerance: float) -> np.ndarray:
-    """``(K,)`` :func:`is_seen` of each of ``(K, 2)`` points, at once."""
-    n = len(readings)
-    if n == 0 or len(points) == 0:
+    """``(K,)`` :func:`is_seen` of each of ``(K, 2)`` points, the bearings and distances taken
+    at once (numpy's ``arctan2`` and ``hypot``)."""
+    if len(readings) == 0 or len(points) == 0:
         return np.zeros(len(points), dtype=bool)
-    bearing = np.arctan2(points[:, 1], points[:, 0])
-    distance = np.hypot(points[:, 0], points[:, 1])
-    angles = readings.angles
-    i = np.searchsorted(angles, bearing)
-    beams = np.clip(i[:, None] + np.array([-1, 0, 1]), 0, n - 1)  # (K, 3) within one step
-    close = (np.abs(readings.ranges[beams] - distance[:, None]) <= tolerance).any(axis=1)
-    return close & (bearing >= angles[0]) & (bearing <= angles[-1])
+    bearings = np.arctan2(points[:, 1], points[:, 0]).tolist()
+    distances = np.hypot(points[:, 0], points[:, 1]).tolist()
+    return np.array(
+        [_seen(b, d, readings, tolerance) for b, d in zip(bearings, distances, strict=True)],
+        dtype=bool,
+    )
 
 
 def _segment_distances(points: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:

@@ -65,25 +65,30 @@ def discontinuity_indices(
         reading of each discontinuity, in scan order. ``far == near + 1`` is a right
         discontinuity, ``far == near - 1`` a left one.
     """
-    found: list[tuple[int, int]] = []
-    if len(readings) >= 2:
-        r = readings.ranges
-        deep = (np.abs(r[1:] - r[:-1]) > config.discontinuity_min_depth).nonzero()[0]
-        if len(deep):
-            found = _abrupt(readings, deep.tolist(), config)
+    found = _found(readings, config)
     near = np.array([n for n, _ in found], dtype=int)
     far = np.array([f for _, f in found], dtype=int)
     return near, far
+
+
+def _found(readings: LaserReadings, config: PerceptionConfig) -> list[tuple[int, int]]:
+    """``(near, far)`` of each discontinuity, in scan order."""
+    if len(readings) < 2:
+        return []
+    r = readings.ranges
+    deep = (np.abs(r[1:] - r[:-1]) > config.discontinuity_min_depth).nonzero()[0]
+    return _abrupt(readings, deep.tolist(), config) if len(deep) else []
 
 
 def _abrupt(
     readings: LaserReadings, pairs: list[int], config: PerceptionConfig
 ) -> list[tuple[int, int]]:
     """``(near, far)`` of the beam pairs ``(p, p + 1)`` whose jump is a discontinuity."""
-    ranges, angles = readings.ranges.tolist(), readings.angles.tolist()
+    ranges, angles = readings.range_list, readings.angle_list
     max_step = math.radians(config.max_beam_gap_deg)
     incidence = math.radians(config.discontinuity_incidence_deg)
     noise = 3.0 * config.range_noise_std
+    least = config.discontinuity_min_depth
     found = []
     for p in pairs:
         step = angles[p + 1] - angles[p]
@@ -92,7 +97,7 @@ def _abrupt(
         near, far = (p, p + 1) if ranges[p + 1] > ranges[p] else (p + 1, p)
         adaptive = ranges[near] * math.sin(step) / math.sin(incidence - step) + noise
         jump = abs(ranges[far] - ranges[near])
-        if jump <= max(config.discontinuity_min_depth, adaptive):
+        if jump <= max(least, adaptive):
             continue
         if not _continues_surface(readings, near, far, config):
             found.append((near, far))
@@ -117,18 +122,19 @@ def _continues_surface(
     """
     step = near - far  # +1 for a left discontinuity, -1 for a right one
     behind, middle = near + 2 * step, near + step
-    echo = readings.echo
-    if not (0 <= behind < len(readings) and echo[far] and echo[behind] and echo[middle]):
+    if not 0 <= behind < len(readings):
+        return False
+    ranges, top = readings.range_list, readings.max_range
+    if not (ranges[far] < top and ranges[behind] < top and ranges[middle] < top):
         return False
     points = readings.points()
-    a, m, b, c = (tuple(points[i].tolist()) for i in (behind, middle, near, far))
+    a, m, b, c = points.take((behind, middle, near, far), axis=0).tolist()
     if _offset(a, b, m) > config.continuation_tolerance:
         return False
     abx, aby = b[0] - a[0], b[1] - a[1]
     acx, acy = c[0] - a[0], c[1] - a[1]
     if acx * abx + acy * aby <= abx * abx + aby * aby:  # c is not beyond b, seen from a
         return False
-    ranges = readings.ranges
     tolerance = config.continuation_tolerance + 0.05 * abs(ranges[far] - ranges[near])
     return _offset(a, b, c) <= tolerance
 
@@ -137,18 +143,19 @@ def find_discontinuities(
     readings: LaserReadings, config: PerceptionConfig = DEFAULT_CONFIG
 ) -> tuple[Landmark, ...]:
     """The ``r`` and ``l`` landmarks of ``readings``, in scan order (by angle)."""
-    near, far = discontinuity_indices(readings, config)
-    if len(near) == 0:
+    found = _found(readings, config)
+    if not found:
         return ()
-    r = readings.ranges
-    distances, depths = r[near].tolist(), (r[far] - r[near]).tolist()
-    angles = np.degrees(readings.angles[near]).tolist()
+    r, a = readings.range_list, readings.angle_list
     right, left = LandmarkKind.RIGHT_DISCONTINUITY, LandmarkKind.LEFT_DISCONTINUITY
     return tuple(
-        Landmark(distance=d, angle_deg=a, attribute=depth, kind=right if f > n else left)
-        for d, a, depth, n, f in zip(
-            distances, angles, depths, near.tolist(), far.tolist(), strict=True
+        Landmark(
+            distance=r[n],
+            angle_deg=math.degrees(a[n]),
+            attribute=r[f] - r[n],
+            kind=right if f > n else left,
         )
+        for n, f in found
     )
 
 

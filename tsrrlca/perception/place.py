@@ -326,7 +326,7 @@ def mouth_corner_distance(
             distance = math.hypot(px, py)
             if best is not None and distance >= best:
                 continue
-            if is_seen(np.array([px, py]), readings, config.corner_seen_tolerance):
+            if is_seen((px, py), readings, config.corner_seen_tolerance):
                 best = distance
     return best
 

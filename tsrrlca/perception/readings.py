@@ -63,14 +63,45 @@ class LaserReadings:
 
     @cached_property
     def _points(self) -> np.ndarray:
-        return _read_only(
-            np.stack([self.ranges * np.cos(self.angles), self.ranges * np.sin(self.angles)], axis=1)
-        )
+        cos, sin = beam_directions(self.angles)
+        points = np.empty((len(self.ranges), 2))
+        np.multiply(self.ranges, cos, out=points[:, 0])
+        np.multiply(self.ranges, sin, out=points[:, 1])
+        return _read_only(points)
+
+    @cached_property
+    def range_list(self) -> list[float]:
+        """``ranges`` as Python numbers (computed once), for the per-beam arithmetic of the
+        detectors that look at a few beams."""
+        return self.ranges.tolist()
+
+    @cached_property
+    def angle_list(self) -> list[float]:
+        """``angles`` as Python numbers (computed once)."""
+        return self.angles.tolist()
 
     def points(self) -> np.ndarray:
         """``(B, 2)`` end points (m, robot frame), max-range readings included (read-only,
         computed once)."""
         return self._points
+
+
+#: Cosines and sines of the beam angles of the lasers seen lately, by the angles' bytes: a laser
+#: has the same beams in every scan, so its table is computed once.
+_DIRECTIONS: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+_DIRECTIONS_KEPT = 16
+
+
+def beam_directions(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``cos(angles), sin(angles)`` (read-only ``(B,)``), kept for the last lasers' angles."""
+    key = angles.tobytes()
+    table = _DIRECTIONS.get(key)
+    if table is None:
+        if len(_DIRECTIONS) >= _DIRECTIONS_KEPT:
+            _DIRECTIONS.clear()
+        table = (_read_only(np.cos(angles)), _read_only(np.sin(angles)))
+        _DIRECTIONS[key] = table
+    return table
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
-from tsrrlca.perception.corners import _segment_distances, is_seen
+from tsrrlca.perception.corners import _segment_distances
 from tsrrlca.perception.discontinuities import breakpoint_distance
 from tsrrlca.perception.doors import Doorway, edge_point, jamb_distance
 from tsrrlca.perception.obstacles import find_obstacles
@@ -212,6 +212,21 @@ def reference_discontinuities(
 
 
 # --- corners --------------------------------------------------------------------------
+
+
+def is_seen(point: np.ndarray, readings: LaserReadings, tolerance: float) -> bool:
+    """True if a beam within one step of ``point``'s bearing reads its distance (m) within
+    ``tolerance``."""
+    if len(readings) == 0:
+        return False
+    bearing = math.atan2(point[1], point[0])
+    distance = math.hypot(point[0], point[1])
+    angles = readings.angles
+    if bearing < angles[0] or bearing > angles[-1]:
+        return False
+    i = int(np.searchsorted(angles, bearing))
+    near = readings.ranges[max(i - 1, 0) : min(i + 2, len(readings))]
+    return bool(np.any(np.abs(near - distance) <= tolerance))
 
 
 def reference_corner_points(

@@ -191,23 +191,57 @@ def _inliers(
     return (np.abs(offset) <= tol) * live
 
 
-def _segment(
-    points: np.ndarray, indices: np.ndarray, line: tuple[np.ndarray, np.ndarray] | None = None
-) -> WallSegment:
-    """The wall fitted to ``points[indices]`` (indices ascending), spanning its points.
+def _fit(own: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`fit_line` of ``(K, 2)`` points, and the points less the centroid: the same numbers
+    (``np.add.reduce`` is what ``sum`` calls; the rows are summed in order)."""
+    centroid = np.add.reduce(own, 0) / len(own)
+    centred = own - centroid
+    (sxx, sxy), (_, syy) = (centred.T @ centred).tolist()
+    angle = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    return centroid, np.array([math.cos(angle), math.sin(angle)]), centred
 
-    ``line`` (centroid, direction), when given, is the line to use instead of their own fit.
+
+def _spanning(
+    own: np.ndarray,
+    indices: np.ndarray,
+    centroid: np.ndarray,
+    direction: np.ndarray,
+    centred: np.ndarray,
+) -> WallSegment:
+    """The wall of the points ``own`` (``points[indices]``; ``centred`` is ``own - centroid``)
+    on the line through ``centroid`` along ``direction``, from its first point's end to its
+    last's.
+
+    The ends are ``centroid + t * direction`` at the smallest and largest coordinate ``t`` of
+    the points along the line, its sense turned so that the first point comes first (turning
+    it changes the sign of both factors, so the ends are the same numbers either way).
     """
-    own = points[indices]
-    centroid, direction = line if line is not None else fit_line(own)
-    t = (own - centroid) @ direction
+    t = (centred @ direction).tolist()
+    low, high = min(t), max(t)
     if t[-1] < t[0]:
-        direction, t = -direction, -t
-    return WallSegment(
-        start=centroid + t.min() * direction,
-        end=centroid + t.max() * direction,
-        indices=indices,
-    )
+        low, high = high, low
+    (cx, cy), (ux, uy) = centroid.tolist(), direction.tolist()
+    return _wall(cx + low * ux, cy + low * uy, cx + high * ux, cy + high * uy, indices)
+
+
+def _wall(x1: float, y1: float, x2: float, y2: float, indices: np.ndarray) -> WallSegment:
+    """``WallSegment(start=(x1, y1), end=(x2, y2), indices)``, its derived fields computed from
+    the numbers given (as ``__post_init__`` computes them from the arrays)."""
+    wall = object.__new__(WallSegment)
+    dx, dy = x2 - x1, y2 - y1
+    length = math.hypot(dx, dy)
+    scale = max(length, 1e-12)
+    ux, uy = dx / scale, dy / scale
+    for name, value in (
+        ("start", np.array([x1, y1])),
+        ("end", np.array([x2, y2])),
+        ("indices", indices),
+        ("length", length),
+        ("direction", np.array([ux, uy])),
+        ("coords", (x1, y1, x2, y2, ux, uy)),
+    ):
+        object.__setattr__(wall, name, value)
+    return wall
 
 
 def _pieces(
@@ -225,20 +259,32 @@ def _pieces(
     do not depend on the order in which the moments were summed.
     """
     indices = inliers.nonzero()[0]
-    if len(indices) < config.wall_min_points:
+    low = config.wall_min_points
+    if len(indices) < low:
         return []
-    cut = _cuts(points[indices] @ np.array(direction), indices, config)
-    if not cut.any():
-        pieces = [(indices, fit_line(points[seeds.nonzero()[0]]))]
+    own = points.take(indices, axis=0)
+    bounds = _cut_bounds((own @ np.array(direction)).tolist(), indices, config)
+    if bounds is None:
+        centroid, axis, _ = _fit(points.take(seeds.nonzero()[0], axis=0))
+        walls = [_spanning(own, indices, centroid, axis, own - centroid)]
     else:
-        bounds = [0, *(cut.nonzero()[0] + 1).tolist(), len(indices)]
-        pieces = [
-            (indices[a:b], None)
+        walls = [
+            _spanning(own[a:b], indices[a:b], *_fit(own[a:b]))
             for a, b in itertools.pairwise(bounds)
-            if b - a >= config.wall_min_points
+            if b - a >= low
         ]
-    walls = (_segment(points, piece, line) for piece, line in pieces)
     return [wall for wall in walls if wall.length >= config.wall_min_length]
+
+
+def _cut_bounds(t: list[float], indices: np.ndarray, config: PerceptionConfig) -> list[int] | None:
+    """:func:`_cuts` as the bounds ``[0, ..., K]`` of the pieces; None when nothing is cut."""
+    gap, always = config.wall_split_gap, config.wall_split_gap_always
+    wide = [i for i in range(len(t) - 1) if abs(t[i + 1] - t[i]) > gap]
+    if not wide:
+        return None
+    beams = indices.tolist()
+    cut = [i + 1 for i in wide if beams[i + 1] - beams[i] > 1 or abs(t[i + 1] - t[i]) > always]
+    return [0, *cut, len(t)] if cut else None
 
 
 def find_wall_segments(
@@ -252,46 +298,47 @@ def find_wall_segments(
     are passed over by a count of unclaimed points kept for every candidate at once.
     """
     points = readings.points()
-    xs, ys = points[:, 0], points[:, 1]
     q = moments(points)
     qt, homogeneous = np.ascontiguousarray(q.T), q[:, (1, 2, 0)]
-    available = readings.echo.copy()
-    live = available.astype(float)  # 1.0 where no wall has claimed the point
+    xs, ys = qt[1], qt[2]
+    live = readings.echo.astype(float)  # 1.0 where no wall has claimed the point
     max_rho = float(readings.max_range) + 1.0
     low, tol = config.wall_min_points, config.inlier_tolerance
     found: list[WallSegment] = []
     for _ in range(config.hough_rounds):
+        available = live > 0.0
         if np.count_nonzero(available) < low:
             break
         lines = _hough(points[available], config, max_rho)
         # (L, B): every candidate's band over every beam, computed once
-        offsets = np.outer(np.cos(lines[:, 2]), xs) + np.outer(np.sin(lines[:, 2]), ys)
+        theta = lines[:, 2:3]
+        offsets = np.cos(theta) * xs + np.sin(theta) * ys
         bands = (np.abs(offsets - lines[:, 1:2]) <= config.hough_band).astype(float)
-        counts = bands @ live  # (L,) unclaimed points in each band
+        counts = (bands @ live).tolist()  # unclaimed points in each band
         claimed_any = False
-        k = 0
+        k, last = 0, len(counts)
         while True:
-            ready = (counts[k:] >= low).nonzero()[0]
-            if len(ready) == 0:
+            while k < last and counts[k] < low:
+                k += 1
+            if k == last:
                 break
-            k += int(ready[0])
             line = fit_moments(np.dot(qt, bands[k] * live).tolist())
             k += 1
             inliers = _inliers(homogeneous, live, line, tol)
-            weights = np.dot(qt, inliers)
+            weights = np.dot(qt, inliers).tolist()
             if weights[0] < low:
                 continue
-            line = fit_moments(weights.tolist())
+            line = fit_moments(weights)
             walls = _pieces(
                 points, inliers, _inliers(homogeneous, live, line, tol), line[2:], config
             )
             for wall in walls:
                 found.append(wall)
-                available[wall.indices] = False
                 live[wall.indices] = 0.0
-                claimed_any = True
             if walls:
-                counts = bands @ live
+                claimed_any = True
+                if k < last:
+                    counts = (bands @ live).tolist()
         if not claimed_any:
             break
     return tuple(found)
