@@ -35,7 +35,13 @@ PAPER_KEY = ["doors", "walls@hit", "obstacles@hit"]
 CLOSE_KEY = ["doors", "walls@close"]
 NEAR_DOORS_KEY = ["doors@close", "walls@hit", "obstacles@hit"]
 
-PAPER = {"key_elements": PAPER_KEY, "similar": False, "goal_relation": "far", "stuck": False}
+PAPER = {
+    "key_elements": PAPER_KEY,
+    "similar": False,
+    "goal_relation": "far",
+    "stuck": False,
+    "learned_rstates": False,
+}
 ROUTE = {**PAPER, "goal_relation": "route"}
 #: similar r-states for unknown ones while learning, progress reward, plain greedy
 LEARN_SIMILAR = {**ROUTE, "similar": True, "progress_reward": 4.0, "learn_unknown": "similar"}
@@ -138,6 +144,31 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
             DEFAULT, stuck=False, key_elements=NEAR_DOORS_KEY, goal_relation="trail", safety="steer"
         ),
         "trail-steer with only the doors within 1.5 m in the key",
+    ),
+    "learned": (
+        _v(
+            DEFAULT,
+            stuck=False,
+            key_elements=NEAR_DOORS_KEY,
+            goal_relation="trail",
+            safety="steer",
+            learned_rstates=True,
+            learn_from="doors-close-trail-steer",
+        ),
+        "doors-close-trail-steer acting in r-states met while learning (not in the DB) on the "
+        "policy's own Q-values",
+    ),
+    "follow-standstill": (
+        _v(
+            DEFAULT,
+            stuck=False,
+            key_elements=NEAR_DOORS_KEY,
+            goal_relation="trail",
+            safety="steer",
+            learned_rstates=True,
+            follow_standstill=True,
+        ),
+        "doors-close-trail-steer with standing still among a following robot's r-actions",
     ),
     "similar-close": (
         _v(PAPER, similar=True, key_elements=CLOSE_KEY),

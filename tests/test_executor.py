@@ -274,6 +274,55 @@ def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map, continuous
         assert (speed, math.degrees(turn)) == (0.0, 90.0)
 
 
+@pytest.mark.parametrize("continuous", [False, True])
+@pytest.mark.parametrize("learned", [True, False])
+def test_rstates_met_while_learning_act_on_their_own_q_values(
+    fresh_db, box_map, continuous: bool, learned: bool
+) -> None:
+    # The DB holds one register, of the first frame seen with a door (another r-state); the
+    # policy's Q-table holds the robot's own first r-state (met while learning, offered the
+    # similar r-state's r-actions) with going forward best. With ``learned`` the robot takes
+    # the policy's choice there and the step counts as met; the regression runs over the
+    # similar r-state's register. Without it the r-state is unknown and the similar one
+    # answers with its demonstrated r-action.
+    noise, _ = np.random.default_rng(2).spawn(2)
+    world = World(box_map, rng=noise)
+    world.reset(NAVIGATE.start)
+    distance, bearing = goal_in_robot_frame(NAVIGATE.start, NAVIGATE.goal)
+    first = observe(bridge(), world.scan(), distance, bearing).rstate
+    door = Element(Orientation.LEFT, Distance.NEAR, 90.0, 2.0)
+    with_door = dataclasses.replace(first, doors=(door,))
+    turn_left = RAction(Go.NIL, 0.05, Turn.LEFT, 60.0)
+    fresh_db.add([Register(with_door, turn_left, "made", 0)])
+    forward = next(a for a in ALL_RACTIONS if a.go == "front" and a.turn == "nil")
+    qtable = QTable()
+    qtable.add(first.key, [turn_left.key, forward])
+    qtable.set(first.key, forward, 3.0)
+    decisions: list[Decision] = []
+    executor = PolicyExecutor(
+        box_map,
+        Policy("tsrrlca", "navigate", qtable),
+        fresh_db,
+        teacher=SilentTeacher(),
+        options=ExecutorOptions(continuous=continuous, similar=True, learned=learned),
+    )
+    result = executor.run(
+        NAVIGATE, np.random.default_rng(2), max_steps=1, on_step=lambda _, d: decisions.append(d)
+    )
+    (decision,) = decisions
+    # acted as: the similar r-state, or (learned, discrete: no registers needed) its own
+    assert decision.key == (first.key if learned and not continuous else with_door.key)
+    if learned:
+        assert (decision.source, decision.action) == (Source.LEARNED, forward)
+        assert result.known.tolist() == [True] and result.learned_steps == 1
+        assert result.summary()["learned_steps"] == 1
+    else:
+        assert (decision.source, decision.action) == (Source.SIMILAR, turn_left.key)
+        assert result.known.tolist() == [False] and result.learned_steps == 0
+    if continuous:
+        assert result.registers_used[0] == (0 if learned else 1)  # same-r-action registers
+
+
 def test_following_records_the_target(fresh_db, box_map) -> None:
     path = np.array([[2.4, 2.0], [3.0, 2.0], [3.6, 2.0], [4.2, 2.0]])
     task = Task("follow", Pose(1.0, 2.0, 0.0), target_path=path, target_speed=0.3)

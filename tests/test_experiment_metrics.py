@@ -164,6 +164,11 @@ def test_the_measures_of_a_saved_run() -> None:
     assert m["manhattan_m"] == 6.5  # the shifted run starts at y = 0.5
     assert run_measures(run, reference=run)["quadratic_error"] == 0.0
     assert run_measures(run)["quadratic_error"] is None
+    assert run_measures(run)["unknown_fraction"] == 0.0 == run_measures(run)["learned_fraction"]
+    run["steps"]["known"] = [True, False, True]
+    run["steps"]["source"] = ["policy", "similar", "learned"]
+    assert run_measures(run)["unknown_fraction"] == pytest.approx(1 / 3)
+    assert run_measures(run)["learned_fraction"] == pytest.approx(1 / 3)
 
 
 def test_penalties_come_from_the_clearance_when_not_stored() -> None:
@@ -420,14 +425,23 @@ def test_the_flat_baseline_claim_compares_success_on_unseen_maps() -> None:
 
 def test_the_no_teacher_claim_wants_80_percent_and_few_unknown_steps_everywhere() -> None:
     rows = [
-        row(1, i, "alone", map=m, task=t, unknown_fraction=0.05, success=i != 0)
+        row(
+            1,
+            i,
+            "alone",
+            map=m,
+            task=t,
+            unknown_fraction=0.05,
+            learned_fraction=0.2,
+            success=i != 0,
+        )
         for m in ("map2", "map3")
         for t in ("navigate", "follow")
         for i in range(5)
     ]  # 4 of 5 everywhere: 80%
     claim = compute_claims(results_with(experiments=rows))["alone"]
     assert claim["held"] is True
-    assert "map2 navigate 80% (5% of steps unknown)" in claim["ours"]
+    assert "map2 navigate 80% (5% of steps never met, 20% met only while learning)" in claim["ours"]
     rows[-1] = rows[-1] | {"success": False}  # map3 following: 3 of 5
     assert compute_claims(results_with(experiments=rows))["alone"]["held"] is False
     rows = [r | {"success": True, "unknown_fraction": 0.2} for r in rows]

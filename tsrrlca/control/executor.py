@@ -7,8 +7,11 @@ goal as the robot perceives it). Then:
 1. **Which r-action** (the discrete choice, stage 1). In an r-state the trace DB holds (a
    *known* r-state), the saved policy's greedy r-action (:meth:`Policy.choose`); a known
    r-state the policy never visited gets the DB's most demonstrated r-action there. An r-state
-   taught during this run gets the taught r-action. In an *unknown* r-state (no register in
-   the DB), optionally the r-action of the most similar known r-state
+   taught during this run gets the taught r-action. An r-state the DB does not hold but the
+   policy met while learning (its Q-table holds it: the learner gave it the r-actions of a
+   similar r-state) is *learned*: the policy's greedy r-action there, as the learners'
+   held-out evaluation does (:attr:`ExecutorOptions.learned`). In an *unknown* r-state
+   (neither), optionally the r-action of the most similar known r-state
    (:mod:`tsrrlca.control.similar`); otherwise the robot asks its teacher
    (:mod:`tsrrlca.control.guidance`), stores the answer in the persistent DB at once, counts
    it, and from then on that r-state is known and its choice is the taught r-action. Without
@@ -19,7 +22,8 @@ goal as the robot perceives it). Then:
    same discrete r-action refined by locally weighted regression over the DB's registers of
    the r-state (:func:`tsrrlca.control.lwr.continuous_action`: triangulation, Gaussian
    weights, clamped to the robot's limits of 0.7 m/s and 150 degrees per step). Acting as a
-   similar r-state, the regression runs over that r-state's registers.
+   similar r-state, or in a learned r-state (which has no registers of its own), the
+   regression runs over the most similar known r-state's registers.
 
 **When the continuous action is recomputed.** The paper recomputes it "every time the robot
 reaches a new r-state". By default (:attr:`Recompute.STEP`) it is recomputed at every control
@@ -103,6 +107,7 @@ class Source(StrEnum):
     TAUGHT = "taught"  # an r-state taught earlier in this run
     GUIDANCE = "guidance"  # asked the teacher now
     SIMILAR = "similar"  # the r-action of the most similar known r-state
+    LEARNED = "learned"  # an r-state met while learning, not in the DB: the policy's choice
     UNKNOWN = "unknown"  # no teacher, no similar r-state: drawn at random
     DEMONSTRATOR = "demonstrator"  # the demonstrator drove (reference runs)
 
@@ -115,6 +120,9 @@ class ExecutorOptions:
         continuous: refine the discrete r-action by LWR (stage 2) instead of executing it.
         recompute: when the continuous action is recomputed.
         similar: in an unknown r-state, act as the most similar known one before asking.
+        learned: an r-state the DB does not hold but the policy's Q-table does (met while
+            learning) gets the policy's greedy r-action, and counts as met; off: it is
+            unknown, as an r-state never met.
         min_shared: landmark descriptions a similar r-state must share (>= 0).
         lwr: kernel, combination, registers, triangulation and limits of the regression.
         step_factor, step_extra: the step limit is ``step_factor`` times the steps of going
@@ -131,6 +139,7 @@ class ExecutorOptions:
     continuous: bool = False
     recompute: Recompute = Recompute.STEP
     similar: bool = False
+    learned: bool = True
     min_shared: int = 1
     lwr: LWROptions = field(default_factory=LWROptions)
     step_factor: float = 3.0
@@ -223,7 +232,9 @@ class RunResult:
         clearance: ``(N + 1,)`` gap (m) from the robot's surface to the map at each pose.
         penalty: ``(N + 1,)`` proximity penalty of each pose.
         sources: where each step's r-action came from.
-        known: ``(N,)`` whether the DB held the step's r-state when it was met.
+        known: ``(N,)`` whether the step's r-state had been met when the robot came to it:
+            the DB held it, or (:attr:`ExecutorOptions.learned`) the policy met it while
+            learning.
         decision_seconds: ``(N,)`` wall time of each decision: perception, the r-state in
             Prolog, the DB look-up, triangulation and LWR (guidance time excluded).
         registers_used: ``(N,)`` DB registers with a weight above 0 in each step's
@@ -282,6 +293,11 @@ class RunResult:
         return sum(1 for s in self.sources if s == Source.SIMILAR)
 
     @property
+    def learned_steps(self) -> int:
+        """Steps in r-states met while learning that the DB does not hold."""
+        return sum(1 for s in self.sources if s == Source.LEARNED)
+
+    @property
     def unknown_steps(self) -> int:
         return sum(1 for s in self.sources if s == Source.UNKNOWN)
 
@@ -313,6 +329,7 @@ class RunResult:
             "stuck": self.stuck_count,
             "taught": self.taught_count,
             "similar_steps": self.similar_steps,
+            "learned_steps": self.learned_steps,
             "unknown_steps": self.unknown_steps,
             "steps": self.steps,
             "step_limit": self.step_limit,
@@ -474,6 +491,11 @@ class PolicyExecutor:
         """Whether the DB holds a register of the r-state ``key`` (including pairs taught)."""
         return key in self.offered
 
+    def met(self, key: RStateKey) -> bool:
+        """Whether the r-state ``key`` was met before this step: the DB holds it, or (with
+        :attr:`ExecutorOptions.learned`) the policy met it while learning."""
+        return self.known(key) or (self.options.learned and key in self.policy.qtable)
+
     def known_choice(self, key: RStateKey) -> tuple[RActionKey, Source]:
         """The r-action in the known r-state ``key``: a taught r-state's taught r-action, else
         the policy's greedy one, else the most demonstrated one other than standing still
@@ -606,7 +628,7 @@ class PolicyExecutor:
             distance, bearing = env.goal_polar()
             obs = observe(self.prolog, scan, distance, bearing, classifier=self.classifier)
             key = obs.rstate.key
-            known = self.known(key)
+            known, met = self.known(key), self.met(key)
             guidance_seconds = 0.0
             if takeover:
                 assert rule is not None
@@ -652,7 +674,7 @@ class PolicyExecutor:
                 on_step(step, decision)
             result = env.world.step(command[0], command[1])
             speed_now = result.odometry.speed
-            log.add(decision, command, result.command, result.hit, known, decided)
+            log.add(decision, command, result.command, result.hit, met, decided)
             if env.reached():
                 reached = True
                 break
@@ -701,6 +723,12 @@ class PolicyExecutor:
         if self.known(key):
             action, source = self.known_choice(key)
             return Decision(action, source, key), None
+        learned = self.policy.choose(key) if self.options.learned else None
+        if learned is not None:  # the regression's registers: the most similar r-state's
+            found = self.similar_to(obs.rstate) if self.options.continuous else None
+            if found is None:
+                return Decision(learned, Source.LEARNED, key), None
+            return Decision(learned, Source.LEARNED, found.key, found.shared), None
         if self.options.similar:
             found = self.similar_to(obs.rstate)
             if found is not None:

@@ -85,6 +85,13 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         default=1,
         help="landmark descriptions a similar r-state must share (default %(default)s)",
     )
+    parser.add_argument(
+        "--no-learned",
+        dest="learned",
+        action="store_false",
+        help="treat an r-state the policy met while learning but the DB does not hold as "
+        "unknown (default: the policy acts on its own Q-values there)",
+    )
     add_stuck_argument(parser)
     add_safety_argument(parser)
     parser.add_argument(
@@ -270,6 +277,7 @@ def executor_options(args: argparse.Namespace, continuous: bool) -> ExecutorOpti
         recompute=args.recompute,
         similar=args.similar,
         min_shared=args.min_shared,
+        learned=args.learned,
         stuck=StuckRule() if args.stuck else None,
         safety=args.safety,
     )
@@ -634,6 +642,7 @@ def transfer_settings(
         "teacher": args.teacher,
         "similar": args.similar,
         "min_shared": args.min_shared,
+        "learned": args.learned,
         "stuck": args.stuck,
         "safety": args.safety,
         "recompute": args.recompute,

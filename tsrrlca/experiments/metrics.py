@@ -193,6 +193,11 @@ def run_measures(
             if steps.get("known")
             else 0.0
         ),
+        "learned_fraction": (
+            float(np.mean([s == "learned" for s in steps["source"]]))
+            if steps.get("source")
+            else 0.0
+        ),
         "steps": len(steps["hit"]),
         "quadratic_error": error,
         "smoothness": smoothness(executed[:, 0], executed[:, 1]).turn_change_deg,
@@ -642,7 +647,9 @@ def flat_claim(rows: Sequence[Row]) -> dict[str, Any]:
 def alone_claim(rows: Sequence[Row]) -> dict[str, Any]:
     """With no teacher at all, the continuous policy completes at least 80% of the tasks on
     each of the unseen maps and task kinds (the ``alone`` runs), and under 10% of its steps
-    there fall in r-states the DB never met. None without alone runs on the unseen maps."""
+    there fall in r-states never met (neither in the DB nor met while learning; the share
+    met only while learning is reported beside it). None without alone runs on the unseen
+    maps."""
     claim = (
         "With no teacher at all the continuous policy completes >= 80% of the tasks on Maps 2 "
         "and 3, under 10% of its steps in r-states never met"
@@ -660,8 +667,12 @@ def alone_claim(rows: Sequence[Row]) -> dict[str, Any]:
                 continue
             rate = sum(1 for r in group if r.get("success")) / len(group)
             unknown = float(np.mean([float(r.get("unknown_fraction") or 0.0) for r in group]))
+            learned = float(np.mean([float(r.get("learned_fraction") or 0.0) for r in group]))
             verdicts.append(rate >= 0.8 and unknown < 0.1)
-            parts.append(f"{map_name} {task} {rate:.0%} ({unknown:.0%} of steps unknown)")
+            parts.append(
+                f"{map_name} {task} {rate:.0%} ({unknown:.0%} of steps never met, "
+                f"{learned:.0%} met only while learning)"
+            )
     if not verdicts:
         return _claim(claim, paper, "no runs without a teacher on Maps 2 and 3", None)
     return _claim(claim, paper, "; ".join(parts), all(verdicts))

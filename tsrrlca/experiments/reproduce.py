@@ -135,6 +135,7 @@ SETUPS: dict[str, dict[str, Any]] = {
         "progress_reward": 0.0,
         "step_reward": 0.0,
         "safety": "off",
+        "learned_rstates": False,
     },
     "tsrrlca": {
         "key_elements": ["doors@close", "walls@hit", "obstacles@hit"],
@@ -146,6 +147,7 @@ SETUPS: dict[str, dict[str, Any]] = {
         "progress_reward": 4.0,
         "step_reward": -1.0,
         "safety": "steer",
+        "learned_rstates": True,
     },
 }
 
@@ -374,6 +376,7 @@ def learn_job(
                 unknown=variant.get("learn_unknown", "teacher") if relational else "teacher",
                 min_updates=variant.get("min_updates", 0) if relational else 0,
                 safety=variant.get("learn_safety", "off"),
+                standstill=task == "follow" and bool(variant.get("follow_standstill", False)),
                 **schedule,
             )
             learn(config, run, root / "db" / task)
@@ -468,6 +471,7 @@ def experiment_job(
     similar = bool(variant["similar"])
     stuck = StuckRule() if variant.get("stuck") else None
     safety = variant.get("safety", "off")
+    learned_rstates = bool(variant.get("learned_rstates", True))
     runs: dict[int, dict[str, Any]] = {index: {} for index in range(len(tasks))}
     with TraceDB(here / "db", prolog) as db:
         # No teacher at all: the continuous policy on every task with the learned DB alone,
@@ -477,7 +481,9 @@ def experiment_job(
             policy,
             db,
             prolog=prolog,
-            options=ExecutorOptions(continuous=True, similar=similar, safety=safety),
+            options=ExecutorOptions(
+                continuous=True, similar=similar, learned=learned_rstates, safety=safety
+            ),
             planner=demonstrator.planner(),
         )
         for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
@@ -495,7 +501,11 @@ def experiment_job(
         for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
             for mode in ("discrete", "continuous"):
                 executor.options = ExecutorOptions(
-                    continuous=mode == "continuous", similar=similar, stuck=stuck, safety=safety
+                    continuous=mode == "continuous",
+                    similar=similar,
+                    learned=learned_rstates,
+                    stuck=stuck,
+                    safety=safety,
                 )
                 runs[index][mode] = executor.run(spec, fresh_generator(task_noise))
             runs[index]["demonstrator"] = demonstrator_run(
