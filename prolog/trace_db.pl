@@ -27,6 +27,7 @@
 :- use_module(library(settings), [setting/2]).
 :- use_module(library(filesex), [make_directory_path/1, directory_file_path/3]).
 :- use_module(library(readutil), [read_line_to_string/2]).
+:- use_module(library(http/json), [json_read/3]).
 :- use_module(rstate, [rstate_key/2, rstate_key_hash/2, raction_key/2]).
 
 /** <module> The trace DB: r-state/r-action registers of the demonstrations
@@ -230,12 +231,13 @@ check_key(Dir, Kinds0) :-
     ;   throw(error(tsrrlca_db(key_mismatch(Dir, Kinds, Current)), _))
     ).
 
-%   key_elements.json, a JSON list of strings, read as a Prolog list of atoms.
+%   key_elements.json, a JSON list of strings, read as a Prolog list of atoms.  Fails
+%   (silently) when the file is missing or is not such a list.
 json_key(Dir, Kinds) :-
     directory_file_path(Dir, 'key_elements.json', File),
     exists_file(File),
     catch(setup_call_cleanup(open(File, read, In, [encoding(utf8)]),
-                             read_term(In, Kinds, [double_quotes(atom), syntax_errors(fail)]),
+                             json_read(In, Kinds, [value_string_as(atom)]),
                              close(In)),
           _, fail),
     is_list(Kinds),

@@ -256,6 +256,28 @@ def test_a_db_keeps_the_key_it_was_built_with(db_dir: Path) -> None:
         assert len(db) == 1
 
 
+def test_a_db_of_the_older_version_is_keyed_by_its_json_file(db_dir: Path) -> None:
+    # Before the journal recorded its key, key_elements.json beside it did: a DB of that
+    # version opens under its key and is refused under another.
+    with TraceDB(db_dir) as db:
+        db.record([(frame(0), "nav01", 0)])
+    journal = db_dir / "trace_db.journal"
+    lines = journal.read_text().splitlines(keepends=True)
+    journal.write_text("".join(line for line in lines if not line.startswith("key_elements(")))
+    for stale in db_dir.glob("trace_db.snapshot*"):
+        stale.unlink()
+    with TraceDB(db_dir) as db:
+        assert len(db) == 1
+    prolog = bridge()
+    default = prolog.settings()
+    prolog.configure(dataclasses.replace(default, key_elements=("doors", "walls")))
+    try:
+        with pytest.raises(DatabaseError, match=r"key on \[doors,walls\]"):
+            TraceDB(db_dir)
+    finally:
+        prolog.configure(default)
+
+
 def test_a_command_can_key_itself_as_a_db_was_built(db_dir: Path) -> None:
     from tsrrlca.relational.trace_db import adopt_key_elements
 
