@@ -157,6 +157,19 @@ def run(quick: bool) -> list[dict]:
             f"{repeats * 4}) against the simulated frames above",
         }
     )
+    beams180 = [scan for scan in real if len(scan.laser_ranges) == 180]
+    if beams180:
+        times180 = real_times[[len(scan.laser_ranges) == 180 for scan in real]]
+        rows.append(
+            {
+                "benchmark": "perception: real 180-beam scan / simulated frame (detectors + "
+                "place), medians",
+                "value": float(np.median(times180) / np.median(new)),
+                "unit": "ratio",
+                "note": f"{float(np.median(times180)) * 1e3:.3f} ms per scan ({len(beams180)} "
+                "ACES scans of tests/data/real-scans.log) against the simulated frames above",
+            }
+        )
     world = bundled_map(MAPS[0])
     rng = np.random.default_rng(7)
     poses = random_free_poses(world, frames // 2, rng)
