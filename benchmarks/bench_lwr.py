@@ -5,7 +5,10 @@ Rows (fastest block of repeated calls, microseconds per decision):
 - ``continuous_action`` with a prepared :class:`RegisterSet` of 10, 100 and 1,000 registers
   (what an executor that keeps one set per r-state pays at each decision), default options;
 - the same from a plain list of registers (the set is built inside the call);
-- the prepared case with the paper's options (equations 1-4, all registers, the sum).
+- the prepared case with the paper's options (equations 1-4, all registers, the sum);
+- one simulated scan (laser + sonars, Map 1) timed in the same run, and the prepared default
+  decision at 10 and 1,000 registers as a ratio to it (the goals: 0.05 ms and 0.15 ms, about
+  0.25 and 0.7 of an unloaded scan's 0.21 ms).
 
 The registers are synthetic but shaped like Map 1's r-states: 1 door, 3 corners, 5 walls and
 4 sonar obstacles each, seen from robots within 2 m of the deciding robot, a third of them with
@@ -35,6 +38,8 @@ from tsrrlca.relational.rstate import (
     WallLength,
 )
 from tsrrlca.relational.trace_db import Register
+from tsrrlca.sim.mapfile import bundled_map
+from tsrrlca.sim.world import World
 from tsrrlca.vocabulary import Place
 
 SIZES = (10, 100, 1000)
@@ -109,11 +114,21 @@ def registers(n: int, rng: np.random.Generator) -> list[Register]:
     return out
 
 
+def one_scan_seconds(calls: int, repeats: int) -> float:
+    """One simulated scan (laser + sonars) on Map 1, fastest block, seconds."""
+    world_map = bundled_map("map1")
+    world = World(world_map, rng=np.random.default_rng(0))
+    world.reset(world_map.starts[sorted(world_map.starts)[0]])
+    return best_seconds(world.scan, calls, repeats)
+
+
 def run(quick: bool) -> list[dict]:
     rng = np.random.default_rng(0)
     robot = rstate_at(0.0, 0.0, 0.0, relabel=False, rng=rng)
     repeats = 3 if quick else 7
+    scan = one_scan_seconds(100 if quick else 400, repeats)
     rows = []
+    ratios = []
     for n in SIZES:
         regs = registers(n, rng)
         prepared = RegisterSet.from_registers(regs)
@@ -126,6 +141,14 @@ def run(quick: bool) -> list[dict]:
             partial(continuous_action, robot, CHOSEN, prepared_paper, paper), calls, repeats
         )
         used = continuous_action(robot, CHOSEN, prepared).n_used
+        if n in (10, 1000):
+            ratios.append(
+                _ratio(
+                    f"continuous action, {n} registers (RegisterSet) / one scan",
+                    decision / scan,
+                    f"goal {0.05 if n == 10 else 0.15} ms",
+                )
+            )
         rows += [
             _row(
                 f"continuous action, {n} registers (RegisterSet)",
@@ -143,7 +166,12 @@ def run(quick: bool) -> list[dict]:
                 "equations 1-4, all registers, the sum of equations 6-7 (RegisterSet)",
             ),
         ]
-    return rows
+    scan_row = _row("one simulated scan (laser + sonars), Map 1", scan * 1e6, "same run")
+    return [*rows, scan_row, *ratios]
+
+
+def _ratio(benchmark: str, value: float, note: str) -> dict:
+    return {"benchmark": benchmark, "value": round(value, 3), "unit": "x", "note": note}
 
 
 def _row(benchmark: str, value: float, note: str) -> dict:

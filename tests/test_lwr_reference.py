@@ -16,6 +16,7 @@ import pytest
 from lwr_cases import CHOSEN, SIZES, option_sets, registers, robots, summary
 
 from tsrrlca.control.lwr import RegisterSet, continuous_action
+from tsrrlca.relational.rstate import RActionKey
 
 REFERENCE = json.loads(
     (Path(__file__).parent / "data" / "lwr-reference.json").read_text(encoding="utf-8")
@@ -65,3 +66,19 @@ def test_decisions_agree_with_the_reference(n: int) -> None:
                 assert all(
                     _close(float(g), e) for g, e in zip(got[field], case[field], strict=True)
                 ), (where, field)
+
+
+def test_a_kept_register_set_decides_as_a_fresh_one() -> None:
+    """The element table keeps each mask's registers for the next call; alternating masks
+    (two r-actions, all registers) give what a set built for that call gives."""
+    regs = registers(60)
+    kept = RegisterSet.from_registers(regs)
+    other = RActionKey("front", "nil")
+    for robot in robots() * 2:
+        for chosen in (CHOSEN, other):
+            fresh = continuous_action(robot, chosen, RegisterSet.from_registers(regs))
+            again = continuous_action(robot, chosen, kept)
+            assert again.speed == fresh.speed and again.turn_rad == fresh.turn_rad
+            assert summary(again.distances, again.weights) == summary(
+                fresh.distances, fresh.weights
+            )

@@ -55,6 +55,7 @@ r-states hold them.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
@@ -146,8 +147,9 @@ def _paper_core(
     ee = _law_of_cosines(a, b, alpha)  # (1)
     degenerate = ee <= eps
     safe_ee = np.where(degenerate, 1.0, ee)
-    ratio_a = np.where(degenerate, 1.0, np.clip(a / safe_ee, -1.0, 1.0))
-    ratio_a2 = np.where(degenerate, 1.0, np.clip(a2 / safe_ee, -1.0, 1.0))
+    # np.minimum(np.maximum(...)) is np.clip, value for value, without its wrapper's cost.
+    ratio_a = np.where(degenerate, 1.0, np.minimum(np.maximum(a / safe_ee, -1.0), 1.0))
+    ratio_a2 = np.where(degenerate, 1.0, np.minimum(np.maximum(a2 / safe_ee, -1.0), 1.0))
     omega = np.arcsin(ratio_a)  # (3)
     theta = np.arcsin(ratio_a2) - omega  # (2)
     return _law_of_cosines(a, a2, theta)  # (4)
@@ -163,14 +165,29 @@ def robot_position(
     them. ``ee`` must be > 0. Circles that do not meet put the robot on the x axis at the
     midpoint of their closest points. Returns ``(x, y)``, in the units of the inputs.
     """
-    x_meet = (a * a - b * b + ee * ee) / (2.0 * ee)
+    return _position(a, b, np.sign(side), ee, ee * ee, 2.0 * ee)
+
+
+def _position(
+    a: np.ndarray,
+    b: np.ndarray,
+    sign: np.ndarray,
+    ee: np.ndarray,
+    ee_squared: np.ndarray,
+    ee_doubled: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`robot_position` with the side given as its sign (-1, 0 or 1) and ``ee * ee``,
+    ``2.0 * ee`` computed by the caller (shared by both robots on the mean baseline)."""
+    aa = a * a
+    x_meet = (aa - b * b + ee_squared) / ee_doubled
     # Where the circles meet, x_meet lies within both circles' extent along the x axis;
-    # otherwise clipping it to each extent gives each circle's point closest to the other.
-    on_a = np.clip(x_meet, -a, a)
-    on_b = np.clip(x_meet, ee - b, ee + b)
+    # otherwise clipping it to each extent gives each circle's point closest to the other
+    # (np.minimum(np.maximum(...)) is np.clip, value for value, without its wrapper's cost).
+    on_a = np.minimum(np.maximum(x_meet, -a), a)
+    on_b = np.minimum(np.maximum(x_meet, ee - b), ee + b)
     x = 0.5 * (on_a + on_b)
-    meet = on_a == on_b
-    y = np.where(meet, np.sign(side) * np.sqrt(np.maximum(a * a - x * x, 0.0)), 0.0)
+    y = np.asarray(sign * np.sqrt(np.maximum(aa - x * x, 0.0)))
+    np.putmask(y, on_a != on_b, 0.0)  # the circles do not meet: on the line EE'
     return x, y
 
 
@@ -380,14 +397,22 @@ def candidate_pairs(values: np.ndarray, min_baseline: float, max_elements: int) 
         ``(p, 2)`` indices into ``values``, ordered by the nearer element of the pair, then
         the other (so the first pair is the two nearest elements that qualify).
     """
+    return _robot_pairs(values, min_baseline, max_elements)[0]
+
+
+def _robot_pairs(
+    values: np.ndarray, min_baseline: float, max_elements: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`candidate_pairs` and, for each pair, this robot's ``a``, ``b`` (m), bearing
+    difference ``alpha`` (rad) and baseline EE' (m, equation 1)."""
     order = np.argsort(values[:, 0], kind="stable")[:max_elements]
     pairs = order[_combinations(order.size)]
-    if pairs.size == 0:
-        return pairs
     i, j = pairs[:, 0], pairs[:, 1]
     bearings = np.radians(values[:, 1])
-    ee = _law_of_cosines(values[i, 0], values[j, 0], bearings[j] - bearings[i])
-    return pairs[np.isfinite(ee) & (ee >= min_baseline)]
+    a, b, alpha = values[i, 0], values[j, 0], bearings[j] - bearings[i]
+    ee = _law_of_cosines(a, b, alpha)
+    keep = np.isfinite(ee) & (ee >= min_baseline)
+    return pairs[keep], a[keep], b[keep], alpha[keep], ee[keep]
 
 
 @lru_cache(maxsize=64)
@@ -448,30 +473,39 @@ class TriangulationOptions:
 
 
 def _median_of_valid(d: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """Row-wise median of ``d`` (n, p) over the entries where ``valid``; ``inf`` if none."""
-    ordered = np.sort(np.where(valid, d, np.inf), axis=1)
-    k = valid.sum(axis=1)
-    lo = np.maximum((k - 1) // 2, 0)[:, None]
-    hi = np.maximum(k // 2, 0)[:, None]
-    hi = np.minimum(hi, d.shape[1] - 1)
-    median = (
-        0.5
-        * (np.take_along_axis(ordered, lo, axis=1) + np.take_along_axis(ordered, hi, axis=1))[:, 0]
-    )
-    return np.where(k > 0, median, np.inf)
+    """Column-wise median of ``d`` (p, n) over the entries where ``valid``; ``inf`` if none."""
+    p, n = d.shape
+    ordered = np.where(valid, d, np.inf)
+    ordered.sort(axis=0)
+    ordered = ordered.ravel()
+    k = np.add.reduce(valid, axis=0, dtype=np.intp)
+    column = np.arange(n)
+    lo = np.maximum((k - 1) // 2, 0) * n + column
+    hi = np.minimum(k // 2, p - 1) * n + column
+    # A column without a valid entry is all inf, its median inf.
+    return 0.5 * (ordered[lo] + ordered[hi])
 
 
 def _first_valid(d: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """Row-wise first entry of ``d`` (n, p) where ``valid``; ``inf`` if none."""
-    first = np.argmax(valid, axis=1)
-    picked = d[np.arange(d.shape[0]), first]
-    return np.where(valid.any(axis=1), picked, np.inf)
+    """Column-wise first entry of ``d`` (p, n) where ``valid``; ``inf`` if none."""
+    first = np.argmax(valid, axis=0)
+    picked = d[first, np.arange(d.shape[1])]
+    return np.where(valid.any(axis=0), picked, np.inf)
 
 
 def _cartesian(polar: np.ndarray) -> np.ndarray:
     """``(..., 2)`` distance (m) and bearing (deg) as ``(..., 2)`` x, y (m) in the robot frame."""
     bearing = np.radians(polar[..., 1])
     return np.stack([polar[..., 0] * np.cos(bearing), polar[..., 0] * np.sin(bearing)], axis=-1)
+
+
+def _layout(values: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """``(k, 3, n)`` distance, x and y (m) of ``(n, k, 2)`` elements (distance m, bearing deg)
+    and their ``(n, k, 2)`` x, y: per element slot, the registers' numbers side by side, the
+    layout :func:`_pair_distances` gathers whole slots from."""
+    return np.ascontiguousarray(
+        np.stack([values[..., 0], xy[..., 0], xy[..., 1]]).transpose(2, 0, 1)
+    )
 
 
 def stacked_distances(
@@ -489,49 +523,67 @@ def stacked_distances(
     Returns:
         ``(n,)`` distances; ``+inf`` for a register without a usable pair.
     """
-    return _stacked(robot, registers, _cartesian(registers), options)
+    registers = np.asarray(registers, dtype=float)
+    slots = _layout(registers, _cartesian(registers))
+    return _pair_distances(
+        np.asarray(robot, dtype=float), slots, np.arange(registers.shape[1]), options
+    )
 
 
-def _stacked(
+def _pair_distances(
     robot: np.ndarray,
-    registers: np.ndarray,
-    registers_xy: np.ndarray,
+    slots: np.ndarray,
+    columns: np.ndarray,
     options: TriangulationOptions,
 ) -> np.ndarray:
-    """:func:`stacked_distances` with the registers' elements also given as x, y (m)."""
-    n = registers.shape[0]
-    pairs = candidate_pairs(robot, options.min_baseline, options.max_elements)
-    if pairs.shape[0] == 0 or n == 0:
+    """:func:`stacked_distances` of the ``n`` registers of a ``(slots, 3, n)`` :func:`_layout`,
+    this robot's element ``e`` corresponding to the registers' slot ``columns[e]``."""
+    n = slots.shape[2]
+    pairs, a, b, alpha, ee_r = _robot_pairs(robot, options.min_baseline, options.max_elements)
+    p = pairs.shape[0]
+    if p == 0 or n == 0:
         return np.full(n, np.inf)
-    i, j = pairs[:, 0], pairs[:, 1]
-    # This robot's side of the pairs: small arrays, the accurate formulas.
-    bearings = np.radians(robot[:, 1])
-    a, b, alpha = robot[i, 0], robot[j, 0], bearings[j] - bearings[i]
-    ee_r = _law_of_cosines(a, b, alpha)
-    # The registers' side, (n, p): arithmetic on x, y only (transcendentals are slow in bulk).
-    a2, b2 = registers[:, i, 0], registers[:, j, 0]
-    xi, yi = registers_xy[:, i, 0], registers_xy[:, i, 1]
-    xj, yj = registers_xy[:, j, 0], registers_xy[:, j, 1]
+    # The registers' side, (p, n): one gather of the slots of both elements of every pair,
+    # then arithmetic on x, y only (transcendentals are slow in bulk).
+    both = slots[columns[pairs.T.ravel()]]  # (2p, 3, n): E then E'
+    a2, xi, yi = both[:p, 0], both[:p, 1], both[:p, 2]
+    b2, xj, yj = both[p:, 0], both[p:, 1], both[p:, 2]
     dx, dy = xj - xi, yj - yi
     ee_r2 = np.sqrt(dx * dx + dy * dy)
+    eps = DEGENERATE_BASELINE
     if options.method is Method.PAPER:
-        d = _paper_core(a, b, alpha, a2, DEGENERATE_BASELINE)
+        ee_r = ee_r[:, None]
+        d = _paper_core(a[:, None], b[:, None], alpha[:, None], a2, eps)
     else:
-        side_r2 = xi * yj - yi * xj  # the sign of sin(beta)
-        d = _exact_core(
-            a,
-            b,
-            np.sin(alpha),
-            ee_r,
-            a2,
-            b2,
-            side_r2,
-            ee_r2,
-            options.baseline,
-            DEGENERATE_BASELINE,
+        # This robot's side, from the accurate formulas on p pairs, repeated for each of the
+        # n registers: arithmetic on arrays of one shape is cheaper than broadcasting.
+        mine = np.empty((4, p, n))
+        mine[0], mine[1], mine[2], mine[3] = (
+            a[:, None],
+            b[:, None],
+            np.sign(np.sin(alpha))[:, None],
+            ee_r[:, None],
         )
+        a, b, sign_r, ee_r = mine
+        sign_r2 = np.sign(xi * yj - yi * xj)  # the sign of sin(beta)
+        if options.baseline is Baseline.MEAN:
+            ee = 0.5 * (ee_r + ee_r2)
+            degenerate = ee <= eps
+            np.putmask(ee, degenerate, 1.0)
+            squared, doubled = ee * ee, 2.0 * ee
+            x1, y1 = _position(a, b, sign_r, ee, squared, doubled)
+            x2, y2 = _position(a2, b2, sign_r2, ee, squared, doubled)
+        else:
+            degenerate = (ee_r <= eps) | (ee_r2 <= eps)
+            ee_1 = np.where(degenerate, 1.0, ee_r)
+            ee_2 = np.where(degenerate, 1.0, ee_r2)
+            x1, y1 = _position(a, b, sign_r, ee_1, ee_1 * ee_1, 2.0 * ee_1)
+            x2, y2 = _position(a2, b2, sign_r2, ee_2, ee_2 * ee_2, 2.0 * ee_2)
+        dx, dy = x1 - x2, y1 - y2
+        d = np.sqrt(dx * dx + dy * dy)
+        np.copyto(d, np.abs(a - a2), where=degenerate)
     valid = np.abs(ee_r2 - ee_r) <= options.max_baseline_mismatch  # False where NaN
-    valid &= ~np.isnan(d)
+    valid &= d == d  # not NaN
     if options.pairing is Pairing.NEAREST:
         return _first_valid(d, valid)
     return _median_of_valid(d, valid)
@@ -554,7 +606,8 @@ class ElementTable:
     column of :attr:`values`, ``(n, slots, 2)`` distance (m) and bearing (deg), NaN where an
     r-state has no element in that slot (or an unusable one: not finite, or farther than
     :data:`MAX_ELEMENT_DISTANCE`; negative distances count as 0). Building the table is plain
-    Python, once per set of registers; :meth:`distances` is numpy throughout.
+    Python, once per set of registers; :meth:`distances` is a few dozen numpy operations
+    whatever the number of registers.
     """
 
     def __init__(self, rstates: Sequence[RState], kinds: Sequence[str]) -> None:
@@ -575,6 +628,8 @@ class ElementTable:
             self.values[rows, cols] = _usable(np.array(numbers))
         #: The same elements as x, y (m) in each robot's frame.
         self.xy = _cartesian(self.values)
+        self._slots = _layout(self.values, self.xy)
+        self._subsets: dict[bytes, np.ndarray] = {}
 
     def __len__(self) -> int:
         return self.values.shape[0]
@@ -585,21 +640,47 @@ class ElementTable:
         """``(n,)`` distance (m) from the robot in ``rstate`` to each r-state's robot: ``+inf``
         where no usable pair of corresponding elements exists; with a boolean mask ``rows``,
         NaN for the r-states left out (not computed)."""
-        elements = element_values(rstate, self.kinds)
-        mine, cols = [], []
-        for index, slot in enumerate(element_slots(elements.labels)):
-            column = self.columns.get(slot)
-            if column is not None:
-                mine.append(index)
-                cols.append(column)
-        robot = _usable(elements.values[mine])
-        keep = ~np.isnan(robot[:, 0])
-        robot, cols = robot[keep], np.array(cols, dtype=int)[keep]
         if rows is None:
-            return _stacked(robot, self.values[:, cols], self.xy[:, cols], options)
+            return self._distances(rstate, options, self._slots)
+        rows = np.asarray(rows, dtype=bool)
         out = np.full(len(self), np.nan)
-        out[rows] = _stacked(robot, self.values[rows][:, cols], self.xy[rows][:, cols], options)
+        out[rows] = self._distances(rstate, options, self._subset(rows))
         return out
+
+    def _subset(self, rows: np.ndarray) -> np.ndarray:
+        """The :func:`_layout` of the r-states of the mask ``rows``, kept for the next call
+        with the same mask (a running robot decides in one r-state many times over)."""
+        key = rows.tobytes()
+        subset = self._subsets.get(key)
+        if subset is None:
+            if len(self._subsets) >= 64:
+                self._subsets.pop(next(iter(self._subsets)))
+            subset = self._subsets[key] = np.ascontiguousarray(self._slots[:, :, rows])
+        return subset
+
+    def _distances(
+        self, rstate: RState, options: TriangulationOptions, slots: np.ndarray
+    ) -> np.ndarray:
+        labels, values = _element_lists(rstate, self.kinds)
+        robot: list[tuple[float, float]] = []
+        cols: list[int] = []
+        for (distance, bearing), slot in zip(values, element_slots(labels), strict=True):
+            column = self.columns.get(slot)
+            # usable as in _usable: finite numbers, not beyond MAX_ELEMENT_DISTANCE, >= 0
+            if (
+                column is not None
+                and math.isfinite(distance)
+                and math.isfinite(bearing)
+                and distance <= MAX_ELEMENT_DISTANCE
+            ):
+                robot.append((max(float(distance), 0.0), float(bearing)))
+                cols.append(column)
+        return _pair_distances(
+            np.array(robot, dtype=float).reshape(len(robot), 2),
+            slots,
+            np.array(cols, dtype=np.intp),
+            options,
+        )
 
 
 def rstate_distance(
