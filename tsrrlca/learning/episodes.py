@@ -12,23 +12,24 @@ Tasks (:class:`Task`, drawn by :func:`draw_task` with the recorder's
 
 * **navigate**: from a start pose to a goal point in another region of the map, 2-18 m apart
   (Manhattan). The goal the robot perceives is the point's distance and bearing from the
-  robot's pose (its localisation). Reached when the robot's centre is within
-  ``goal_tolerance`` (0.5 m) of the goal: the test of ``tsrrlca/Navigation-v0`` and of the
-  r-state predicate ``goal_reached``.
+  robot's pose (its localisation).
 * **follow**: a second robot drives the target path at constant speed; the goal is the
   target's position as the robot perceives it (distance and bearing of its centre, every
-  step). Reached when the target has come to the end of its path and the gap between the two
-  discs (centre distance minus both radii) is at most ``goal_tolerance`` (0.5 m): the distance
-  test of ``tsrrlca/Following-v0``, applied once the target has finished. (Following-v0
-  itself ends an episode as soon as the gap is small; the sampler's tasks start the target
-  only 1-1.5 m ahead of the robot, so that test alone would end most episodes within a step
-  or two, before anything had been followed.) The r-state predicate ``goal_reached`` is the
-  centre distance within 0.5 m, which two discs of 0.25 m never reach: in following it is
-  always false, and only this test ends an episode.
+  step).
 
-Rewards (the paper's, Section 7.1): +100 on the step the task is reached; otherwise -20 on a
-step in which the robot hit a wall, an obstacle or the target; 0 otherwise. A hit does not end
-the episode (as in the Gymnasium environments' default).
+A task's reward and end are those of the Gymnasium environments, defined once in
+:mod:`tsrrlca.sim.tasks` (:class:`~tsrrlca.sim.tasks.Rewards`,
+:func:`~tsrrlca.sim.tasks.task_reached`): navigation is reached within ``goal_tolerance``
+(0.5 m) of the goal, the test of ``tsrrlca/Navigation-v0`` and of the r-state predicate
+``goal_reached``; following when the gap between the two discs is at most ``goal_tolerance``
+once the target has come to the end of its path, the test of ``tsrrlca/Following-v0`` with
+``wait_for_target=True``. (Without it Following-v0 ends an episode as soon as the gap is
+small; the sampler's tasks start the target only 1-1.5 m ahead of the robot, so that test alone
+would end most episodes within a step or two, before anything had been followed.) The r-state
+predicate ``goal_reached`` is the centre distance within 0.5 m, which two discs of 0.25 m never
+reach: in following it is always false, and only this test ends an episode. Rewards: +100 on
+the step the task is reached; otherwise -20 on a step with a hit; 0 otherwise. A hit does not
+end the episode (as in the Gymnasium environments' default).
 
 Units: metres, seconds, radians; r-action turns are degrees only inside
 :func:`~tsrrlca.learning.actions.command_of`.
@@ -52,59 +53,14 @@ from tsrrlca.relational.rstate import RAction, RActionKey, RState, RStateKey
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.sensors import Scan
+from tsrrlca.sim.tasks import TASKS, Rewards, task_reached
 from tsrrlca.sim.world import SimConfig, StepResult, World
 from tsrrlca.traces.demonstrator import Demonstrator, PlanningError, TaskState
 from tsrrlca.traces.recording import TaskSampler, manhattan
 from tsrrlca.traces.route import GoalView
 
-#: The tasks of the paper.
-TASKS = ("navigate", "follow")
 #: Distance (m) a ``go front`` step covers: 0.5 m/s for one 0.5 s control step.
 FRONT_STEP = 0.25
-
-
-@dataclass(frozen=True)
-class Rewards:
-    """The paper's rewards and the goal test's tolerance.
-
-    Attributes:
-        goal: reward on the step the task is reached.
-        hit: reward on a step with a hit (when the task is not reached).
-        step: reward on every other step.
-        goal_tolerance: navigate: centre within this distance of the goal (m); follow: gap
-            between the discs at most this (m).
-        progress: reward per metre the robot comes closer to the end of its task in a step
-            (negative when it falls back): navigation, along the route planned on the map (the
-            planner's cost to go); following, the distance to the target. 0 is the paper's
-            rewards; a positive value makes a cycle that goes nowhere worth less than a step
-            towards the goal, which the far +100 alone hardly does at gamma 0.9.
-    """
-
-    goal: float = 100.0
-    hit: float = -20.0
-    step: float = 0.0
-    goal_tolerance: float = 0.5
-    progress: float = 0.0
-
-    def of(self, reached: bool, hit: bool, gained: float = 0.0) -> float:
-        """The reward of a step that brought the robot ``gained`` metres closer to the end of
-        its task (negative: farther)."""
-        shaping = self.progress * gained
-        if reached:
-            return self.goal + shaping
-        return (self.hit if hit else self.step) + shaping
-
-
-def rewards_of(config: Any) -> Rewards:
-    """The :class:`Rewards` of a learner's configuration (its ``goal_reward``, ``hit_reward``,
-    ``step_reward``, ``goal_tolerance`` and ``progress_reward`` fields)."""
-    return Rewards(
-        config.goal_reward,
-        config.hit_reward,
-        config.step_reward,
-        config.goal_tolerance,
-        config.progress_reward,
-    )
 
 
 @dataclass(frozen=True)
@@ -254,6 +210,8 @@ class TaskWorld:
         self.steps = 0
         #: Seconds spent in the simulator (physics steps and, in RelationalEnv, scans).
         self.simulation_time = 0.0
+        #: Seconds spent in perception and the Prolog predicates (none but in RelationalEnv).
+        self.relational_time = 0.0
 
     def reset(self, task: Task) -> None:
         """Put the robot at the task's start (and the target at its path's start)."""
@@ -322,12 +280,14 @@ class TaskWorld:
 
     def reached(self) -> bool:
         """Whether the task is reached now (module docstring): always the task's own goal."""
-        task = self._task()
         distance = goal_in_robot_frame(self.world.pose, self.goal_xy())[0]
-        if task.kind == "navigate":
-            return distance <= self.rewards.goal_tolerance
-        radii = self.sim_config.robot_radius + self.sim_config.target_radius
-        return self.world.target_finished and distance - radii <= self.rewards.goal_tolerance
+        return task_reached(
+            self._task().kind,
+            distance,
+            self.rewards.goal_tolerance,
+            self.sim_config,
+            self.world.target_finished,
+        )
 
     def _task(self) -> Task:
         if self.task is None:
@@ -371,8 +331,6 @@ class RelationalEnv(TaskWorld):
         self.classifier = classifier
         self.demonstrator = demonstrator
         self.observation: Observation | None = None
-        #: Seconds spent in perception and the Prolog predicates (``observe``).
-        self.relational_time = 0.0
 
     @property
     def key(self) -> RStateKey:

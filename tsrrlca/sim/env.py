@@ -9,6 +9,9 @@ Importing this module registers them (see :func:`register_envs`)::
     env = gym.make("tsrrlca/Following-v0", map="map3")    # or a path to any map file
     obs, info = env.reset(seed=0, options={"start": (2.0, 4.5, 0.0), "goal": "office_1"})
 
+The tasks' rewards and ends are defined once, in :mod:`tsrrlca.sim.tasks`, for these
+environments and for the learners' episodes (:mod:`tsrrlca.learning.episodes`).
+
 The action is normalised to ``[-1, 1]^2`` (Gymnasium's recommendation for Box actions); it maps
 linearly onto ``(speed, turn)`` within the robot's limits, see :func:`action_to_command`.
 """
@@ -31,6 +34,7 @@ from tsrrlca.sim.mapfile import load_map, resolve_map_path
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.sensors import Scan
 from tsrrlca.sim.target import random_path
+from tsrrlca.sim.tasks import Rewards, task_reached
 from tsrrlca.sim.world import SimConfig, StepResult, World
 
 NAVIGATION_ID = "tsrrlca/Navigation-v0"
@@ -200,6 +204,8 @@ class _RobotTaskEnv(gym.Env[np.ndarray, np.ndarray], ABC):
         self.goal_tolerance = goal_tolerance
         self.goal_reward = goal_reward
         self.hit_reward = hit_reward
+        #: The task's rewards (:mod:`tsrrlca.sim.tasks`, as the learners' episodes).
+        self.rewards = Rewards(goal=goal_reward, hit=hit_reward, goal_tolerance=goal_tolerance)
         self.terminate_on_hit = terminate_on_hit
         self.render_mode = render_mode
         self.observation_space = observation_space(self.map, self.config)
@@ -224,12 +230,7 @@ class _RobotTaskEnv(gym.Env[np.ndarray, np.ndarray], ABC):
         world = self._require_world()
         self._last = world.step(*action_to_command(action, self.config))
         self._sensed = self._sense()
-        if self._sensed.reached:
-            reward = self.goal_reward
-        elif self._last.hit:
-            reward = self.hit_reward
-        else:
-            reward = 0.0
+        reward = self.rewards.of(self._sensed.reached, self._last.hit)
         terminated = self._sensed.reached or (self._last.hit and self.terminate_on_hit)
         return self._get_obs(), float(reward), bool(terminated), False, self._get_info()
 
@@ -367,7 +368,7 @@ class NavigationEnv(_RobotTaskEnv):
         return self._goal
 
     def goal_reached(self, distance: float) -> bool:
-        return distance <= self.goal_tolerance
+        return task_reached("navigate", distance, self.goal_tolerance, self.config)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -418,8 +419,9 @@ class FollowingEnv(_RobotTaskEnv):
     ## Rewards
 
     +100 on the step the gap between the two discs (centre distance minus both radii) is at most
-    ``goal_tolerance`` (0.5 m); otherwise -20 on a step in which the robot hit a wall, an
-    obstacle or the target; 0 otherwise.
+    ``goal_tolerance`` (0.5 m), with ``wait_for_target=True`` only once the target has come to
+    the end of its path (the learners' test); otherwise -20 on a step in which the robot hit a
+    wall, an obstacle or the target; 0 otherwise.
 
     ## Starting State
 
@@ -442,7 +444,8 @@ class FollowingEnv(_RobotTaskEnv):
 
     ## Arguments
 
-    As :class:`NavigationEnv` (without ``task_length``), plus ``target_speed`` (m/s).
+    As :class:`NavigationEnv` (without ``task_length``), plus ``target_speed`` (m/s) and
+    ``wait_for_target`` (the task is reached only once the target has finished its path).
 
     ## Version History
 
@@ -454,10 +457,12 @@ class FollowingEnv(_RobotTaskEnv):
         map: Map | str | Path = DEFAULT_MAP,
         *,
         target_speed: float = 0.3,
+        wait_for_target: bool = False,
         **kwargs: Any,
     ) -> None:
         super().__init__(map, **kwargs)
         self.target_speed = target_speed
+        self.wait_for_target = wait_for_target
 
     def goal_xy(self) -> tuple[float, float]:
         target = self._require_world().target_pose
@@ -465,8 +470,8 @@ class FollowingEnv(_RobotTaskEnv):
         return target.x, target.y
 
     def goal_reached(self, distance: float) -> bool:
-        radii = self.config.robot_radius + self.config.target_radius
-        return distance - radii <= self.goal_tolerance
+        finished = self._require_world().target_finished or not self.wait_for_target
+        return task_reached("follow", distance, self.goal_tolerance, self.config, finished)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
