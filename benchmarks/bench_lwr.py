@@ -24,7 +24,7 @@ from functools import partial
 
 import numpy as np
 
-from tsrrlca.control import LWROptions, RegisterSet, continuous_action
+from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
 from tsrrlca.relational.rstate import (
     Distance,
     Element,

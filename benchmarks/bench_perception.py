@@ -39,6 +39,8 @@ from tsrrlca.perception.percept import frame_geometry
 from tsrrlca.perception.place import DEFAULT_MODEL_PATH, PlaceClassifier
 from tsrrlca.perception.reference import reference_geometry, reference_wall_landmark
 from tsrrlca.perception.sampling import random_free_poses
+from tsrrlca.pipeline import rstate_door_reader
+from tsrrlca.relational.prolog import bridge
 from tsrrlca.sim.mapfile import bundled_map, load_map, resolve_map_path
 from tsrrlca.sim.sensors import LaserConfig, Scan, read_scan
 from tsrrlca.vocabulary import LandmarkKind
@@ -202,7 +204,13 @@ def run(quick: bool) -> list[dict]:
             }
         )
     for name in MAPS if not quick else MAPS[1:]:
-        result = evaluate_map(bundled_map(name), poses=eval_poses, seed=0, classifier=classifier)
+        result = evaluate_map(
+            bundled_map(name),
+            poses=eval_poses,
+            seed=0,
+            classifier=classifier,
+            doors=rstate_door_reader(bridge()),
+        )
         where = f"eval-perception --map {name} --poses {eval_poses} --seed 0; {model}"
         for kind, tally in (
             ("doors", result.doors),

@@ -24,17 +24,16 @@ from pathlib import Path
 
 import numpy as np
 
-from tsrrlca.control import (
+from tsrrlca.control.lwr import (
     Combination,
     Kernel,
     LWROptions,
-    Method,
     Registers,
     RegisterSet,
-    TriangulationOptions,
     continuous_action,
+    executed,
 )
-from tsrrlca.control.lwr import executed
+from tsrrlca.control.triangulation import Method, TriangulationOptions
 from tsrrlca.learning.cloning import clone_trace
 from tsrrlca.relational.prolog import bridge
 from tsrrlca.relational.trace_db import Register

@@ -1,6 +1,6 @@
-"""The package's layers point one way (docs/architecture.md): no import climbs the ladder
-beyond the edges the page lists, and no module below the command line imports a command
-module. The graph comes from ``benchmarks/package_graph.py``, which reads the sources."""
+"""The package's layers point one way (docs/architecture.md): no import climbs the ladder, and
+no module below the command line imports a command module. The graph comes from
+``benchmarks/package_graph.py``, which reads the sources."""
 
 from __future__ import annotations
 
@@ -9,15 +9,6 @@ import sys
 from pathlib import Path
 
 from tsrrlca import PROJECT_ROOT
-
-#: The upward edges docs/architecture.md lists, with what would remove each.
-KNOWN_UPWARD = {
-    ("tsrrlca.learning.rq_learning", "tsrrlca.control.similar"),
-    ("tsrrlca.learning.evaluation", "tsrrlca.control.similar"),
-    ("tsrrlca.learning.episodes", "tsrrlca.control.safety"),
-    ("tsrrlca.perception.evaluation", "tsrrlca.pipeline"),
-    ("tsrrlca.perception.evaluation", "tsrrlca.relational.prolog"),
-}
 
 
 def _graph():
@@ -30,17 +21,10 @@ def _graph():
     return module
 
 
-def test_no_new_upward_edge() -> None:
+def test_no_upward_edge() -> None:
     graph = _graph()
-    edges = {(i.importer, i.imported) for i in graph.upward(graph.imports())}
-    assert edges <= KNOWN_UPWARD, sorted(edges - KNOWN_UPWARD)
-
-
-def test_the_page_lists_every_known_edge() -> None:
-    page = (PROJECT_ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
-    for importer, imported in KNOWN_UPWARD:
-        short = [name.removeprefix("tsrrlca.") for name in (importer, imported)]
-        assert f"`{short[0]}`" in page and f"`{short[1]}`" in page, (importer, imported)
+    edges = sorted((i.importer, i.imported) for i in graph.upward(graph.imports()))
+    assert edges == []
 
 
 def test_the_graph_sees_an_upward_edge(tmp_path: Path) -> None:

@@ -233,8 +233,8 @@ def test_the_probe_sees_a_heavy_package() -> None:
 
 
 def test_the_shared_choices_are_the_enums_they_name() -> None:
-    from tsrrlca.control.safety import Safety
     from tsrrlca.traces.route import GoalRelation
+    from tsrrlca.traces.safety import Safety
 
     assert tuple(g.value for g in GoalRelation) == GOAL_RELATIONS
     assert tuple(s.value for s in Safety) == SAFETY_LAYERS

@@ -15,6 +15,8 @@ from tsrrlca.perception.evaluation import (
     wall_is_correct,
 )
 from tsrrlca.perception.truth import find_map_corners, map_truth, merge_collinear, visible_from
+from tsrrlca.pipeline import rstate_door_reader
+from tsrrlca.relational.prolog import bridge
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import Door, Map, Obstacle, Region
 from tsrrlca.vocabulary import Place
@@ -131,7 +133,7 @@ def test_match_points_one_to_one_nearest_first():
 
 
 def test_evaluation_of_a_small_map():
-    result = evaluate_map(two_rooms(), poses=25, seed=2)
+    result = evaluate_map(two_rooms(), poses=25, seed=2, doors=rstate_door_reader(bridge()))
     data = result.as_dict()
     assert set(data) >= {"doors", "corners", "walls", "place", "poses"}
     assert data["poses"] == 25

@@ -1,4 +1,4 @@
-"""The safety layer (tsrrlca.control.safety), worked by hand in the 6 x 4 m box room: facing the
+"""The safety layer (tsrrlca.traces.safety), worked by hand in the 6 x 4 m box room: facing the
 wall x = 6 with 0.15 m between the robot's surface and it, a 0.5 m/s step would drive through
 it; halved twice (0.125 m/s, 6.25 cm) it keeps 0.05 m."""
 
@@ -9,7 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from tsrrlca.control.safety import (
+from tsrrlca.sim.geometry import Pose
+from tsrrlca.sim.maps import ROBOT_RADIUS
+from tsrrlca.sim.sensors import read_scan
+from tsrrlca.traces.safety import (
     MARGIN,
     MAX_TURN,
     SQUEEZE,
@@ -18,9 +21,6 @@ from tsrrlca.control.safety import (
     safe_speed,
     steer,
 )
-from tsrrlca.sim.geometry import Pose
-from tsrrlca.sim.maps import ROBOT_RADIUS
-from tsrrlca.sim.sensors import read_scan
 
 
 def scan_at(box_map, x: float, y: float, theta: float):

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import pytest
 
-from tsrrlca.control.similar import most_similar, similarity
 from tsrrlca.relational.prolog import bridge
 from tsrrlca.relational.rstate import (
     Distance,
@@ -22,6 +21,7 @@ from tsrrlca.relational.rstate import (
     WallElement,
     WallLength,
 )
+from tsrrlca.relational.similar import most_similar, similarity
 from tsrrlca.relational.trace_db import Register, TraceDB
 from tsrrlca.vocabulary import Place
 

@@ -7,7 +7,7 @@ parsing (they need the map) and raise TsrrlcaError with the option and its value
 
 Building a parser with these imports nothing beyond the standard library: the choices of
 ``--goal-relation`` and ``--safety`` are written here and checked against
-:class:`tsrrlca.traces.route.GoalRelation` and :class:`tsrrlca.control.safety.Safety` by
+:class:`tsrrlca.traces.route.GoalRelation` and :class:`tsrrlca.traces.safety.Safety` by
 ``tests/test_cli.py``.
 """
 

@@ -16,10 +16,13 @@ perceives.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from tsrrlca.perception import Percept, PlaceClassifier, perceive
+from tsrrlca.perception.percept import Analysis
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.rstate import FrameFacts, RAction, RState
 from tsrrlca.sim.geometry import Pose, wrap_angle
@@ -80,3 +83,24 @@ def observe(
     facts = frame_facts(percept, goal_distance, goal_bearing, speed, turn)
     rstate, raction = bridge.rstate_raction(facts)
     return Observation(percept, facts, rstate, raction)
+
+
+def rstate_door_reader(bridge: PrologBridge) -> Callable[[Analysis], list[tuple[float, float]]]:
+    """What ``eval-perception`` measures as a frame's doors by default
+    (:func:`tsrrlca.perception.evaluation.evaluate_map`, ``door_source="prolog"``): a reader of
+    the ``(distance m, angle deg)`` of the doors of the frame's r-state (robot frame).
+
+    The frame's facts are built as :func:`frame_facts` builds them, with the wall segments
+    perception fitted (their end points, m); the goal plays no part in the doors.
+    """
+
+    def doors(analysis: Analysis) -> list[tuple[float, float]]:
+        facts = frame_facts(analysis.percept, goal_distance=0.0, goal_bearing=0.0)
+        wall_segments = tuple(
+            (float(s.start[0]), float(s.start[1]), float(s.end[0]), float(s.end[1]))
+            for s in analysis.segments
+        )
+        rstate = bridge.rstate(dataclasses.replace(facts, wall_segments=wall_segments))
+        return [(door.distance_m, door.angle_deg) for door in rstate.doors]
+
+    return doors

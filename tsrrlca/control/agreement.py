@@ -45,16 +45,16 @@ from typing import Any
 import numpy as np
 
 from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
-from tsrrlca.control.safety import Safety, safe_command
-from tsrrlca.control.similar import most_similar
 from tsrrlca.learning.actions import STANDSTILL, action_label, demonstrated_order
 from tsrrlca.learning.cloning import frame_scan
 from tsrrlca.learning.policy import Policy
 from tsrrlca.pipeline import observe
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.rstate import Go, RActionKey, RState, RStateKey, Turn
+from tsrrlca.relational.similar import most_similar
 from tsrrlca.relational.trace_db import TraceDB
 from tsrrlca.traces.format import Trace
+from tsrrlca.traces.safety import Safety, safe_command
 
 #: The turns in order from right to left: "within one class" is one step along this.
 TURN_ORDER: tuple[str, ...] = (

@@ -62,8 +62,6 @@ import numpy as np
 from tsrrlca.control.guidance import GuidanceRequest, GuidanceStore, Teacher, guidance_trace
 from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
 from tsrrlca.control.metrics import RunMetrics, proximity_penalty, run_metrics, surface_clearance
-from tsrrlca.control.safety import Safety, safe_command
-from tsrrlca.control.similar import SimilarRState, most_similar
 from tsrrlca.control.stuck import StuckDetector, StuckRule
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import (
@@ -79,6 +77,7 @@ from tsrrlca.pipeline import Observation, observe
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.prolog import bridge as default_bridge
 from tsrrlca.relational.rstate import RActionKey, RState, RStateKey
+from tsrrlca.relational.similar import SimilarRState, most_similar
 from tsrrlca.relational.trace_db import TraceDB
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import Map
@@ -86,6 +85,7 @@ from tsrrlca.sim.world import SimConfig, World
 from tsrrlca.traces.demonstrator import FOLLOW_BAND, Demonstrator, HumanStyle
 from tsrrlca.traces.planner import Planner
 from tsrrlca.traces.route import GoalRelation, GoalView, Route
+from tsrrlca.traces.safety import Safety, safe_command
 
 RUN_FORMAT = "tsrrlca-run"
 RUN_VERSION = 1

@@ -13,7 +13,6 @@ import time
 import numpy as np
 
 from tsrrlca.control.executor import ExecutorOptions, RunLog, RunResult, run_step_limit
-from tsrrlca.control.safety import Safety, safe_command
 from tsrrlca.learning.episodes import Rewards, Task, TaskWorld
 from tsrrlca.learning.flat_bc import FlatPolicy
 from tsrrlca.sim.maps import Map
@@ -21,6 +20,7 @@ from tsrrlca.sim.world import SimConfig
 from tsrrlca.traces.demonstrator import Demonstrator
 from tsrrlca.traces.planner import Planner
 from tsrrlca.traces.route import GoalRelation, GoalView
+from tsrrlca.traces.safety import Safety, safe_command
 
 
 def flat_run(

@@ -58,6 +58,7 @@ from tsrrlca.sim.world import SimConfig, StepResult, World
 from tsrrlca.traces.demonstrator import Demonstrator, PlanningError, TaskState
 from tsrrlca.traces.recording import TaskSampler, manhattan
 from tsrrlca.traces.route import GoalView
+from tsrrlca.traces.safety import Safety, safe_command
 
 #: Distance (m) a ``go front`` step covers: 0.5 m/s for one 0.5 s control step.
 FRONT_STEP = 0.25
@@ -193,14 +194,12 @@ class TaskWorld:
         goal_view: GoalView | None = None,
         safety: str = "off",
     ) -> None:
-        from tsrrlca.control.safety import Safety
-
         self.map = map
         self.sim_config = sim_config or SimConfig()
         self.rewards = rewards or Rewards()
         self.goal_view = goal_view or GoalView()
         #: The safety layer between the r-action and the simulator, reading the last scan
-        #: (:mod:`tsrrlca.control.safety`), as the executor's option.
+        #: (:mod:`tsrrlca.traces.safety`), as the executor's option.
         self.safety = Safety(safety)
         #: The scan of the current frame (RelationalEnv keeps it; the safety layer reads it).
         self.scan_now: Scan | None = None
@@ -232,8 +231,6 @@ class TaskWorld:
         """Execute ``action`` for one control step; ``(reward, reached, hit)``."""
         speed, turn = command_of(action)
         if self.safety != "off":
-            from tsrrlca.control.safety import safe_command
-
             speed, turn = safe_command(self.safety, self.scan_now, speed, turn, self.sim_config.dt)
         started = time.perf_counter()
         self.last = self.world.step(speed, turn)

@@ -274,7 +274,7 @@ def similar_handler(
     of the open trace DB (``prolog/similar.pl``: same place, goal position and goal reached,
     most shared landmark descriptions, at least ``min_shared``) to ``env``'s current r-state,
     when the Q-table holds it; None (a random draw) otherwise."""
-    from tsrrlca.control.similar import most_similar
+    from tsrrlca.relational.similar import most_similar
 
     def answer(_state: Hashable) -> RActionKey | None:
         found = most_similar(env.rstate, min_shared=min_shared, prolog=prolog)

@@ -44,7 +44,6 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
-from tsrrlca.control.similar import most_similar
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import (
     ALL_RACTIONS,
@@ -59,6 +58,7 @@ from tsrrlca.learning.policy import Policy, relational_representation
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.prolog import bridge as default_bridge
 from tsrrlca.relational.rstate import RActionKey, RStateKey
+from tsrrlca.relational.similar import most_similar
 from tsrrlca.relational.trace_db import JOURNAL_NAME, Register, TraceDB, copy_db
 from tsrrlca.traces.demonstrator import Demonstrator
 from tsrrlca.traces.format import file_sha256

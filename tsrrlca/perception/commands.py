@@ -271,6 +271,8 @@ def _train_place(args: argparse.Namespace) -> int:
 
 def _eval_perception(args: argparse.Namespace) -> int:
     from tsrrlca.perception.evaluation import evaluate_map, format_evaluation
+    from tsrrlca.pipeline import rstate_door_reader
+    from tsrrlca.relational.prolog import bridge
 
     if args.log is not None:
         if args.map is not None:
@@ -285,6 +287,7 @@ def _eval_perception(args: argparse.Namespace) -> int:
         seed=args.seed,
         classifier=_classifier(args.model, args.place_model),
         door_source=args.doors,
+        doors=rstate_door_reader(bridge()) if args.doors == "prolog" else None,
     )
     if args.json:
         print(json.dumps(result.as_dict(), sort_keys=False))

@@ -3,9 +3,11 @@
 For each pose a noisy scan is read (the sensors' default noise, drawn from the seeded generator),
 perceived, and compared with :func:`tsrrlca.perception.truth.visible_from`. The doors measured are
 those of ``door_source``: ``"prolog"`` (the default) the doors of the frame's r-state, i.e. the
-Prolog relation ``door/2`` over the frame's landmarks and fitted wall segments
-(:func:`rstate_doors`), which is what the r-states of the method say; ``"perception"`` the doors of
-:func:`tsrrlca.perception.doors.find_doors`. The matching rules:
+Prolog relation ``door/2`` over the frame's landmarks and fitted wall segments, which is what the
+r-states of the method say, read by the reader the caller hands in
+(:func:`tsrrlca.pipeline.rstate_door_reader`: perception measures what it is given and needs
+nothing above it); ``"perception"`` the doors of :func:`tsrrlca.perception.doors.find_doors`.
+The matching rules:
 
 * **doors** — a detected door (mean distance and angle of its ``r`` and ``l``) matches a map door
   whose centre is within ``MATCH_DISTANCE`` (0.3 m); matching is one-to-one, nearest first.
@@ -26,10 +28,9 @@ there) but are not in the recall's denominator.
 
 from __future__ import annotations
 
-import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -50,13 +51,12 @@ from tsrrlca.sim.maps import Map
 from tsrrlca.sim.sensors import read_scan
 from tsrrlca.vocabulary import Place
 
-if TYPE_CHECKING:
-    from tsrrlca.relational.prolog import PrologBridge
-
 MATCH_DISTANCE = 0.30
 MATCH_ANGLE_DEG = 15.0
 #: Where the measured doors come from: the r-state's door relation, or perception's door finder.
 DOOR_SOURCES = ("prolog", "perception")
+#: ``doors(analysis)``: ``(distance m, angle deg)`` of a frame's doors (robot frame).
+DoorReader = Callable[[Analysis], list[tuple[float, float]]]
 
 
 @dataclass
@@ -181,23 +181,6 @@ def check_door_source(door_source: str) -> str:
     return door_source
 
 
-def rstate_doors(analysis: Analysis, bridge: PrologBridge) -> list[tuple[float, float]]:
-    """``(distance m, angle deg)`` of the doors of the frame's r-state (robot frame).
-
-    The frame's facts are built as :func:`tsrrlca.pipeline.frame_facts` builds them, with the
-    wall segments perception fitted (their end points, m); the goal plays no part in the doors.
-    """
-    from tsrrlca.pipeline import frame_facts
-
-    facts = frame_facts(analysis.percept, goal_distance=0.0, goal_bearing=0.0)
-    wall_segments = tuple(
-        (float(s.start[0]), float(s.start[1]), float(s.end[0]), float(s.end[1]))
-        for s in analysis.segments
-    )
-    rstate = bridge.rstate(dataclasses.replace(facts, wall_segments=wall_segments))
-    return [(door.distance_m, door.angle_deg) for door in rstate.doors]
-
-
 def perceived_doors(analysis: Analysis) -> list[tuple[float, float]]:
     """``(distance m, angle deg)`` of the doors of perception's door finder (robot frame)."""
     return [(door.distance, door.angle_deg) for door in analysis.percept.doors]
@@ -211,32 +194,25 @@ def evaluate_pose(
     classifier: PlaceClassifier | ForestClassifier,
     result: Evaluation,
     config: PerceptionConfig = DEFAULT_CONFIG,
-    bridge: PrologBridge | None = None,
+    doors: DoorReader = perceived_doors,
 ) -> None:
-    """Perceive one noisy scan at ``pose`` and add its counts to ``result``.
-
-    The doors are those of ``result.door_source``; ``"prolog"`` needs ``bridge``.
-    """
+    """Perceive one noisy scan at ``pose`` and add its counts to ``result``, the doors read by
+    ``doors`` (those of ``result.door_source``)."""
     scan = read_scan(pose, world.segments, rng=rng)
     analysis = analyse(scan, classifier=classifier, config=config)
     seen = visible_from(truth, pose)
     result.poses += 1
 
-    if check_door_source(result.door_source) == "prolog":
-        if bridge is None:
-            raise ValueError("evaluate_pose: door_source 'prolog' needs a Prolog bridge")
-        doors = rstate_doors(analysis, bridge)
-    else:
-        doors = perceived_doors(analysis)
+    found = doors(analysis)
     local = np.array(
         [
             [distance * math.cos(math.radians(angle)), distance * math.sin(math.radians(angle))]
-            for distance, angle in doors
+            for distance, angle in found
         ]
     )
     door_points = _to_map(pose, local)
     matched = match_points(door_points, truth.door_centres, MATCH_DISTANCE)
-    counted = [i for i, (distance, _) in enumerate(doors) if distance <= DOOR_VISIBLE_RANGE]
+    counted = [i for i, (distance, _) in enumerate(found) if distance <= DOOR_VISIBLE_RANGE]
     result.doors.detected += len(counted)
     result.doors.correct += sum(i in matched for i in counted)
     result.doors.visible += len(seen.doors)
@@ -288,23 +264,31 @@ def evaluate_map(
     classifier: PlaceClassifier | ForestClassifier | None = None,
     config: PerceptionConfig = DEFAULT_CONFIG,
     door_source: str = "prolog",
+    doors: DoorReader | None = None,
 ) -> Evaluation:
     """Perception on ``world`` at ``poses`` random free poses, all draws from ``seed``.
 
-    ``door_source``: ``"prolog"`` measures the r-state's doors, ``"perception"`` perception's.
-    ``classifier`` None: the committed place model named by ``config.place_model``.
+    ``door_source``: ``"prolog"`` measures the r-state's doors, read by ``doors`` (which the
+    caller gives: :func:`tsrrlca.pipeline.rstate_door_reader`), ``"perception"`` perception's
+    (``doors`` None). ``classifier`` None: the committed place model named by
+    ``config.place_model``.
+
+    Raises:
+        ValueError: an unknown ``door_source``, or ``"prolog"`` without ``doors``.
     """
     rng = np.random.default_rng(seed)
     classifier = classifier or place_classifier(config.place_model)
     truth = map_truth(world)
     result = Evaluation(world.name, door_source=check_door_source(door_source))
-    prolog = None
-    if door_source == "prolog":
-        from tsrrlca.relational.prolog import bridge
-
-        prolog = bridge()
+    if doors is None:
+        if door_source == "prolog":
+            raise ValueError(
+                "evaluate_map: door_source 'prolog' needs the r-state's door reader "
+                "(doors=tsrrlca.pipeline.rstate_door_reader(bridge))"
+            )
+        doors = perceived_doors
     for pose in random_free_poses(world, poses, rng):
-        evaluate_pose(world, truth, pose, rng, classifier, result, config, prolog)
+        evaluate_pose(world, truth, pose, rng, classifier, result, config, doors)
     return result
 
 
