@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 
 from tsrrlca.sim.maps import Door, Map, Obstacle, Region
 from tsrrlca.traces.planner import (
+    OccupancyGrid,
     Planner,
     PlannerConfig,
     PlanningError,
@@ -198,3 +199,42 @@ def test_resampling_keeps_ends_length_and_spacing(
     steps = np.hypot(*np.diff(out, axis=0).T)
     assert steps.max() <= spacing + 1e-9
     assert arc_length(out)[-1] <= arc_length(path)[-1] + 1e-9
+
+
+def test_clearance_grid_is_computed_once_per_map_geometry() -> None:
+    from dataclasses import replace
+
+    from tsrrlca.sim.mapfile import bundled_map
+    from tsrrlca.traces.planner import cell_clearance
+
+    first, again = bundled_map("map1"), bundled_map("map1")
+    assert first is not again
+    grid = cell_clearance(first, 0.25)
+    assert cell_clearance(again, 0.25) is grid
+    assert not grid.flags.writeable
+    assert cell_clearance(first, 0.2) is not grid
+    walls = np.array(first.walls, dtype=float)
+    walls[0] += 0.5  # one wall moved: another geometry
+    moved = replace(first, walls=walls)
+    assert cell_clearance(moved, 0.25) is not grid
+    assert not np.array_equal(cell_clearance(moved, 0.25), grid)
+
+
+def test_clearance_at_is_the_bilinear_interpolation_of_the_cell_centres() -> None:
+    from scipy.interpolate import RegularGridInterpolator
+
+    from tsrrlca.sim.mapfile import bundled_map
+
+    grid = OccupancyGrid(bundled_map("map1"), PlannerConfig(resolution=0.25))
+    res = grid.config.resolution
+    centres_x = (np.arange(grid.cols) + 0.5) * res
+    centres_y = (np.arange(grid.rows) + 0.5) * res
+    truth = RegularGridInterpolator((centres_y, centres_x), grid.clearance)
+    rng = np.random.default_rng(7)
+    points = rng.uniform([centres_x[0], centres_y[0]], [centres_x[-1], centres_y[-1]], (500, 2))
+    expected = truth(points[:, ::-1])
+    assert grid.clearance_at(points) == pytest.approx(expected, abs=1e-12)
+    assert grid.clearance_of(np.ascontiguousarray(points.T)) == pytest.approx(expected, abs=1e-12)
+    # outside the centres the value of the nearest edge of centres
+    outside = np.array([[-1.0, centres_y[3]], [grid.map.width + 1.0, centres_y[3]]])
+    assert grid.clearance_at(outside) == pytest.approx(grid.clearance[3, [0, -1]], abs=1e-12)

@@ -22,6 +22,7 @@ All coordinates are metres in the map frame.
 
 from __future__ import annotations
 
+import hashlib
 import heapq
 import math
 from dataclasses import dataclass, field, replace
@@ -93,9 +94,42 @@ def free_space_mask(map_: Map, points: np.ndarray) -> np.ndarray:
     return inside
 
 
+#: Clearance grids already computed in this process, by :func:`_geometry_key`; a few maps'.
+_CLEARANCES: dict[str, np.ndarray] = {}
+_CLEARANCES_KEPT = 8
+
+
+def _geometry_key(map_: Map, resolution: float) -> str:
+    """A digest of everything :func:`cell_clearance` reads: the map's size, the segments that
+    stop the robot, the regions' and obstacles' polygons, and the resolution."""
+    digest = hashlib.sha256()
+    digest.update(np.array([map_.width, map_.height, resolution], dtype=float).tobytes())
+    for array in (map_.segments, *(r.polygon for r in map_.regions)):
+        digest.update(np.ascontiguousarray(array, dtype=float).tobytes() + b"|")
+    digest.update(b"obstacles")
+    for obstacle in map_.obstacles:
+        digest.update(np.ascontiguousarray(obstacle.polygon, dtype=float).tobytes() + b"|")
+    return digest.hexdigest()
+
+
 def cell_clearance(map_: Map, resolution: float) -> np.ndarray:
     """``(rows, cols)`` clearance (m) of the centre of every grid cell of ``resolution`` metres;
-    0 for centres outside every region or inside an obstacle."""
+    0 for centres outside every region or inside an obstacle.
+
+    Computed once per map geometry and process (a learning run, its evaluations and the next
+    run on the same map share it); the array returned is read-only."""
+    key = _geometry_key(map_, resolution)
+    grid = _CLEARANCES.get(key)
+    if grid is None:
+        grid = _cell_clearance(map_, resolution)
+        grid.flags.writeable = False
+        if len(_CLEARANCES) >= _CLEARANCES_KEPT:
+            _CLEARANCES.pop(next(iter(_CLEARANCES)))
+        _CLEARANCES[key] = grid
+    return grid
+
+
+def _cell_clearance(map_: Map, resolution: float) -> np.ndarray:
     rows = math.ceil(map_.height / resolution)
     cols = math.ceil(map_.width / resolution)
     xx, yy = np.meshgrid((np.arange(cols) + 0.5) * resolution, (np.arange(rows) + 0.5) * resolution)
@@ -150,22 +184,47 @@ class OccupancyGrid:
         self.cost = 1.0 + config.clearance_weight * deficit**2
         #: ``(rows, cols)`` connected component of each free cell (8-connected), 0 if blocked.
         self.component = _components(self.free)
+        self._corners: np.ndarray | None = None  # made on the first clearance_at
+        self._bounds: tuple[np.ndarray, np.ndarray] | None = None  # the last call's clip bounds
 
     def clearance_at(self, points: np.ndarray) -> np.ndarray:
         """Clearance (m) at points ``(P, 2)`` interpolated bilinearly between cell centres; it
         differs from the exact clearance by at most ``resolution / sqrt(2)`` (clearance changes
         by at most 1 m per m)."""
         p = np.asarray(points, dtype=float).reshape(-1, 2)
-        res = self.config.resolution
-        fx = np.clip(p[:, 0] / res - 0.5, 0.0, self.cols - 1.0)
-        fy = np.clip(p[:, 1] / res - 0.5, 0.0, self.rows - 1.0)
-        c0 = np.minimum(np.floor(fx).astype(int), self.cols - 2)
-        r0 = np.minimum(np.floor(fy).astype(int), self.rows - 2)
-        tx, ty = fx - c0, fy - r0
-        g = self.clearance
-        top = g[r0, c0] * (1 - tx) + g[r0, c0 + 1] * tx
-        bottom = g[r0 + 1, c0] * (1 - tx) + g[r0 + 1, c0 + 1] * tx
-        return top * (1 - ty) + bottom * ty
+        return self.clearance_of(np.ascontiguousarray(p.T))
+
+    def clearance_of(self, xy: np.ndarray) -> np.ndarray:
+        """:meth:`clearance_at` of points given as ``(2, P)`` rows of x and y (m): the same
+        numbers, in fewer array operations (each on both rows at once)."""
+        if self._corners is None:
+            self._corners = self._corner_table()
+        n = xy.shape[1]
+        if self._bounds is None or self._bounds[0].shape[1] != n:
+            top_right = np.empty((2, n))
+            top_right[0], top_right[1] = self.cols - 1.0, self.rows - 1.0
+            last = np.empty((2, n), dtype=np.intp)
+            last[0], last[1] = self.cols - 2, self.rows - 2
+            self._bounds = (top_right, last)
+        top_right, last = self._bounds
+        # fractional cell coordinates clipped to the grid (np.minimum of np.maximum is np.clip
+        # value for value), the cell below and left of the point, the fractions
+        f = np.minimum(np.maximum(xy / self.config.resolution - 0.5, 0.0), top_right)
+        cell = np.minimum(np.floor(f).astype(np.intp), last)
+        t = f - cell
+        u = 1.0 - t
+        g = self._corners.take(cell[1] * self.cols + cell[0], axis=1)  # (4, P)
+        top = g[0] * u[0] + g[1] * t[0]
+        bottom = g[2] * u[0] + g[3] * t[0]
+        return top * u[1] + bottom * t[1]
+
+    def _corner_table(self) -> np.ndarray:
+        """``(4, rows * cols)`` the clearance at the centres ``(r, c)``, ``(r, c + 1)``,
+        ``(r + 1, c)``, ``(r + 1, c + 1)`` of each cell ``(r, c)`` (edge-padded), for
+        :meth:`clearance_of`."""
+        g = np.pad(self.clearance, ((0, 1), (0, 1)), mode="edge")
+        table = np.stack([g[:-1, :-1], g[:-1, 1:], g[1:, :-1], g[1:, 1:]])
+        return table.reshape(4, self.rows * self.cols)
 
     def connected(self, a: np.ndarray, b: np.ndarray) -> bool:
         """True if the free cells nearest to ``a`` and ``b`` are in one connected component."""
@@ -469,21 +528,24 @@ def smooth_path(
     if grid is None:
         floor = config.smooth_clearance
 
-        def clearance(points: np.ndarray) -> np.ndarray:
-            return map_clearance(map_, points)
+        def clearance(xy: np.ndarray) -> np.ndarray:
+            return map_clearance(map_, xy.T)
     else:
         floor = config.smooth_clearance + grid.config.resolution / math.sqrt(2.0)
-        clearance = grid.clearance_at
-    p = original.copy()
-    clear = clearance(p)
+        clearance = grid.clearance_of
+    # The points as rows of x and y; the ends never move, so only the interior is updated
+    # (the same arithmetic, point for point, as updating all and keeping the ends).
+    p = np.ascontiguousarray(original.T)
+    inner, before, after = p[:, 1:-1], p[:, :-2], p[:, 2:]
+    goal = original.T[:, 1:-1]
+    clear = clearance(inner)
     for _ in range(iterations):
-        candidate = p.copy()
-        candidate[1:-1] += data_weight * (original[1:-1] - p[1:-1]) + smooth_weight * (
-            p[:-2] + p[2:] - 2.0 * p[1:-1]
+        candidate = inner + (
+            data_weight * (goal - inner) + smooth_weight * (before + after - 2.0 * inner)
         )
         c = clearance(candidate)
         ok = (c >= floor) | (c >= clear)
-        ok[0] = ok[-1] = False
-        p[ok] = candidate[ok]
-        clear[ok] = c[ok]
+        np.copyto(inner, candidate, where=ok)
+        np.copyto(clear, c, where=ok)
+    p = p.T
     return resample_path(p, config.spacing)
