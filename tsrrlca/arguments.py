@@ -1,5 +1,6 @@
 """What the command modules share on the command line: argument types, the options several
-commands take, and the parsers of ``--start`` / ``--goal`` values that need the map.
+commands take, the parsers of ``--start`` / ``--goal`` values that need the map, and the
+progress bar of the long commands (:func:`progress_bar`).
 
 The argparse types raise ArgumentTypeError, which argparse prints after the option's name
 ("argument --tasks: expected a positive integer, got 0"). The map-aware parsers run after
@@ -21,6 +22,8 @@ from typing import TYPE_CHECKING, NamedTuple
 from tsrrlca.errors import TsrrlcaError
 
 if TYPE_CHECKING:
+    from rich.progress import Progress
+
     from tsrrlca.sim.maps import Map
 
 #: ``--goal-relation``: what a navigating robot's ``goal_position`` relates to (GoalRelation).
@@ -234,4 +237,40 @@ def add_stuck_argument(parser: argparse.ArgumentParser, *, setup: bool = False) 
         help="also ask the teacher when a run makes no progress (a cycle of r-states, no gain "
         "towards the goal, repeated hits) and let it drive for 2 s"
         + (f" ({SETUP_DEFAULT})" if setup else ""),
+    )
+
+
+def progress_bar(
+    label: str = "[bold]{task.description}",
+    *notes: str,
+    percent: bool = False,
+    remaining: bool = True,
+    disable: bool | None = None,
+) -> Progress:
+    """A long command's progress bar on standard error (rich, imported here when called):
+    ``label``, the bar, done of total, the ``notes`` columns (text or ``{task.fields[...]}``),
+    the percentage if ``percent``, the time elapsed and, if ``remaining``, the time left.
+    ``disable`` None: shown only when standard error is a terminal."""
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        ProgressColumn,
+        TaskProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    console = Console(stderr=True)
+    columns: list[ProgressColumn] = [TextColumn(label), BarColumn(), MofNCompleteColumn()]
+    columns += [TextColumn(note) for note in notes]
+    columns += [TaskProgressColumn()] if percent else []
+    columns += [TimeElapsedColumn()] + ([TimeRemainingColumn()] if remaining else [])
+    return Progress(
+        *columns,
+        console=console,
+        disable=not console.is_terminal if disable is None else disable,
+        transient=False,
     )

@@ -14,6 +14,7 @@ from tsrrlca.arguments import (
     add_similar_argument,
     add_stuck_argument,
     positive_int,
+    progress_bar,
 )
 from tsrrlca.errors import TsrrlcaError
 
@@ -97,9 +98,6 @@ def _key_elements(text: str) -> tuple[str, ...]:
 def _reproduce(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
     from tsrrlca.experiments.reproduce import ReproduceConfig, reproduce
 
     if args.output.exists() and not args.output.is_dir():
@@ -116,16 +114,9 @@ def _reproduce(args: argparse.Namespace) -> int:
         stuck=args.stuck,
         safety=args.safety,
     )
-    console = Console(stderr=True)
     tasks: dict[str, int] = {}
-    with Progress(
-        TextColumn("{task.description:<24}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=console,
-        disable=not console.is_terminal,
-    ) as progress:
+    with progress_bar("{task.description:<24}", remaining=False) as progress:
+        console = progress.console
 
         def status(stage: str, done: int, total: int) -> None:
             if stage not in tasks:

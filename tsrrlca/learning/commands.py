@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tsrrlca.arguments import add_goal_relation_argument
+from tsrrlca.arguments import add_goal_relation_argument, progress_bar
 
 if TYPE_CHECKING:
     from tsrrlca.learning.cloning import CloneSummary
@@ -47,32 +47,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _clone(args: argparse.Namespace) -> int:
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TaskProgressColumn,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
     from tsrrlca.learning.cloning import clone_traces, load_traces
 
     traces = load_traces(args.paths)
-    console = Console(stderr=True)
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("frames"),
-        TaskProgressColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-        disable=args.quiet or not sys.stderr.isatty(),
-        transient=False,
+    disable = args.quiet or not sys.stderr.isatty()
+    with progress_bar(
+        "[bold]{task.description}", "frames", percent=True, disable=disable
     ) as progress:
         bar = progress.add_task("cloning", total=None)
 

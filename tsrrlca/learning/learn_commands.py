@@ -21,6 +21,7 @@ from tsrrlca.arguments import (
     add_seed_argument,
     nonnegative_int,
     positive_int,
+    progress_bar,
 )
 from tsrrlca.errors import TsrrlcaError
 
@@ -194,16 +195,6 @@ def _command_line(args: argparse.Namespace) -> list[str]:
 
 
 def _learn(args: argparse.Namespace) -> int:
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
     common = {
         "iterations": args.iterations,
         "seed": args.seed,
@@ -219,18 +210,10 @@ def _learn(args: argparse.Namespace) -> int:
         raise TsrrlcaError("--goal and --heading-sectors are settings of --method rl")
     if args.method == "rl" and args.eval_unknown != "random":
         raise TsrrlcaError("--eval-unknown similar: the grid baseline (rl) has no r-states")
-    console = Console(stderr=True)
-    with Progress(
-        TextColumn(f"[bold]{args.method} {args.task}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[note]}"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-        disable=args.quiet or not sys.stderr.isatty(),
-        transient=False,
-    ) as progress:
+    disable = args.quiet or not sys.stderr.isatty()
+    label = f"[bold]{args.method} {args.task}"
+    with progress_bar(label, "{task.fields[note]}", disable=disable) as progress:
+        console = progress.console
         bar = progress.add_task("learning", total=args.iterations, note="")
 
         def on_iteration(done: int, total: int, status: dict[str, Any]) -> None:

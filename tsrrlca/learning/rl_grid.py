@@ -132,6 +132,14 @@ class GridEnv(TaskWorld):
         return self.grid.state(self.pose), reward, reached, hit
 
 
+#: The settings, in the order this learner's runs write them.
+_SAVED_ORDER = (
+    "iterations seed map goal cell_size heading_sectors alpha gamma epsilon q_init"
+    " goal_reward hit_reward step_reward progress_reward goal_tolerance"
+    " episode_factor checkpoint_every eval_every eval_tasks eval_seed method task"
+)
+
+
 @dataclass(frozen=True)
 class RLConfig(LearnerConfig):
     """Everything a grid Q-learning run depends on (saved in the run's manifest): the settings
@@ -150,30 +158,7 @@ class RLConfig(LearnerConfig):
     heading_sectors: int = 8
     """heading sectors per cell (1: cells only, the paper's 2,160 states)"""
 
-    SAVED_ORDER: ClassVar[tuple[str, ...]] = (
-        "iterations",
-        "seed",
-        "map",
-        "goal",
-        "cell_size",
-        "heading_sectors",
-        "alpha",
-        "gamma",
-        "epsilon",
-        "q_init",
-        "goal_reward",
-        "hit_reward",
-        "step_reward",
-        "progress_reward",
-        "goal_tolerance",
-        "episode_factor",
-        "checkpoint_every",
-        "eval_every",
-        "eval_tasks",
-        "eval_seed",
-        "method",
-        "task",
-    )
+    SAVED_ORDER: ClassVar[tuple[str, ...]] = tuple(_SAVED_ORDER.split())
 
     def __post_init__(self) -> None:
         if self.method != "rl":

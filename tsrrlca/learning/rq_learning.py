@@ -70,6 +70,15 @@ UNKNOWN_RULES = ("teacher", "all", "similar")
 EVAL_UNKNOWN = ("random", "similar")
 
 
+#: The settings, in the order this learner's runs write them.
+_SAVED_ORDER = (
+    "method task iterations seed map alpha gamma epsilon q_init goal_reward"
+    " hit_reward step_reward min_updates safety progress_reward goal_tolerance"
+    " unknown standstill episode_factor checkpoint_every eval_every eval_tasks"
+    " eval_seed eval_unknown goal_relation"
+)
+
+
 @dataclass(frozen=True)
 class RQConfig(LearnerConfig):
     """Everything an rQ-learning run depends on (saved in the run's manifest): the settings
@@ -96,33 +105,7 @@ class RQConfig(LearnerConfig):
     """navigation: the goal the r-state relates to: far (the task's goal, the paper) or route
     (the next sub-goal in sight on the route planned on the map); a DB cloned with the same"""
 
-    SAVED_ORDER: ClassVar[tuple[str, ...]] = (
-        "method",
-        "task",
-        "iterations",
-        "seed",
-        "map",
-        "alpha",
-        "gamma",
-        "epsilon",
-        "q_init",
-        "goal_reward",
-        "hit_reward",
-        "step_reward",
-        "min_updates",
-        "safety",
-        "progress_reward",
-        "goal_tolerance",
-        "unknown",
-        "standstill",
-        "episode_factor",
-        "checkpoint_every",
-        "eval_every",
-        "eval_tasks",
-        "eval_seed",
-        "eval_unknown",
-        "goal_relation",
-    )
+    SAVED_ORDER: ClassVar[tuple[str, ...]] = tuple(_SAVED_ORDER.split())
     EARLIER: ClassVar[dict[str, Any]] = {
         "eval_unknown": "random",
         "goal_relation": "far",

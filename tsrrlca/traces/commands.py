@@ -12,7 +12,13 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tsrrlca.arguments import add_seed_argument, parse_goal, parse_start, positive_int
+from tsrrlca.arguments import (
+    add_seed_argument,
+    parse_goal,
+    parse_start,
+    positive_int,
+    progress_bar,
+)
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.geometry import Pose
 
@@ -124,9 +130,6 @@ def _collect(paths: list[Path]) -> list[Path]:
 
 
 def _record(args: argparse.Namespace) -> int:
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
     from tsrrlca.traces.format import TRACE_SUFFIX
     from tsrrlca.traces.recording import record_traces, summary_json
 
@@ -139,18 +142,10 @@ def _record(args: argparse.Namespace) -> int:
         )
     for old in existing:
         old.unlink()
-    console = Console(stderr=True)
     command = ["tsrrlca", "record", "--map", args.map, "--task", args.task]
     command += ["--traces", str(args.traces), "--seed", str(args.seed), "-o", str(out)]
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[note]}"),
-        TimeElapsedColumn(),
-        console=console,
-        transient=False,
-    ) as progress:
+    bar_columns = ("[bold]{task.description}", "{task.fields[note]}")
+    with progress_bar(*bar_columns, remaining=False, disable=False) as progress:
         bar = progress.add_task(f"{args.task} on {map_.name}", total=args.traces, note="")
         failed = 0
 
