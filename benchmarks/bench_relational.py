@@ -25,6 +25,7 @@ import numpy as np
 
 from tsrrlca.relational import reference
 from tsrrlca.relational.prolog import bridge, frame_to_prolog, key_to_prolog
+from tsrrlca.relational.reference import TABLE_1
 from tsrrlca.relational.rstate import (
     Distance,
     Element,
@@ -41,24 +42,9 @@ from tsrrlca.relational.trace_db import Register, TraceDB
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.vocabulary import Landmark, Place
 
-TABLE_1 = [
-    (0.92, -17.60, 4.80, "r"),
-    (1.62, -7.54, 3.00, "l"),
-    (1.78, 17.60, 2.39, "l"),
-    (0.87, -35.70, 1.51, "w"),
-    (4.62, -8.55, 1.06, "w"),
-    (2.91, -6.54, 1.88, "w"),
-    (1.73, 23.63, 0.53, "w"),
-    (2.13, 53.80, 2.38, "w"),
-    (5.79, -14.58, 0.00, "c"),
-    (2.30, 31.68, 0.00, "c"),
-    (1.68, 22.33, 0.00, "c"),
-    (1.87, -170.00, 0.00, "o"),
-    (1.63, -150.00, 0.00, "o"),
-    (1.22, 170.00, 0.00, "o"),
-    (1.43, 150.00, 0.00, "o"),
-]
 REGISTERS_PER_RSTATE = 10
+
+
 def median_us(fn: Callable[[], object], calls: int, blocks: int) -> float:
     """Median over ``blocks`` of the mean time of one call (µs) in a block of ``calls``."""
     fn()
