@@ -64,6 +64,23 @@ def test_answers_take_only_unknown_steps_and_store_nothing(run: Path, unknown: s
         assert result["answered_fraction"] > 0
 
 
+def test_the_layer_is_the_runs_own_unless_another_is_given(run: Path, tmp_path: Path) -> None:
+    # A run learned on the steering layer is measured on it by default (its own last
+    # evaluation again); the run learned without one is measured on it when asked.
+    steered = tmp_path / "steered"
+    learn(RQConfig(seed=4, safety="steer", **SHORT), steered, run.parent / "db")
+    last = read_curves(steered / "curves.csv")[-1]
+    own = evaluate_run(str(steered), "random")
+    assert own["safety"] == "steer"
+    assert own["success"] == pytest.approx(last["success"])
+    assert own["hits_per_task"] == pytest.approx(last["hits_per_task"])
+    assert own["steps"] == last["eval_steps"]
+    assert evaluate_run(str(run), "random")["safety"] == "off"
+    assert evaluate_run(str(run), "random", safety="steer")["safety"] == "steer"
+    with pytest.raises(TsrrlcaError, match="--safety: expected off, slow or steer"):
+        evaluate_run(str(run), "random", safety="bumper")
+
+
 def test_the_command_prints_json(run: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["evaluate", str(run), "--unknown", "teacher", "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)

@@ -454,10 +454,21 @@ def _setups_section(ctx: _Context, paper: Mapping[str, Any]) -> list[Block]:
                 ", ".join(_pct(v) for v in them.get("final_success", [])),
             ]
         )
+    on_layer = []
+    for task in TASKS:
+        ours = ((ctx.results.get("learning") or {}).get(task) or {}).get("tsrrlca") or {}
+        if ours.get("final_success_on_layer"):
+            on_layer.append(
+                [
+                    f"{TASK_NAMES.get(task, task)}, on the set-up's safety layer",
+                    ", ".join(_pct(v) for v in ours["final_success_on_layer"]),
+                    "-",
+                ]
+            )
     blocks.append(
         Table(
             ["stage 1, final greedy success on held-out Map 1 tasks", "tsrrlca", "paper's set-up"],
-            learning,
+            learning + on_layer,
         )
     )
     measures = ("hits", "guidance")
@@ -578,7 +589,10 @@ def _learning_section(ctx: _Context) -> list[Block]:
             "tasks, every checkpoint of each run; the line is the mean over seeds, the band "
             "spans the lowest to the highest seed. The paper shows accumulated Q every 1,000 "
             "iterations and states that TS-RRLCA needs very few iterations compared with RRL, "
-            "and far fewer than RL."
+            "and far fewer than RL. The curves run the greedy policy as it learned, with no "
+            "safety layer; where the set-up runs its policies on one, the table also gives "
+            "each run's final policy on the same tasks and noise through it (`tsrrlca "
+            "evaluate RUN --safety LAYER`)."
         )
     )
     table: list[list[str]] = []
@@ -593,7 +607,7 @@ def _learning_section(ctx: _Context) -> list[Block]:
             entry = methods.get(method)
             if not entry:
                 if task == "navigate" or method != "rl":
-                    table.append([TASK_NAMES[task], METHOD_NAMES[method], "not run"] + [""] * 4)
+                    table.append([TASK_NAMES[task], METHOD_NAMES[method], "not run"] + [""] * 5)
                 continue
             runs = _learning_runs(ctx, entry)
             all_runs += runs
@@ -612,6 +626,7 @@ def _learning_section(ctx: _Context) -> list[Block]:
                     ", ".join("never" if v is None else f"{v:,}" for v in reached)
                     + (f" (median {'never' if np.isinf(median) else f'{median:,.0f}'})"),
                     fmt_stats(describe(finals), ".2f"),
+                    ", ".join(f"{v:.2f}" for v in entry.get("final_success_on_layer") or []) or "-",
                     fmt_stats(describe(pairs), ".0f"),
                 ]
             )
@@ -637,6 +652,7 @@ def _learning_section(ctx: _Context) -> list[Block]:
                 "iterations run",
                 "iterations to 90% greedy success",
                 "final greedy success",
+                "the same on the safety layer (per seed)",
                 "Q-table pairs at the end",
             ],
             table,

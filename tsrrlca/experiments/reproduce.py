@@ -389,7 +389,33 @@ def learn_job(
         "iterations": size.iterations[method],
         "iterations_to_90": iterations_to(rows, 0.9),
         "final_success": final_success(rows),
+        "final_success_on_layer": success_on_layer(run, method, variant),
     }
+
+
+#: The held-out evaluation of a run's final policy on the set-up's safety layer.
+ON_LAYER_NAME = "on_layer.json"
+
+
+def success_on_layer(run: Path, method: str, variant: dict[str, Any]) -> float | None:
+    """The final greedy policy's success on the run's held-out tasks (the same tasks and
+    noise as its curve) executed through the safety layer the set-up runs its policies on
+    (``tsrrlca evaluate RUN --safety LAYER``); None for the grid learner and for a set-up
+    without a layer. Kept in ``RUN/on_layer.json`` once measured."""
+    from tsrrlca.learning.evaluate_commands import evaluate_run
+
+    layer = variant.get("safety", "off")
+    if method == "rl" or layer == "off" or layer == variant.get("learn_safety", "off"):
+        return None
+    saved = run / ON_LAYER_NAME
+    if saved.exists():
+        record = json.loads(saved.read_text())
+        if record.get("safety") == layer:
+            return float(record["success"])
+    unknown = "similar" if variant["similar"] and method == "tsrrlca" else "random"
+    result = evaluate_run(str(run), unknown=unknown, safety=layer)
+    _write_json(saved, {"safety": layer, "unknown": unknown, "success": result["success"]})
+    return float(result["success"])
 
 
 def experiment_tasks(map_name: str, kind: str, count: int, seed: int) -> list[Any]:
@@ -691,6 +717,8 @@ def assemble_results(
         entry = learning.setdefault(run["task"], {}).setdefault(
             run["method"], {"runs": [], "iterations_to_90": [], "final_success": []}
         )
+        if run.get("final_success_on_layer") is not None:
+            entry.setdefault("final_success_on_layer", []).append(run["final_success_on_layer"])
         entry["runs"].append(run["run"])
         entry["iterations_to_90"].append(run["iterations_to_90"])
         entry["final_success"].append(run["final_success"])

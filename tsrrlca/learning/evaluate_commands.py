@@ -13,7 +13,10 @@ its failure comes from r-states it never met. ``--unknown`` says what the robot 
 * ``teacher``: the automatic teacher's r-action (the demonstrator at the robot's pose),
   as the paper's robot asks its user. Nothing is stored: the run's DB is not changed.
 
-What the policy does in the r-states it holds is the same in all three.
+What the policy does in the r-states it holds is the same in all three. ``--safety`` runs the
+greedy policy through a safety layer (:mod:`tsrrlca.control.safety`) other than the one it
+learned with (the run's own by default): the project's set-up runs its policies on the
+steering layer, and ``--safety steer`` measures stage 1's policy as it is run there.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from collections.abc import Hashable
 from dataclasses import replace
 from typing import Any
 
-from tsrrlca.arguments import nonnegative_int, positive_int
+from tsrrlca.arguments import add_safety_argument, nonnegative_int, positive_int
 from tsrrlca.errors import TsrrlcaError
 
 #: What the robot does in an r-state the policy does not hold.
@@ -57,16 +60,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="bootstrap the greedy choice on the most demonstrated r-action below this many "
         "updates of another (default: the run's own setting)",
     )
+    add_safety_argument(
+        parser, default=None, under="the greedy policy (the run's own: learned with)"
+    )
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.set_defaults(func=_evaluate)
 
 
 def evaluate_run(
-    run: str, unknown: str = "random", min_shared: int = 1, min_updates: int | None = None
+    run: str,
+    unknown: str = "random",
+    min_shared: int = 1,
+    min_updates: int | None = None,
+    safety: str | None = None,
 ) -> dict[str, Any]:
     """The greedy policy of learning run ``run`` on its held-out tasks (see the module
     docstring); a JSON-ready dict with the evaluation and per-task results. ``min_updates``
-    (default: the run's own) bootstraps the greedy choice on the demonstrated r-action.
+    (default: the run's own) bootstraps the greedy choice on the demonstrated r-action;
+    ``safety`` (default: the run's own) is the layer the policy's r-actions go through.
 
     Raises:
         TsrrlcaError: not a relational run, or one learned with another r-state key.
@@ -129,6 +140,9 @@ def evaluate_run(
     noise, draws = np.random.default_rng(config["eval_seed"]).spawn(2)
     demonstrator = Demonstrator(building)
     relation = GoalRelation.parse(str(config.get("goal_relation", "far")), "run config")
+    layer = str(config.get("safety", "off")) if safety is None else safety
+    if layer not in ("off", "slow", "steer"):
+        raise TsrrlcaError(f"--safety: expected off, slow or steer, got {layer!r}")
     env = RelationalEnv(
         building,
         noise,
@@ -136,6 +150,7 @@ def evaluate_run(
         rewards=rewards,
         demonstrator=demonstrator,
         goal_view=GoalView(relation, planner=demonstrator.planner()),
+        safety=layer,
     )
     qtable = policy.qtable
     bootstrap = int(config.get("min_updates", 0)) if min_updates is None else min_updates
@@ -171,6 +186,7 @@ def evaluate_run(
         "unknown": unknown,
         "min_shared": min_shared if unknown == "similar" else None,
         "min_updates": bootstrap,
+        "safety": layer,
         "tasks": len(heldout),
         **result.to_json(),
         "per_task": [
@@ -188,7 +204,7 @@ def evaluate_run(
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    result = evaluate_run(args.run, args.unknown, args.min_shared, args.min_updates)
+    result = evaluate_run(args.run, args.unknown, args.min_shared, args.min_updates, args.safety)
     if args.json:
         print(json.dumps(result, indent=1))
         return 0
