@@ -3,12 +3,13 @@
             shared_descriptions/3,      % +Descriptions1, +Descriptions2, -Shared
             rstate_similarity/4,        % +RState, +Other, -Shared, -Unshared
             most_similar_rstate/4,      % +RState, +MinShared, -Key, -Shared
+            most_similar_rstate_scan/4, % +RState, +MinShared, -Key, -Shared
             py_most_similar/3,          % +PyRState, +MinShared, -PyAnswer
             py_similarity/3             % +PyRState, +PyOther, -PyAnswer
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(apply), [maplist/3, foldl/4]).
-:- use_module(library(lists), [append/2]).
+:- use_module(library(lists), [append/2, clumped/2, member/2]).
 :- use_module(trace_db, [trace_db_shapes/2]).
 :- use_module(tsrrlca_bridge, [rstate_py/2, key_py/2]).
 
@@ -135,6 +136,10 @@ match(Descriptions, OtherDescriptions, Shared, Unshared) :-
 %   the number of descriptions they share.  Fails when no register qualifies (or no DB is
 %   open).
 %
+%   Answered from an index of the DB's shapes by description (see "The index" below):
+%   only the shapes that share a description with RState are visited.  The answer is
+%   most_similar_rstate_scan/4's.
+%
 %   @error type_error(nonneg, MinShared)
 %   @error domain_error(rstate, RState) if RState is not an r-state term.
 
@@ -143,8 +148,110 @@ most_similar_rstate(RState, MinShared, Key, Shared) :-
     rstate_parts(RState, Context, _, _, _, _),
     rstate_descriptions(RState, Descriptions),
     length(Descriptions, N),
+    ensure_context(Context),
+    clumped(Descriptions, Counted),
+    findall(ShapeId,
+            ( member(Description-Copies, Counted),
+              between(1, Copies, Copy),
+              term_hash(Context-Description-Copy, Hash),
+              sim_posting(Hash, Context0, Description0, Copy, ShapeId),
+              Context0 == Context,
+              Description0 == Description
+            ),
+            Ids),
+    (   Ids == []
+    ->  MinShared =:= 0,                % no shape shares anything: every one scores -(N+M)
+        most_similar_rstate_scan(RState, MinShared, Key, Shared)
+    ;   msort(Ids, Sorted),
+        clumped(Sorted, Counts),
+        foldl(better_counted(N, MinShared), Counts, none, best(_, _, Key, Shared))
+    ).
+
+%   better_counted(+N, +MinShared, +ShapeId-Shared, +Best0, -Best): better_shape/6 on a
+%   shape of the index, `best(Score, First, Key, Shared)`; equal scores go to the smaller
+%   First (the scan visits shapes in that order and keeps the first of equal scores).
+better_counted(N, MinShared, ShapeId-Shared, Best0, Best) :-
+    sim_shape(ShapeId, M, First, Key),
+    Score is Shared * 10000 - (N + M - 2 * Shared),
+    (   Shared >= MinShared,
+        (   Best0 == none
+        ;   Best0 = best(Score0, First0, _, _),
+            (   Score > Score0
+            ;   Score =:= Score0,
+                First < First0
+            )
+        )
+    ->  Best = best(Score, First, Key, Shared)
+    ;   Best = Best0
+    ).
+
+%!  most_similar_rstate_scan(+RState, +MinShared, -Key, -Shared) is semidet.
+%
+%   most_similar_rstate/4 by visiting every shape of the DB with RState's place, goal
+%   position and goal_reached (trace_db_shapes/2), in the order of their first register.
+
+most_similar_rstate_scan(RState, MinShared, Key, Shared) :-
+    must_be(nonneg, MinShared),
+    rstate_parts(RState, Context, _, _, _, _),
+    rstate_descriptions(RState, Descriptions),
+    length(Descriptions, N),
     trace_db_shapes(Context, Shapes),
     foldl(better_shape(Descriptions, N, MinShared), Shapes, none, best(_, Key, Shared)).
+
+                 /*******************************
+                 *           THE INDEX          *
+                 *******************************/
+
+%   For each context (place, goal position, goal_reached) asked about, every shape of the
+%   DB in it: `sim_shape(ShapeId, M, First, Key)` (M descriptions, First the offset of its
+%   first register) and, for each description D it holds C times, the postings
+%   `sim_posting(Hash, Context, D, K, ShapeId)` for K = 1..C (Hash the term_hash/2 of
+%   Context-D-K, first-argument indexed): the shapes that hold D at least K times.  A query
+%   holding D Q times counts, per shape, its postings of D for K = 1..Q, which is the size
+%   of the multiset intersection.  A context's index is made from trace_db_shapes/2 when
+%   first asked about, and kept up to date by trace_db's shape_event/1 hook: a new shape
+%   joins it, anything else (a removal, another DB) drops the whole index.
+
+:- dynamic
+    sim_context/2,                      % Hash, Context: indexed
+    sim_shape/4,                        % ShapeId, M, First, Key
+    sim_posting/5.                      % Hash, Context, Description, K, ShapeId
+
+:- multifile trace_db:shape_event/1.
+
+trace_db:shape_event(reset) :-
+    retractall(sim_context(_, _)),
+    retractall(sim_shape(_, _, _, _)),
+    retractall(sim_posting(_, _, _, _, _)).
+trace_db:shape_event(created(ShapeId, Context, Shape, Key, First)) :-
+    term_hash(Context, Hash),
+    (   sim_context(Hash, Context0),
+        Context0 == Context
+    ->  index_shape(Context, ShapeId, Shape, Key, First)
+    ;   true
+    ).
+
+ensure_context(Context) :-
+    term_hash(Context, Hash),
+    (   sim_context(Hash, Context0),
+        Context0 == Context
+    ->  true
+    ;   trace_db_shapes(Context, Shapes),
+        forall(member(shape(First, ShapeId, Shape, Key), Shapes),
+               index_shape(Context, ShapeId, Shape, Key, First)),
+        assertz(sim_context(Hash, Context))
+    ).
+
+index_shape(Context, ShapeId, Shape, Key, First) :-
+    shape_descriptions(ShapeId, Shape, Descriptions, M),
+    assertz(sim_shape(ShapeId, M, First, Key)),
+    clumped(Descriptions, Counted),
+    forall(( member(Description-Copies, Counted),
+             between(1, Copies, Copy)
+           ),
+           ( term_hash(Context-Description-Copy, Hash),
+             assertz(sim_posting(Hash, Context, Description, Copy, ShapeId))
+           )).
 
 %   better_shape(+Descriptions, +N, +MinShared, +Shape, +Best0, -Best): Best is the better
 %   of Best0 and the DB's Shape (trace_db_shapes/2: the registers with one nominal

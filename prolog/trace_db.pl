@@ -327,7 +327,8 @@ clear_index :-
     retractall(trace_added(_, _, _)),
     retractall(shapes_indexed),
     flag(trace_db_size, _, 0),
-    flag(trace_db_lines, _, 0).
+    flag(trace_db_lines, _, 0),
+    shapes_changed(reset).
 
 %!  trace_db_opened(?Dir) is semidet.
 %
@@ -427,8 +428,28 @@ index_register(Offset, Hash, Key, RState, RAction, Trace, Frame) :-
 index_shape(Offset, KeyId, RState) :-
     rstate_shape(RState, Shape, Context),
     term_hash(Context-Shape, ShapeHash),
-    shape_id(ShapeHash, Shape, KeyId, Context, ShapeId),
-    assertz(shape_added(ShapeId, Offset)).
+    shape_id(ShapeHash, Shape, KeyId, Context, ShapeId, New),
+    assertz(shape_added(ShapeId, Offset)),
+    (   New == true
+    ->  rkey(_, KeyId, Key),
+        !,
+        shapes_changed(created(ShapeId, Context, Shape, Key, Offset))
+    ;   true
+    ).
+
+%!  shape_event(+Event) is semidet.
+%
+%   Hook, called for every change of the shape index (multifile; similar.pl keeps an index
+%   of descriptions by it): `created(ShapeId, Context, Shape, Key, First)` when a register
+%   at offset First brings a shape no register had (the shape that trace_db_shapes/2 then
+%   lists), and `reset` when shapes may have gone or changed their first register (a
+%   removal, or the DB opened or closed).  Its failure or error is ignored.
+
+:- multifile shape_event/1.
+:- dynamic shape_event/1.
+
+shapes_changed(Event) :-
+    forall(clause(shape_event(Event), Body), ignore(catch(Body, _, true))).
 
 %   The shape index is built on its first use (trace_db_shapes/2), reading every register,
 %   and kept up to date from then on: opening a large DB does not pay for it.
@@ -458,12 +479,14 @@ key_id(Hash, Key, KeyId) :-
         assertz(key_counts(KeyId, []))
     ).
 
-shape_id(Hash, Shape, KeyId, Context, ShapeId) :-
+shape_id(Hash, Shape, KeyId, Context, ShapeId, New) :-
     (   rshape(Hash, ShapeId0, Shape0, _, Context0),
         Shape0 == Shape,
         Context0 == Context
-    ->  ShapeId = ShapeId0
-    ;   flag(trace_db_ids, ShapeId, ShapeId + 1),
+    ->  ShapeId = ShapeId0,
+        New = false
+    ;   New = true,
+        flag(trace_db_ids, ShapeId, ShapeId + 1),
         assertz(rshape(Hash, ShapeId, Shape, KeyId, Context)),
         term_hash(Context, ContextHash),
         assertz(context_shape(ContextHash, ShapeId))
@@ -855,6 +878,7 @@ unindex_shape(Offset, RState) :-
     Context0 == Context,
     !,
     remove_offset(shape_base, shape_added, ShapeId, Offset),
+    shapes_changed(reset),
     (   shape_offsets(ShapeId, [])
     ->  retractall(rshape(_, ShapeId, _, _, _)),
         retractall(context_shape(_, ShapeId)),
@@ -1061,7 +1085,8 @@ clear_loaded_index :-
     retractall(shape_base(_, _)),
     retractall(trace_base(_, _)),
     flag(trace_db_size, _, 0),
-    flag(trace_db_lines, _, 0).
+    flag(trace_db_lines, _, 0),
+    shapes_changed(reset).
 
 %   Snapshot ids are shifted by Base, so that they stay unique in this process.
 load_snapshot_items(In, Base, Max0, Max) :-
