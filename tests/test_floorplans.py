@@ -1,0 +1,98 @@
+"""Floor plans drawn at random (tsrrlca.sim.floorplans): every plan is a valid map, the same seed
+gives the same plans, and the ground truth agrees with the geometry (a corridor region is as wide
+as the walls either side of it, the door regions lie in the doors' gaps, the crossing is where
+two corridors meet)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tsrrlca.sim.floorplans import (
+    CORRIDOR_WIDTH,
+    DOOR_WIDTH,
+    generate_floorplan,
+    generated_buildings,
+)
+from tsrrlca.sim.geometry import cast_rays
+from tsrrlca.sim.mapfile import build_map
+from tsrrlca.vocabulary import Place
+
+
+def test_the_first_plan_of_seed_0_is_as_drawn_by_hand():
+    """Plan 0 of seed 0, read off its picture (``tsrrlca show-map``): a 23.45 x 7.05 m floor, a
+    1.7 m corridor (y 2.75-4.45) the whole width, five rooms either side, ten doors."""
+    world = generated_buildings(1, seed=0)[0]
+    assert (world.width, world.height) == (23.45, 7.05)
+    assert len(world.doors) == 10
+    assert len(world.regions_of(Place.ROOM)) == 10
+    assert world.place_at(10.0, 3.6) == Place.CORRIDOR
+    assert world.place_at(2.0, 1.0) == Place.ROOM and world.place_at(2.0, 6.0) == Place.ROOM
+    assert world.place_at(0.85, 2.75) == Place.DOOR  # between the jambs (0.3 and 1.4, y 2.75)
+    assert world.place_at(0.85, 2.4) == Place.DOOR  # 0.35 m into the room: still the doorway
+    assert world.place_at(0.85, 2.3) == Place.ROOM  # 0.45 m: the room (reach 0.4 m)
+    up, down = cast_rays((10.0, 3.6), np.array([math.pi / 2, -math.pi / 2]), 8.0, world.segments)
+    assert up + down == pytest.approx(1.7)
+
+
+def test_the_same_seed_gives_the_same_plans():
+    a = generate_floorplan(np.random.default_rng(5), "a")
+    b = generate_floorplan(np.random.default_rng(5), "a")
+    c = generate_floorplan(np.random.default_rng(6), "a")
+    assert a == b and a != c
+
+
+def _corridor_width_at_centre(world, rect) -> float:
+    """Free width across a corridor region's centre line, measured by rays from its middle."""
+    x0, y0, x1, y1 = rect
+    along_x = x1 - x0 >= y1 - y0
+    across = (math.pi / 2, -math.pi / 2) if along_x else (0.0, math.pi)
+    best = None
+    # the widest of a few points along the centre line: a door or a cabinet only widens or
+    # narrows it at some of them
+    for t in np.linspace(0.2, 0.8, 7):
+        point = (
+            (x0 + t * (x1 - x0), (y0 + y1) / 2) if along_x else ((x0 + x1) / 2, y0 + t * (y1 - y0))
+        )
+        if world.place_at(*point) != Place.CORRIDOR:
+            continue
+        width = float(cast_rays(point, np.array(across), 8.0, world.segments).sum())
+        best = width if best is None else min(best, width)
+    assert best is not None
+    return best
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(0, 10_000))
+def test_plans_are_valid_maps_whose_regions_match_their_walls(seed):
+    document = generate_floorplan(np.random.default_rng(seed), "plan")
+    world = build_map(document, source=f"plan of seed {seed}")  # every loader check passes
+    corridors = [r for r in document["regions"] if r["label"] == "corridor"]
+    assert corridors
+    for region in corridors:
+        x0, y0, x1, y1 = region["rect"]
+        span = min(x1 - x0, y1 - y0)
+        assert CORRIDOR_WIDTH[0] - 1e-9 <= span <= CORRIDOR_WIDTH[1] + 1e-9
+        # the walls either side of the corridor are its region's edges (a cabinet narrows it)
+        width = _corridor_width_at_centre(world, region["rect"])
+        assert span - 0.55 <= width <= span + 1e-6
+    for door in world.doors:
+        assert DOOR_WIDTH[0] - 1e-9 <= door.width <= DOOR_WIDTH[1] + 1e-9
+        centre = door.jambs.mean(axis=0)
+        assert world.place_at(*centre) == Place.DOOR
+        along = (door.jambs[1] - door.jambs[0]) / door.width
+        normal = np.array([-along[1], along[0]])
+        sides = {world.place_at(*(centre + s * 0.6 * normal)) for s in (-1, 1)}
+        assert Place.ROOM in sides and Place.DOOR not in sides  # a door leads into a room
+    for region in document["regions"]:
+        if region["label"] != "intersection":
+            continue
+        x0, y0, x1, y1 = region["rect"]
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        beyond = [(x0 - 0.3, cy), (x1 + 0.3, cy), (cx, y0 - 0.3), (cx, y1 + 0.3)]
+        arms = [world.place_at(*p) for p in beyond]
+        assert arms.count(Place.CORRIDOR) >= 3  # a T or an X of corridors
