@@ -16,9 +16,9 @@ from tsrrlca.cli import main
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.cloning import clone_traces
 from tsrrlca.learning.curves import read_curves
-from tsrrlca.learning.evaluate_commands import evaluate_run
 from tsrrlca.learning.rl_grid import RLConfig, learn_grid
 from tsrrlca.learning.rq_learning import RQConfig, learn
+from tsrrlca.learning.run_evaluation import evaluate_run
 from tsrrlca.sim.mapfile import bundled_map
 from tsrrlca.traces.recording import record_traces
 

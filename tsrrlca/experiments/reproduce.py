@@ -402,7 +402,7 @@ def success_on_layer(run: Path, method: str, variant: dict[str, Any]) -> float |
     noise as its curve) executed through the safety layer the set-up runs its policies on
     (``tsrrlca evaluate RUN --safety LAYER``); None for the grid learner and for a set-up
     without a layer. Kept in ``RUN/on_layer.json`` once measured."""
-    from tsrrlca.learning.evaluate_commands import evaluate_run
+    from tsrrlca.learning.run_evaluation import evaluate_run
 
     layer = variant.get("safety", "off")
     if method == "rl" or layer == "off" or layer == variant.get("learn_safety", "off"):
