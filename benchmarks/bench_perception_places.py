@@ -14,8 +14,8 @@ This measures both on sequences:
 
 ::
 
-    python benchmarks/bench_perception_places.py [--model clusters|forest] [--paths N]
-        [--log FILE ...]
+    python benchmarks/bench_perception_places.py [--model clusters|forest|buildings]
+        [--paths N] [--door-rule] [--log FILE ...]
 
 Paths are drawn from seed 0 on Map 1 and on the validation maps, Maps 2 and 3 last.
 """
@@ -30,7 +30,8 @@ import numpy as np
 
 from tsrrlca.perception.config import PerceptionConfig
 from tsrrlca.perception.logs import read_carmen_log
-from tsrrlca.perception.percept import perceive, place_classifier
+from tsrrlca.perception.percept import analyse, place_classifier
+from tsrrlca.perception.place import between_jambs
 from tsrrlca.perception.place_filter import smooth_places
 from tsrrlca.perception.sampling import random_free_poses
 from tsrrlca.sim.geometry import Pose
@@ -130,15 +131,26 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--log", nargs="*", default=[])
     parser.add_argument("--maps", nargs="*", default=list(MAPS))
     parser.add_argument("--passthrough", default="in-door", help="comma-separated places")
+    parser.add_argument(
+        "--door-rule",
+        action="store_true",
+        help="in-door whenever the door predicate holds (the robot between jambs, "
+        "place.between_jambs), the model's place otherwise",
+    )
     args = parser.parse_args(argv)
     PASSTHROUGH[:] = [Place(p) for p in args.passthrough.split(",") if p]
     config = PerceptionConfig(place_model=args.model)
     classifier = place_classifier(args.model)
 
     def place_of(scan):
-        return perceive(scan, classifier=classifier, config=config).place
+        analysis = analyse(scan, classifier=classifier, config=config)
+        g = analysis.geometry
+        if args.door_rule and between_jambs(g.segments, g.doors, g.discontinuities):
+            return Place.DOOR
+        return analysis.percept.place
 
-    print(f"place model {args.model}; windows {WINDOWS} (1: one frame's place)")
+    rule = "; in-door by the door predicate" if args.door_rule else ""
+    print(f"place model {args.model}{rule}; windows {WINDOWS} (1: one frame's place)")
     for name in args.maps:
         world = load_map(resolve_map_path(name))
         sequences = map_sequences(world, args.paths, 0, place_of)

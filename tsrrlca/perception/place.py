@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -381,6 +382,23 @@ def door_evidence(distance: float | None) -> float:
     return min(max((DOOR_FAR - distance) / (DOOR_FAR - DOOR_NEAR), 0.0), 1.0)
 
 
+def between_jambs(
+    segments: Sequence[WallSegment],
+    doors: Sequence[Doorway],
+    discontinuities: Sequence[Landmark] | None,
+) -> bool:
+    """The door predicate: the robot stands in a doorway, within ``DOOR_NEAR`` (the reach of a
+    map's in-door region) of the line of a detected door with its foot between the jambs, or of
+    a wall ending in a jamb whose end it has passed (:func:`gap_line_distance`): the frames whose
+    ``door_evidence`` is 1."""
+    near = [
+        d
+        for d in (door_line_distance(doors), gap_line_distance(segments, discontinuities or ()))
+        if d is not None
+    ]
+    return bool(near) and min(near) <= DOOR_NEAR
+
+
 def _log_width(width: float | None) -> float:
     """log of a width (m) clipped to ``[MIN_WIDTH, MAX_WIDTH]``; None is ``MAX_WIDTH``."""
     value = MAX_WIDTH if width is None else min(max(width, MIN_WIDTH), MAX_WIDTH)
@@ -467,9 +485,8 @@ class PlaceClassifier:
         }
 
     def save(self, path: str | Path) -> None:
-        """Write the model as JSON (numbers rounded to 6 significant digits)."""
-        text = json.dumps(_rounded(self.to_dict()), indent=1)
-        Path(path).write_text(text + "\n", encoding="utf-8")
+        """Write the model as JSON (numbers rounded to 6 significant digits), atomically."""
+        write_text_atomically(path, json.dumps(_rounded(self.to_dict()), indent=1) + "\n")
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "place model") -> PlaceClassifier:
@@ -516,6 +533,18 @@ def read_model_json(path: str | Path) -> dict:
         raise TsrrlcaError(f"{path}: cannot read the place model: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
         raise TsrrlcaError(f"{path}: not JSON: {exc}") from None
+
+
+def write_text_atomically(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file beside it, renamed over it: a reader
+    sees the old file or the new one, never a part."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _rounded(value: object) -> object:

@@ -57,6 +57,7 @@ from tsrrlca.perception.place import (
     read_model_json,
     wall_lines,
     walled_pair,
+    write_text_atomically,
 )
 from tsrrlca.perception.readings import LaserReadings, SonarReadings
 from tsrrlca.perception.walls import WallSegment
@@ -64,6 +65,8 @@ from tsrrlca.vocabulary import Landmark, Place
 
 #: The committed forest model, trained on Map 1 (and copies of it stretched along x and y).
 FOREST_MODEL_PATH = Path(str(resources.files("tsrrlca.perception") / "place_forest.json"))
+#: The ``buildings`` model: a forest of the same kind trained on Map 1 and random floor plans.
+BUILDINGS_MODEL_PATH = Path(str(resources.files("tsrrlca.perception") / "place_buildings.json"))
 FOREST_FORMAT = "tsrrlca-place-forest"
 FOREST_VERSION = 1
 
@@ -368,9 +371,8 @@ class ForestClassifier:
         }
 
     def save(self, path: str | Path) -> None:
-        """Write the model as compact JSON."""
-        text = json.dumps(self.to_dict(), separators=(",", ":"))
-        Path(path).write_text(text + "\n", encoding="utf-8")
+        """Write the model as compact JSON, atomically (a temporary file, then renamed)."""
+        write_text_atomically(path, json.dumps(self.to_dict(), separators=(",", ":")) + "\n")
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "forest model") -> ForestClassifier:
@@ -427,3 +429,9 @@ class ForestClassifier:
 def default_forest() -> ForestClassifier:
     """The committed forest model, read once per process."""
     return ForestClassifier.load(FOREST_MODEL_PATH)
+
+
+@cache
+def buildings_forest() -> ForestClassifier:
+    """The committed ``buildings`` model (Map 1 and random floor plans), read once per process."""
+    return ForestClassifier.load(BUILDINGS_MODEL_PATH)

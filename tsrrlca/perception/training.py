@@ -9,6 +9,9 @@ each named by its scans' majority place. How these settings were chosen is in
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
 import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
@@ -22,6 +25,7 @@ from tsrrlca.perception.percept import frame_geometry
 from tsrrlca.perception.place import FEATURE_NAMES, PlaceClassifier, fit_place_classifier
 from tsrrlca.perception.place_forest import ForestClassifier, geometric_features
 from tsrrlca.perception.sampling import random_free_poses
+from tsrrlca.sim.geometry import Pose, cast_rays
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.sensors import read_scan
 from tsrrlca.vocabulary import Place
@@ -205,6 +209,124 @@ def train_forest_classifier(
     }
     classifier = ForestClassifier.from_sklearn(forest, FOREST_FEATURES, info)
     predicted = [classifier.classify_features(f).value for f in features]
+    accuracy = sum(p == t for p, t in zip(predicted, labels, strict=True)) / len(labels)
+    classifier.info["training_accuracy"] = round(accuracy, 4)
+    return classifier
+
+
+#: The ``buildings`` model: the forest's columns, trained on Map 1 and random floor plans.
+BUILDINGS_FEATURES = FOREST_FEATURES
+BUILDINGS_COUNT = 40
+#: Seed of the floor plans (:func:`tsrrlca.sim.floorplans.generated_buildings`) and of the rest
+#: of the draws (poses, noise, the forest's) of the committed ``buildings`` model.
+BUILDINGS_PLAN_SEED = 7
+BUILDINGS_SEED = 1
+BUILDINGS_POSES_PER_PLAN = 300
+
+
+#: Driving poses keep this far (m) from walls; their heading is drawn among ``DRIVE_HEADINGS``
+#: directions in proportion to the free distance that way squared, plus ``DRIVE_SPREAD_DEG``.
+DRIVE_CLEARANCE = 0.45
+DRIVE_HEADINGS = 32
+DRIVE_SPREAD_DEG = 10.0
+
+
+def driving_poses(world: Map, count: int, rng: np.random.Generator) -> list[Pose]:
+    """``count`` poses as a driven robot has them: positions uniform over the free space at
+    least ``DRIVE_CLEARANCE`` from walls, headings mostly where the free space is long (along a
+    corridor, into a room's open part), as in a real log."""
+    directions = np.linspace(-math.pi, math.pi, DRIVE_HEADINGS, endpoint=False)
+    poses = []
+    for p in random_free_poses(world, count, rng, clearance=DRIVE_CLEARANCE):
+        weight = cast_rays((p.x, p.y), directions, 8.0, world.segments) ** 2
+        heading = float(rng.choice(directions, p=weight / weight.sum()))
+        heading += float(rng.normal(0.0, math.radians(DRIVE_SPREAD_DEG)))
+        poses.append(Pose(p.x, p.y, math.remainder(heading, 2.0 * math.pi)))
+    return poses
+
+
+def sample_building_features(
+    world: Map,
+    count: int,
+    rng: np.random.Generator,
+    features: tuple[str, ...],
+    config: PerceptionConfig = DEFAULT_CONFIG,
+    driving: bool = False,
+) -> tuple[np.ndarray, list[Place]]:
+    """``(2 count, F)`` features (``features``, of the forest's geometric features) and labelled
+    places of ``count`` noisy scans at random free poses of ``world``, each scan twice: as read
+    (laser and back sonars) and with its sonars taken away, as a laser alone (a real log) reads
+    it. ``driving``: at :func:`driving_poses` instead of uniform headings."""
+    rows, labels = [], []
+    for pose in (driving_poses if driving else random_free_poses)(world, count, rng):
+        scan = read_scan(pose, world.segments, rng=rng)
+        alone = replace(scan, sonar_angles=np.zeros(0), sonar_ranges=np.zeros(0))
+        place = world.place_at(pose.x, pose.y)
+        assert place is not None  # random_free_poses keeps labelled positions only
+        for frame in (scan, alone):
+            g = frame_geometry(frame, config)
+            named = geometric_features(
+                g.laser, g.sonar, g.segments, g.doors, g.discontinuities, config
+            )
+            rows.append([named[n] for n in features])
+            labels.append(place)
+    return np.array(rows, dtype=float).reshape(len(rows), len(features)), labels
+
+
+def train_buildings_classifier(
+    world: Map,
+    buildings: int = BUILDINGS_COUNT,
+    plan_seed: int = BUILDINGS_PLAN_SEED,
+    poses: int = FOREST_POSES,
+    poses_per_plan: int = BUILDINGS_POSES_PER_PLAN,
+    seed: int = BUILDINGS_SEED,
+    trees: int = FOREST_TREES,
+    min_leaf: int = FOREST_MIN_LEAF,
+    features: tuple[str, ...] = BUILDINGS_FEATURES,
+    config: PerceptionConfig = DEFAULT_CONFIG,
+) -> ForestClassifier:
+    """The ``buildings`` model: a forest (as :func:`train_forest_classifier`'s) trained on
+    ``poses`` scans of ``world`` at random poses and ``poses`` at driving poses
+    (:func:`driving_poses`), and ``poses_per_plan`` scans of each of ``buildings`` random
+    floor plans of ``plan_seed`` (:mod:`tsrrlca.sim.floorplans`), every scan with and without its
+    sonars (:func:`sample_building_features`). The plans teach what a corridor, a room, a
+    crossing and a door look like in many buildings; no bundled test or validation map is used.
+    Draws other than the plans' come from ``seed``."""
+    from sklearn.ensemble import RandomForestClassifier
+
+    from tsrrlca.sim.floorplans import generated_buildings
+
+    rng = np.random.default_rng(seed)
+    parts = [
+        sample_building_features(world, poses, rng, features, config),
+        sample_building_features(world, poses, rng, features, config, driving=True),
+    ]
+    for plan in generated_buildings(buildings, plan_seed):
+        parts.append(sample_building_features(plan, poses_per_plan, rng, features, config))
+    rows = np.vstack([p[0] for p in parts])
+    labels = [label.value for p in parts for label in p[1]]
+    forest = RandomForestClassifier(
+        n_estimators=trees,
+        min_samples_leaf=min_leaf,
+        random_state=int(rng.integers(2**31 - 1)),
+        n_jobs=1,
+    ).fit(rows, labels)
+    info = {
+        "map": world.name,
+        "poses": poses,
+        "floor_plans": buildings,
+        "plan_seed": plan_seed,
+        "poses_per_plan": poses_per_plan,
+        "sonars": "every scan with and without its sonars",
+        "driving_poses": poses,
+        "seed": seed,
+        "trees": trees,
+        "min_leaf": min_leaf,
+        "scans": len(labels),
+        "sampling": "uniform over the labelled free space, uniform headings",
+    }
+    classifier = ForestClassifier.from_sklearn(forest, features, info)
+    predicted = [classifier.classify_features(f).value for f in rows]
     accuracy = sum(p == t for p, t in zip(predicted, labels, strict=True)) / len(labels)
     classifier.info["training_accuracy"] = round(accuracy, 4)
     return classifier

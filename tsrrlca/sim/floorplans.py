@@ -15,9 +15,10 @@ from the numpy ``Generator`` passed in; the same seed gives the same buildings. 
   the crossing is an ``intersection``) or leaving it to one side (a T: the junction square is an
   ``intersection``);
 * the **blocks** between the corridors and the outer walls cut into **rooms** 2.4-6 m wide along
-  a corridor, each with a **door** 0.75-1.2 m wide onto it (some neighbouring rooms also share a
-  door), or left whole as a **hall** with one or two doors and, in some, a wide **opening** of
-  1.6-3.0 m onto the corridor (not a door: a gap in the corridor's wall);
+  a corridor (and at least 0.6 times as wide as deep), each with a **door** 0.75-1.2 m wide
+  onto it (some neighbouring rooms also share a door), or left whole as a **hall** with one or
+  two doors and, in some, a wide **opening** of 1.6-3.0 m onto the corridor (not a door: a gap
+  in the corridor's wall);
 * **furniture**: tables standing free, cabinets, shelves and beds against the walls, columns
   and desks in halls, now and then a cabinet or a bench against a wide corridor's wall; all of it
   keeps the doors' approach clear.
@@ -42,6 +43,8 @@ BUILDING_WIDTH = (12.0, 30.0)
 BLOCK_DEPTH = (2.5, 8.0)
 CORRIDOR_WIDTH = (1.2, 3.0)
 ROOM_WIDTH = (2.4, 6.0)
+#: A room is at least this share of its depth wide.
+ROOM_ASPECT = 0.6
 DOOR_WIDTH = (0.75, 1.15)
 OPENING_WIDTH = (1.6, 3.0)
 HALL_WIDTH = (4.0, 9.0)
@@ -76,7 +79,8 @@ class _Plan:
         self.gaps.append((a, b))
 
     def room_clear(self, rect: list[float]) -> bool:
-        """``rect`` keeps ``FURNITURE_GAP`` from the furniture and ``DOOR_CLEARANCE`` from doors."""
+        """``rect`` keeps ``FURNITURE_GAP`` from the furniture and ``DOOR_CLEARANCE`` from the
+        centres of doors and openings."""
         x0, y0, x1, y1 = rect
         for _, (a0, b0, a1, b1) in self.obstacles:
             if (
@@ -86,7 +90,7 @@ class _Plan:
                 and b0 < y1 + FURNITURE_GAP
             ):
                 return False
-        for _, a, b in self.doors:
+        for a, b in self.gaps:  # doors and openings
             cx, cy = (a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0
             dx = max(x0 - cx, 0.0, cx - x1)
             dy = max(y0 - cy, 0.0, cy - y1)
@@ -99,13 +103,16 @@ def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
     return _snap(float(rng.uniform(*bounds)))
 
 
-def _cuts(rng: np.random.Generator, low: float, high: float) -> list[float]:
-    """Positions that cut ``[low, high]`` into pieces ``ROOM_WIDTH`` wide (the last may be up to
-    half as wide again); none when the span is too short to cut."""
+def _cuts(rng: np.random.Generator, low: float, high: float, depth: float) -> list[float]:
+    """Positions that cut ``[low, high]`` into rooms ``ROOM_WIDTH`` wide and at least
+    ``ROOM_ASPECT`` times their ``depth`` (m; a room is not a corridor's shape); none when the
+    span is too short to cut."""
+    narrowest = max(ROOM_WIDTH[0], ROOM_ASPECT * depth)
+    widest = max(ROOM_WIDTH[1], narrowest + 1.0)
     cuts, start = [], low
-    while high - start >= ROOM_WIDTH[0] * 2:
-        piece = _snap(float(rng.uniform(ROOM_WIDTH[0], ROOM_WIDTH[1])))
-        if high - (start + piece) < ROOM_WIDTH[0]:
+    while high - start >= narrowest * 2:
+        piece = _snap(float(rng.uniform(narrowest, widest)))
+        if high - (start + piece) < narrowest:
             break
         start = _snap(start + piece)
         cuts.append(start)
@@ -200,7 +207,8 @@ def _block(
     ``"north"``) with rooms cut along the corridor, each with a door onto it, or with a hall."""
     x0, y0, x1, y1 = rect
     door_y = y0 if corridor_side == "south" else y1
-    if x1 - x0 >= HALL_WIDTH[0] and y1 - y0 >= 4.0 and rng.random() < 0.25:
+    long_hall = x1 - x0 > 3.0 * (y1 - y0)  # a hall is not a corridor's shape either
+    if x1 - x0 >= HALL_WIDTH[0] and y1 - y0 >= 4.0 and not long_hall and rng.random() < 0.25:
         plan.regions.append((f"{name}_hall", "room", rect))
         spans = [(x0, x1)]
         doors = 1 + int(rng.random() < 0.5)
@@ -222,7 +230,7 @@ def _block(
                 plan.door(f"{name}_hall_door_{i}", (span[0], door_y), (span[1], door_y))
         _furnish_room(plan, rng, f"{name}_hall", rect, hall=True)
         return
-    edges = [x0, *_cuts(rng, x0, x1), x1]
+    edges = [x0, *_cuts(rng, x0, x1, y1 - y0), x1]
     for i, (a0, a1) in enumerate(itertools.pairwise(edges)):
         room = f"{name}_room_{i}"
         plan.regions.append((room, "room", [a0, y0, a1, y1]))
