@@ -46,10 +46,9 @@ def test_the_same_seed_gives_the_same_plans():
     assert a == b and a != c
 
 
-def _corridor_width_at_centre(world, rect) -> float:
+def _corridor_width_at_centre(world, rect, along_x: bool) -> float:
     """Free width across a corridor region's centre line, measured by rays from its middle."""
     x0, y0, x1, y1 = rect
-    along_x = x1 - x0 >= y1 - y0
     across = (math.pi / 2, -math.pi / 2) if along_x else (0.0, math.pi)
     best = None
     # the widest of a few points along the centre line: a door or a cabinet only widens or
@@ -75,10 +74,11 @@ def test_plans_are_valid_maps_whose_regions_match_their_walls(seed):
     assert corridors
     for region in corridors:
         x0, y0, x1, y1 = region["rect"]
-        span = min(x1 - x0, y1 - y0)
+        along_x = region["name"] not in ("corridor_north", "corridor_south")  # the cross one
+        span = (y1 - y0) if along_x else (x1 - x0)
         assert CORRIDOR_WIDTH[0] - 1e-9 <= span <= CORRIDOR_WIDTH[1] + 1e-9
         # the walls either side of the corridor are its region's edges (a cabinet narrows it)
-        width = _corridor_width_at_centre(world, region["rect"])
+        width = _corridor_width_at_centre(world, region["rect"], along_x)
         assert span - 0.55 <= width <= span + 1e-6
     for door in world.doors:
         assert DOOR_WIDTH[0] - 1e-9 <= door.width <= DOOR_WIDTH[1] + 1e-9
