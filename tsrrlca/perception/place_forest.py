@@ -65,8 +65,6 @@ from tsrrlca.vocabulary import Landmark, Place
 
 #: The committed forest model, trained on Map 1 (and copies of it stretched along x and y).
 FOREST_MODEL_PATH = Path(str(resources.files("tsrrlca.perception") / "place_forest.json"))
-#: The ``buildings`` model: a forest of the same kind trained on Map 1 and random floor plans.
-BUILDINGS_MODEL_PATH = Path(str(resources.files("tsrrlca.perception") / "place_buildings.json"))
 FOREST_FORMAT = "tsrrlca-place-forest"
 FOREST_VERSION = 1
 
@@ -429,9 +427,3 @@ class ForestClassifier:
 def default_forest() -> ForestClassifier:
     """The committed forest model, read once per process."""
     return ForestClassifier.load(FOREST_MODEL_PATH)
-
-
-@cache
-def buildings_forest() -> ForestClassifier:
-    """The committed ``buildings`` model (Map 1 and random floor plans), read once per process."""
-    return ForestClassifier.load(BUILDINGS_MODEL_PATH)
