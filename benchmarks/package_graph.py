@@ -60,7 +60,7 @@ def module_name(path: Path, package: Path = PACKAGE) -> str:
 
 
 def layer(module: str, package: Path = PACKAGE) -> str:
-    """The layer of a module name (``tsrrlca.control.similar`` -> ``control``)."""
+    """The layer of a module name (``tsrrlca.relational.similar`` -> ``relational``)."""
     parts = module.split(".")
     if module in COMMAND_LINE or parts[-1] == "commands" or parts[-1].endswith("_commands"):
         return "commands"

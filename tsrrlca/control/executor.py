@@ -12,7 +12,7 @@ goal as the robot perceives it). Then:
    similar r-state) is *learned*: the policy's greedy r-action there, as the learners'
    held-out evaluation does (:attr:`ExecutorOptions.learned`). In an *unknown* r-state
    (neither), optionally the r-action of the most similar known r-state
-   (:mod:`tsrrlca.control.similar`); otherwise the robot asks its teacher
+   (:mod:`tsrrlca.relational.similar`); otherwise the robot asks its teacher
    (:mod:`tsrrlca.control.guidance`), stores the answer in the persistent DB at once, counts
    it, and from then on that r-state is known and its choice is the taught r-action. Without
    a teacher (or when it has no answer) one of the paper's 8 r-actions is drawn at random, as
@@ -131,7 +131,7 @@ class ExecutorOptions:
         goal_tolerance: the success distance (m; see the module docstring).
         stuck: ask the teacher also when the run makes no progress (:mod:`tsrrlca.control.stuck`),
             and let it drive for a short stretch; None: only in unknown r-states (the paper).
-        safety: the safety layer under the policy (:mod:`tsrrlca.control.safety`): ``slow``
+        safety: the safety layer under the policy (:mod:`tsrrlca.traces.safety`): ``slow``
             the forward speed or ``steer`` around what the laser says the step would touch;
             ``off``: the command as the policy gives it.
     """

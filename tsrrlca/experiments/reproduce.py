@@ -120,7 +120,7 @@ SIZES = {
 #: pair has been updated 1,000 times, and learning adds a reward of 4 per metre gained towards
 #: the end of the task and a cost of 1 per step. Following relates to the latest point of the
 #: target's trail in sight (``trail``), and the policies run on a steering safety layer
-#: (``safety``: :mod:`tsrrlca.control.safety`; learning runs without it, ``learn_safety``).
+#: (``safety``: :mod:`tsrrlca.traces.safety`; learning runs without it, ``learn_safety``).
 #: The r-state key keeps the doors within 1.5 m only (``doors@close``), with the walls and
 #: obstacles at hit distance: far doors split r-states without deciding the step.
 #: Asking when stuck (``--stuck``) is measured there and left off: it made following worse.
@@ -175,7 +175,7 @@ class ReproduceConfig:
     for a short stretch (:mod:`tsrrlca.control.stuck`); None: the set-up's"""
     safety: str | None = None
     """the safety layer under the policies in the experiments, off, slow or steer
-    (:mod:`tsrrlca.control.safety`); None: the set-up's"""
+    (:mod:`tsrrlca.traces.safety`); None: the set-up's"""
 
     def __post_init__(self) -> None:
         from tsrrlca.traces.route import GoalRelation

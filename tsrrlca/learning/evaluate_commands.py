@@ -14,7 +14,7 @@ its failure comes from r-states it never met. ``--unknown`` says what the robot 
   as the paper's robot asks its user. Nothing is stored: the run's DB is not changed.
 
 What the policy does in the r-states it holds is the same in all three. ``--safety`` runs the
-greedy policy through a safety layer (:mod:`tsrrlca.control.safety`) other than the one it
+greedy policy through a safety layer (:mod:`tsrrlca.traces.safety`) other than the one it
 learned with (the run's own by default): the project's set-up runs its policies on the
 steering layer, and ``--safety steer`` measures stage 1's policy as it is run there.
 """
