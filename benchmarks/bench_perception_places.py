@@ -15,7 +15,11 @@ This measures both on sequences:
 ::
 
     python benchmarks/bench_perception_places.py [--model clusters|forest|buildings]
-        [--paths N] [--door-rule] [--log FILE ...]
+        [--paths N] [--door-rule] [--door-memory M ...] [--log FILE ...]
+
+``--door-memory M`` adds, for each ``M`` (m), the rows of a :class:`PlaceFilter` that keeps
+``in-door`` while the robot has travelled at most ``M`` since the last in-door frame (the
+distance travelled between frames from the poses: the path's, or the log's odometry).
 
 Paths are drawn from seed 0 on Map 1 and on the validation maps, Maps 2 and 3 last.
 """
@@ -23,6 +27,8 @@ Paths are drawn from seed 0 on Map 1 and on the validation maps, Maps 2 and 3 la
 from __future__ import annotations
 
 import argparse
+import itertools
+import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -72,33 +78,47 @@ def path_poses(world: Map, paths: int, rng: np.random.Generator) -> list[list[Po
     return found
 
 
+def travelled(poses: Sequence[Pose]) -> list[float]:
+    """The distance (m) from each pose's predecessor to it (0 for the first)."""
+    return [0.0] + [math.hypot(b.x - a.x, b.y - a.y) for a, b in itertools.pairwise(poses)]
+
+
 def map_sequences(
     world: Map, paths: int, seed: int, place_of: Callable
-) -> list[tuple[list[Place], list[Place | None]]]:
-    """``(places, truths)`` of each path's frames."""
+) -> list[tuple[list[Place], list[Place | None], list[float]]]:
+    """``(places, truths, travelled)`` of each path's frames."""
     rng = np.random.default_rng(seed)
     sequences = []
     for poses in path_poses(world, paths, rng):
         scans = [read_scan(p, world.segments, rng=rng) for p in poses]
         places = [place_of(s) for s in scans]
         truth = [world.place_at(p.x, p.y) for p in poses]
-        sequences.append((places, truth))
+        sequences.append((places, truth, travelled(poses)))
     return sequences
 
 
-def accuracy(sequences, window: int) -> tuple[float, float | None]:
-    """Place accuracy and in-door recall of the filtered places over all frames."""
-    right = total = door_right = doors = 0
-    for places, truth in sequences:
-        for got, want in zip(smooth_places(places, window, PASSTHROUGH), truth, strict=True):
+def accuracy(
+    sequences, window: int, door_memory: float | None = None
+) -> tuple[float, float | None, float | None]:
+    """Place accuracy, in-door recall and in-door precision of the filtered places over all
+    frames."""
+    right = total = door_right = doors = called_door = 0
+    for places, truth, moved in sequences:
+        smoothed = smooth_places(places, window, PASSTHROUGH, door_memory, moved)
+        for got, want in zip(smoothed, truth, strict=True):
             if want is None:
                 continue
             total += 1
             right += got == want
+            called_door += got == Place.DOOR
             if want == Place.DOOR:
                 doors += 1
                 door_right += got == Place.DOOR
-    return right / max(total, 1), (door_right / doors if doors else None)
+    return (
+        right / max(total, 1),
+        door_right / doors if doors else None,
+        door_right / called_door if called_door else None,
+    )
 
 
 def log_truth(name: str, pose: Pose) -> str | None:
@@ -114,9 +134,16 @@ def log_truth(name: str, pose: Pose) -> str | None:
     raise ValueError(f"{name}: no labels for this log")
 
 
-def log_accuracy(places: Sequence[Place], truth: Sequence[str | None], window: int) -> float:
+def log_accuracy(
+    places: Sequence[Place],
+    truth: Sequence[str | None],
+    window: int,
+    door_memory: float | None = None,
+    moved: Sequence[float] | None = None,
+) -> float:
     right = total = 0
-    for got, want in zip(smooth_places(places, window, PASSTHROUGH), truth, strict=True):
+    smoothed = smooth_places(places, window, PASSTHROUGH, door_memory, moved)
+    for got, want in zip(smoothed, truth, strict=True):
         if want is None:
             continue
         total += 1
@@ -137,6 +164,15 @@ def main(argv: Sequence[str] | None = None) -> None:
         help="in-door whenever the door predicate holds (the robot between jambs, "
         "place.between_jambs), the model's place otherwise",
     )
+    parser.add_argument(
+        "--door-memory",
+        nargs="*",
+        type=float,
+        default=[],
+        metavar="M",
+        help="also the rows with in-door kept over the frames within M m travelled after the "
+        "last in-door frame (PlaceFilter's door_memory), one row per M",
+    )
     args = parser.parse_args(argv)
     PASSTHROUGH[:] = [Place(p) for p in args.passthrough.split(",") if p]
     config = PerceptionConfig(place_model=args.model)
@@ -151,21 +187,31 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     rule = "; in-door by the door predicate" if args.door_rule else ""
     print(f"place model {args.model}{rule}; windows {WINDOWS} (1: one frame's place)")
+    memories: list[float | None] = [None, *args.door_memory]
     for name in args.maps:
         world = load_map(resolve_map_path(name))
         sequences = map_sequences(world, args.paths, 0, place_of)
-        frames = sum(len(p) for p, _ in sequences)
-        cells = []
-        for w in WINDOWS:
-            acc, door = accuracy(sequences, w)
-            cells.append(f"{acc:.3f}" + ("" if door is None else f" (door {door:.2f})"))
-        print(f"{Path(name).stem:6s} {frames:5d} frames: " + " | ".join(cells))
+        frames = sum(len(p) for p, _, _ in sequences)
+        for memory in memories:
+            cells = []
+            for w in WINDOWS:
+                acc, door, door_precision = accuracy(sequences, w, memory)
+                cells.append(
+                    f"{acc:.3f}"
+                    + ("" if door is None else f" (door {door:.2f}")
+                    + ("" if door_precision is None else f" p {door_precision:.2f})")
+                )
+            kept = "" if memory is None else f" door memory {memory:.2f} m:"
+            print(f"{Path(name).stem:6s} {frames:5d} frames:{kept} " + " | ".join(cells))
     for log in args.log:
         scans = read_carmen_log(log)
         places = [place_of(s.scan) for s in scans]
         truth = [log_truth(Path(log).name, s.pose) for s in scans]
-        cells = [f"{log_accuracy(places, truth, w):.3f}" for w in WINDOWS]
-        print(f"{Path(log).name}: {len(scans)} scans: " + " | ".join(cells))
+        moved = travelled([s.pose for s in scans])
+        for memory in memories:
+            cells = [f"{log_accuracy(places, truth, w, memory, moved):.3f}" for w in WINDOWS]
+            kept = "" if memory is None else f" door memory {memory:.2f} m:"
+            print(f"{Path(log).name}: {len(scans)} scans:{kept} " + " | ".join(cells))
 
 
 if __name__ == "__main__":
