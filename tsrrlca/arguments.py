@@ -228,6 +228,17 @@ def add_similar_argument(parser: argparse.ArgumentParser, *, setup: bool = False
     )
 
 
+def add_min_shared_argument(parser: argparse.ArgumentParser) -> None:
+    """Add ``--min-shared`` (an integer >= 0, default 1): the landmark descriptions an r-state
+    must share with an unknown one to count as the most similar."""
+    parser.add_argument(
+        "--min-shared",
+        type=nonnegative_int,
+        default=1,
+        help="landmark descriptions a similar r-state must share (default %(default)s)",
+    )
+
+
 def add_stuck_argument(parser: argparse.ArgumentParser, *, setup: bool = False) -> None:
     """Add ``--stuck`` (a flag); with ``setup`` it is None unless given (the set-up's)."""
     parser.add_argument(

@@ -29,11 +29,11 @@ from typing import TYPE_CHECKING, Any
 from tsrrlca.arguments import (
     GoalArg,
     StartArg,
+    add_min_shared_argument,
     add_safety_argument,
     add_seed_argument,
     add_similar_argument,
     add_stuck_argument,
-    nonnegative_int,
     parse_goal,
     parse_start,
     positive_int,
@@ -79,12 +79,7 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         "you at the terminal (prompt), nobody (none: a random r-action)",
     )
     add_similar_argument(parser)
-    parser.add_argument(
-        "--min-shared",
-        type=nonnegative_int,
-        default=1,
-        help="landmark descriptions a similar r-state must share (default %(default)s)",
-    )
+    add_min_shared_argument(parser)
     parser.add_argument(
         "--no-learned",
         dest="learned",

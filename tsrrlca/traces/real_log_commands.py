@@ -20,7 +20,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from tsrrlca.arguments import nonnegative_int
+from tsrrlca.arguments import add_min_shared_argument, add_safety_argument
 from tsrrlca.errors import TsrrlcaError
 
 
@@ -129,19 +129,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="similar",
         help="in an r-state never met: act as the most similar known one (default), or none",
     )
-    agree.add_argument(
-        "--min-shared",
-        type=nonnegative_int,
-        default=1,
-        help="landmark descriptions a similar r-state must share (default %(default)s)",
-    )
-    agree.add_argument(
-        "--safety",
-        choices=("off", "slow", "steer"),
-        default="off",
-        help="pass the continuous action through a safety layer reading the frame's laser "
-        "(default off: the policy's action as it gives it)",
-    )
+    add_min_shared_argument(agree)
+    add_safety_argument(agree, under="the policy's continuous action")
     agree.add_argument(
         "--straight",
         action="store_true",
