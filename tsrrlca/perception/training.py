@@ -177,8 +177,6 @@ def train_forest_classifier(
     Only ``world`` is used: its copies teach that a corridor is a corridor and a room a room at
     other widths and lengths. All draws come from ``seed`` (poses, noise, the forest's).
     """
-    from sklearn.ensemble import RandomForestClassifier
-
     rng = np.random.default_rng(seed)
     parts = [sample_forest_features(world, poses, rng, config)]
     for sx in stretches:
@@ -188,27 +186,47 @@ def train_forest_classifier(
             parts.append(
                 sample_forest_features(stretched_map(world, sx, sy), poses_per_copy, rng, config)
             )
-    features = np.vstack([p[0] for p in parts])
-    labels = [label.value for p in parts for label in p[1]]
-    forest = RandomForestClassifier(
-        n_estimators=trees,
-        min_samples_leaf=min_leaf,
-        random_state=int(rng.integers(2**31 - 1)),
-        n_jobs=1,
-    ).fit(features, labels)
     info = {
         "map": world.name,
         "poses": poses,
         "poses_per_copy": poses_per_copy,
         "stretches": list(stretches),
         "seed": seed,
+    }
+    return _fit_forest(parts, FOREST_FEATURES, trees, min_leaf, rng, info)
+
+
+def _fit_forest(
+    parts: list[tuple[np.ndarray, list[Place]]],
+    features: tuple[str, ...],
+    trees: int,
+    min_leaf: int,
+    rng: np.random.Generator,
+    info: dict[str, object],
+) -> ForestClassifier:
+    """A forest of ``trees`` trees (``min_leaf`` scans a leaf, its seed drawn from ``rng``)
+    fitted to the sampled ``parts`` (feature rows in ``features``' columns, their places),
+    its ``info`` the given one followed by the forest's settings, the number of scans and its
+    accuracy on them."""
+    from sklearn.ensemble import RandomForestClassifier
+
+    rows = np.vstack([p[0] for p in parts])
+    labels = [label.value for p in parts for label in p[1]]
+    forest = RandomForestClassifier(
+        n_estimators=trees,
+        min_samples_leaf=min_leaf,
+        random_state=int(rng.integers(2**31 - 1)),
+        n_jobs=1,
+    ).fit(rows, labels)
+    info = {
+        **info,
         "trees": trees,
         "min_leaf": min_leaf,
         "scans": len(labels),
         "sampling": "uniform over the labelled free space, uniform headings",
     }
-    classifier = ForestClassifier.from_sklearn(forest, FOREST_FEATURES, info)
-    predicted = [classifier.classify_features(f).value for f in features]
+    classifier = ForestClassifier.from_sklearn(forest, features, info)
+    predicted = [classifier.classify_features(f).value for f in rows]
     accuracy = sum(p == t for p, t in zip(predicted, labels, strict=True)) / len(labels)
     classifier.info["training_accuracy"] = round(accuracy, 4)
     return classifier
@@ -292,8 +310,6 @@ def train_buildings_classifier(
     sonars (:func:`sample_building_features`). The plans teach what a corridor, a room, a
     crossing and a door look like in many buildings; no bundled test or validation map is used.
     Draws other than the plans' come from ``seed``."""
-    from sklearn.ensemble import RandomForestClassifier
-
     from tsrrlca.sim.floorplans import generated_buildings
 
     rng = np.random.default_rng(seed)
@@ -303,14 +319,6 @@ def train_buildings_classifier(
     ]
     for plan in generated_buildings(buildings, plan_seed):
         parts.append(sample_building_features(plan, poses_per_plan, rng, features, config))
-    rows = np.vstack([p[0] for p in parts])
-    labels = [label.value for p in parts for label in p[1]]
-    forest = RandomForestClassifier(
-        n_estimators=trees,
-        min_samples_leaf=min_leaf,
-        random_state=int(rng.integers(2**31 - 1)),
-        n_jobs=1,
-    ).fit(rows, labels)
     info = {
         "map": world.name,
         "poses": poses,
@@ -320,13 +328,5 @@ def train_buildings_classifier(
         "sonars": "every scan with and without its sonars",
         "driving_poses": poses,
         "seed": seed,
-        "trees": trees,
-        "min_leaf": min_leaf,
-        "scans": len(labels),
-        "sampling": "uniform over the labelled free space, uniform headings",
     }
-    classifier = ForestClassifier.from_sklearn(forest, features, info)
-    predicted = [classifier.classify_features(f).value for f in rows]
-    accuracy = sum(p == t for p, t in zip(predicted, labels, strict=True)) / len(labels)
-    classifier.info["training_accuracy"] = round(accuracy, 4)
-    return classifier
+    return _fit_forest(parts, features, trees, min_leaf, rng, info)
