@@ -50,8 +50,10 @@ DEFAULT_WINDOW = 3
 #: Places given as they come, by default: a door is crossed in a frame or two.
 DEFAULT_PASSTHROUGH = (Place.DOOR,)
 #: A door memory to use when one is wanted (m travelled after the last in-door frame): the reach
-#: of a map's in-door region beyond the door line (measured along paths, docs/perception.md).
-DOOR_MEMORY = 0.4
+#: of a map's in-door region beyond the door line (0.4 m) and a little more, as the last frame
+#: with a jamb in view may come before the line. 0.25, 0.4, 0.5, 0.6, 0.8 and 1.0 were measured
+#: along paths of Map 1 and the validation maps, a frame every 0.25 m (docs/perception.md).
+DOOR_MEMORY = 0.5
 
 
 class PlaceFilter:
