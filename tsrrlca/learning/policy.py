@@ -32,16 +32,15 @@ field; a policy learned with different r-state key fields than this tsrrlca's is
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
-import tempfile
 from collections.abc import Hashable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from tsrrlca.atomic import atomic_write_json, atomic_write_text  # noqa: F401 (also importable here)
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import raction_key
 from tsrrlca.learning.episodes import TASKS
@@ -129,31 +128,6 @@ def relational_representation(settings: Any) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------- writing
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Write ``text`` to ``path`` so that a crash leaves the old file or the new one, never
-    part of it: a temporary file in the same directory, flushed and synced, then renamed."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    tmp = Path(tmp_name)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-    return path
-
-
-def atomic_write_json(path: str | os.PathLike[str], data: Any, indent: int | None = 1) -> Path:
-    """:func:`atomic_write_text` of ``data`` as JSON."""
-    return atomic_write_text(path, json.dumps(data, indent=indent, allow_nan=False) + "\n")
 
 
 def save_policy(policy: Policy, path: str | os.PathLike[str]) -> Path:

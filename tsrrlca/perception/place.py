@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -49,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tsrrlca.atomic import atomic_write_text
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
 from tsrrlca.perception.corners import is_seen
@@ -486,7 +486,7 @@ class PlaceClassifier:
 
     def save(self, path: str | Path) -> None:
         """Write the model as JSON (numbers rounded to 6 significant digits), atomically."""
-        write_text_atomically(path, json.dumps(_rounded(self.to_dict()), indent=1) + "\n")
+        atomic_write_text(path, json.dumps(_rounded(self.to_dict()), indent=1) + "\n")
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "place model") -> PlaceClassifier:
@@ -533,18 +533,6 @@ def read_model_json(path: str | Path) -> dict:
         raise TsrrlcaError(f"{path}: cannot read the place model: {exc.strerror}") from None
     except json.JSONDecodeError as exc:
         raise TsrrlcaError(f"{path}: not JSON: {exc}") from None
-
-
-def write_text_atomically(path: str | Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file beside it, renamed over it: a reader
-    sees the old file or the new one, never a part."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def _rounded(value: object) -> object:

@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tsrrlca.atomic import atomic_write_text
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
 from tsrrlca.perception.doors import Doorway
@@ -57,7 +58,6 @@ from tsrrlca.perception.place import (
     read_model_json,
     wall_lines,
     walled_pair,
-    write_text_atomically,
 )
 from tsrrlca.perception.readings import LaserReadings, SonarReadings
 from tsrrlca.perception.walls import WallSegment
@@ -370,7 +370,7 @@ class ForestClassifier:
 
     def save(self, path: str | Path) -> None:
         """Write the model as compact JSON, atomically (a temporary file, then renamed)."""
-        write_text_atomically(path, json.dumps(self.to_dict(), separators=(",", ":")) + "\n")
+        atomic_write_text(path, json.dumps(self.to_dict(), separators=(",", ":")) + "\n")
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "forest model") -> ForestClassifier:

@@ -28,7 +28,6 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 import zipfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -38,6 +37,7 @@ from typing import Any, Literal
 import numpy as np
 
 from tsrrlca import __version__
+from tsrrlca.atomic import atomic_write
 from tsrrlca.errors import TraceError
 from tsrrlca.limits import (
     CONTROL_PERIOD_RANGE,
@@ -665,35 +665,9 @@ def write_trace(trace: Trace, path: str | os.PathLike[str]) -> Path:
     arrays = dict(trace.columns())
     header_bytes = json.dumps(header.to_json(), indent=1, sort_keys=False).encode("utf-8")
     arrays = {"header": np.frombuffer(header_bytes, dtype=np.uint8), **arrays}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    tmp = Path(tmp_name)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez_compressed(fh, allow_pickle=False, **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-    _fsync_dir(path.parent)
-    return path
-
-
-def _fsync_dir(directory: Path) -> None:
-    """Make a rename durable (POSIX); a no-op where directories cannot be opened."""
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
+    return atomic_write(
+        path, lambda fh: np.savez_compressed(fh, allow_pickle=False, **arrays), sync_dir=True
+    )
 
 
 # --------------------------------------------------------------------------- reading
