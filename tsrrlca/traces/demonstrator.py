@@ -41,7 +41,7 @@ import numpy as np
 from tsrrlca.sim.geometry import Pose, segment_clearance, wrap_angle
 from tsrrlca.sim.maps import ROBOT_RADIUS, Map
 from tsrrlca.sim.world import SimConfig, World
-from tsrrlca.traces.format import Command, Odometry, SensorSetup, TraceRecorder
+from tsrrlca.traces.format import Command, SensorSetup, TraceRecorder
 from tsrrlca.traces.planner import Planner, PlannerConfig, PlanningError, arc_length
 
 #: The demonstrator stops when the target is closer than this (m, centre to centre).
@@ -511,16 +511,7 @@ class Demonstrator:
             command, finished = navigation_step(driver, tracker, pose, goal_xy)
             result = world.step(command.speed, command.turn)
             collisions += int(result.hit)
-            recorder.add(
-                time=t,
-                laser_ranges=scan.laser_ranges,
-                sonar_ranges=scan.sonar_ranges,
-                odometry=Odometry(result.odometry.speed, result.odometry.turn),
-                pose=pose,
-                goal=goal_xy,
-                hit=result.hit,
-                command=Command(*result.command),
-            )
+            recorder.add_step(scan, pose, t, result, goal_xy)
             if finished or driver.state.stuck_steps > STUCK_STEPS:
                 break
         final = world.pose
@@ -583,17 +574,7 @@ class Demonstrator:
             )
             result = world.step(command.speed, command.turn)
             collisions += int(result.hit)
-            recorder.add(
-                time=t,
-                laser_ranges=scan.laser_ranges,
-                sonar_ranges=scan.sonar_ranges,
-                odometry=Odometry(result.odometry.speed, result.odometry.turn),
-                pose=pose,
-                goal=(target.x, target.y),
-                hit=result.hit,
-                command=Command(*result.command),
-                target_pose=target,
-            )
+            recorder.add_step(scan, pose, t, result, (target.x, target.y), target)
             if finished or driver.state.stuck_steps > STUCK_STEPS:
                 break
         d = np.asarray(distances)

@@ -32,7 +32,7 @@ import zipfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -57,7 +57,10 @@ from tsrrlca.limits import (
     shown,
 )
 from tsrrlca.sim.geometry import Pose
-from tsrrlca.sim.sensors import LaserConfig, SonarConfig
+from tsrrlca.sim.sensors import LaserConfig, Scan, SonarConfig
+
+if TYPE_CHECKING:
+    from tsrrlca.sim.world import StepResult
 
 #: The ``format`` value of every trace header.
 TRACE_FORMAT = "tsrrlca-trace"
@@ -558,6 +561,29 @@ class TraceRecorder:
                 (float(command.speed), float(command.turn)),
                 target,
             )
+        )
+
+    def add_step(
+        self,
+        scan: Scan,
+        pose: Pose,
+        time: float,
+        result: StepResult,
+        goal: tuple[float, float] | np.ndarray,
+        target_pose: Pose | None = None,
+    ) -> None:
+        """:meth:`add` of one simulated control step: ``scan``, ``pose`` and ``time`` as read
+        before the step, the odometry, hit flag and executed command from its ``result``."""
+        self.add(
+            time=time,
+            laser_ranges=scan.laser_ranges,
+            sonar_ranges=scan.sonar_ranges,
+            odometry=Odometry(result.odometry.speed, result.odometry.turn),
+            pose=pose,
+            goal=goal,
+            hit=result.hit,
+            command=Command(*result.command),
+            target_pose=target_pose,
         )
 
     def build(

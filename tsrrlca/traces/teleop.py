@@ -35,7 +35,6 @@ from tsrrlca.sim.world import SimConfig, World
 from tsrrlca.traces.demonstrator import FOLLOW_BAND, GOAL_REACHED_DISTANCE
 from tsrrlca.traces.format import (
     Command,
-    Odometry,
     SensorSetup,
     Trace,
     TraceRecorder,
@@ -194,17 +193,7 @@ class TeleopDrive:
         command = self.controls.command()
         result = self.world.step(command.speed, command.turn)
         self.collisions += int(result.hit)
-        self.recorder.add(
-            time=t,
-            laser_ranges=scan.laser_ranges,
-            sonar_ranges=scan.sonar_ranges,
-            odometry=Odometry(result.odometry.speed, result.odometry.turn),
-            pose=pose,
-            goal=goal,
-            hit=result.hit,
-            command=Command(*result.command),
-            target_pose=target,
-        )
+        self.recorder.add_step(scan, pose, t, result, goal, target)
         self.last_command = Command(*result.command)
         self.scan = self.world.scan()
         self._check_done()
