@@ -539,18 +539,14 @@ def _map_file_hash(spec: str) -> str | None:
 
 
 @dataclass(frozen=True)
-class CloneSummary:
+class CloneSummary(PairCounts):
     """What :func:`clone_traces` did, and what the DB holds afterwards.
 
-    ``frames``, ``rstates``, ``pairs`` and ``traces`` count the whole DB (registers, distinct
-    r-states, distinct r-state/r-action pairs, traces); the other fields this run.
+    The counts of :class:`PairCounts` (``frames``, ``rstates``, ``pairs``, ``traces``, the
+    ``possible_pairs`` and the ``reduction``) are the whole DB's; the other fields this run's.
     """
 
     db: Path
-    frames: int
-    rstates: int
-    pairs: int
-    traces: int
     added: tuple[str, ...]
     frames_added: int
     skipped: tuple[str, ...]
@@ -558,16 +554,6 @@ class CloneSummary:
     seconds: float
     #: What the traces disagree on that a user should know (another map, a changed map file).
     warnings: tuple[str, ...] = ()
-
-    @property
-    def possible_pairs(self) -> int:
-        """``rstates * 8``."""
-        return self.rstates * ACTIONS_PER_RSTATE
-
-    @property
-    def reduction(self) -> float:
-        """``1 - pairs / (rstates * 8)``."""
-        return reduction(self.pairs, self.rstates)
 
     @property
     def frames_per_second(self) -> float:
