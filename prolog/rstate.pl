@@ -13,6 +13,7 @@
             go/2,                       % ?Go, -Speed
             turn/2,                     % ?Turn, -AngleDeg
             rstate/1,                   % -RState
+            rstate_term/8,              % ?RState, ?Place, ..., ?Reached
             raction/1,                  % -RAction
             rstate_key/2,               % +RState, -Key
             rstate_key_hash/2,          % +Key, -Hash
@@ -389,14 +390,8 @@ turn(Turn, AngleDeg) :-
 %   obstacles_detected(Os), goal_position(G), goal_reached(R))`.  Fails when no frame
 %   is set.
 
-rstate(( place(Place),
-         doors_detected(Doors),
-         walls_detected(Walls),
-         corners_detected(Corners),
-         obstacles_detected(Obstacles),
-         goal_position(Goal),
-         goal_reached(Reached)
-       )) :-
+rstate(RState) :-
+    rstate_term(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached),
     place(Place),
     doors_detected(Doors),
     walls_detected(Walls),
@@ -404,6 +399,22 @@ rstate(( place(Place),
     obstacles_detected(Obstacles),
     goal_position(Goal),
     goal_reached(Reached).
+
+%!  rstate_term(?RState, ?Place, ?Doors, ?Walls, ?Corners, ?Obstacles, ?Goal, ?Reached)
+%!      is semidet.
+%
+%   RState is the r-state term of the seven parts, in the order of rstate/1: the one
+%   place that spells the term out.  The parts are not checked (rstate_parts/8 checks them).
+
+rstate_term(( place(Place),
+              doors_detected(Doors),
+              walls_detected(Walls),
+              corners_detected(Corners),
+              obstacles_detected(Obstacles),
+              goal_position(Goal),
+              goal_reached(Reached)
+            ),
+            Place, Doors, Walls, Corners, Obstacles, Goal, Reached).
 
 %!  raction(-RAction) is semidet.
 %
@@ -507,14 +518,7 @@ distance_rank(far, 3).
 
 rstate_parts(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached) :-
     must_be(ground, RState),
-    (   RState = ( place(Place),
-                   doors_detected(Doors),
-                   walls_detected(Walls),
-                   corners_detected(Corners),
-                   obstacles_detected(Obstacles),
-                   goal_position(Goal),
-                   goal_reached(Reached)
-                 ),
+    (   rstate_term(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached),
         place_name(Place),
         elements(Doors, point),
         elements(Walls, wall),
@@ -597,14 +601,7 @@ rstate_canonical(RState0, RState) :-
     msort(Walls0, Walls),
     msort(Corners0, Corners),
     msort(Obstacles0, Obstacles),
-    RState = ( place(Place),
-               doors_detected(Doors),
-               walls_detected(Walls),
-               corners_detected(Corners),
-               obstacles_detected(Obstacles),
-               goal_position(Goal),
-               goal_reached(Reached)
-             ).
+    rstate_term(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached).
 
 %!  same_rstate(+RState1, +RState2) is semidet.
 %

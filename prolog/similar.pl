@@ -10,6 +10,7 @@
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(apply), [maplist/3, foldl/4]).
 :- use_module(library(lists), [append/2, clumped/2, member/2]).
+:- use_module(rstate, [rstate_term/8]).
 :- use_module(trace_db, [trace_db_shapes/2]).
 :- use_module(tsrrlca_bridge, [rstate_py/2, key_py/2]).
 
@@ -318,14 +319,7 @@ py_rstate(PyRState, RState) :-
 
 rstate_parts(RState, context(Place, Goal, Reached), Doors, Walls, Corners, Obstacles) :-
     (   ground(RState),
-        RState = ( place(Place),
-                   doors_detected(Doors),
-                   walls_detected(Walls),
-                   corners_detected(Corners),
-                   obstacles_detected(Obstacles),
-                   goal_position(Goal),
-                   goal_reached(Reached)
-                 ),
+        rstate_term(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached),
         is_list(Doors),
         is_list(Walls),
         is_list(Corners),

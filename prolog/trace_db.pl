@@ -28,7 +28,7 @@
 :- use_module(library(filesex), [make_directory_path/1, directory_file_path/3]).
 :- use_module(library(readutil), [read_line_to_string/2]).
 :- use_module(library(http/json), [json_read/3]).
-:- use_module(rstate, [rstate_key/2, rstate_key_hash/2, raction_key/2]).
+:- use_module(rstate, [rstate_key/2, rstate_key_hash/2, raction_key/2, rstate_term/8]).
 
 /** <module> The trace DB: r-state/r-action registers of the demonstrations
 
@@ -527,16 +527,9 @@ nextto_count([K-C|Rest], ActionKey, Delta, Counts) :-
 %   rstate_shape(+RState, -Shape, -Context): Shape is the nominal description of every
 %   element of RState (each list sorted), Context its place, goal position and
 %   goal_reached, `context(Place, Goal, Reached)`.
-rstate_shape(( place(Place),
-               doors_detected(Doors),
-               walls_detected(Walls),
-               corners_detected(Corners),
-               obstacles_detected(Obstacles),
-               goal_position(Goal),
-               goal_reached(Reached)
-             ),
-             shape(DoorShape, WallShape, CornerShape, ObstacleShape),
+rstate_shape(RState, shape(DoorShape, WallShape, CornerShape, ObstacleShape),
              context(Place, Goal, Reached)) :-
+    rstate_term(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached),
     nominal(Doors, 2, DoorShape),
     nominal(Walls, 3, WallShape),
     nominal(Corners, 2, CornerShape),
