@@ -17,3 +17,13 @@ def fresh_generator(seed: np.random.SeedSequence) -> np.random.Generator:
     return np.random.default_rng(
         np.random.SeedSequence(seed.entropy, spawn_key=seed.spawn_key, pool_size=seed.pool_size)
     )
+
+
+def generator_pair(
+    seed: int, spawn_key: tuple[int, ...]
+) -> tuple[np.random.Generator, np.random.Generator]:
+    """The two generators of the first two children of
+    ``SeedSequence(seed, spawn_key=spawn_key)``, in spawn order (independent streams of one
+    draw, e.g. a task and its sensor noise)."""
+    first, second = np.random.SeedSequence(seed, spawn_key=spawn_key).spawn(2)
+    return np.random.default_rng(first), np.random.default_rng(second)

@@ -31,6 +31,7 @@ from tsrrlca.learning.actions import ALL_RACTIONS
 from tsrrlca.learning.episodes import TASKS, Task
 from tsrrlca.learning.qtable import QTable
 from tsrrlca.relational.rstate import RActionKey
+from tsrrlca.seeding import generator_pair
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.world import SimConfig, World
 from tsrrlca.traces.demonstrator import Demonstrator, HumanStyle, PlanningError
@@ -72,9 +73,7 @@ class HeldOutTask:
 
 def heldout_generators(seed: int, kind: str) -> tuple[np.random.Generator, np.random.Generator]:
     """The generators of the held-out tasks of ``kind``: tasks, and the demonstrator's noise."""
-    sequence = np.random.SeedSequence(seed, spawn_key=(HELDOUT_STREAM, TASKS.index(kind)))
-    tasks, noise = sequence.spawn(2)
-    return np.random.default_rng(tasks), np.random.default_rng(noise)
+    return generator_pair(seed, (HELDOUT_STREAM, TASKS.index(kind)))
 
 
 def heldout_tasks(

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
+from tsrrlca.seeding import generator_pair
 from tsrrlca.sim.geometry import Pose, wrap_angle
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.world import SimConfig, World
@@ -258,9 +259,7 @@ def draw_generators(
 ) -> tuple[np.random.Generator, np.random.Generator]:
     """The generator of draw ``draw`` of ``task`` (task, style, wobble, pauses) and that of its
     sensor noise, both from ``SeedSequence(seed, spawn_key=(TASKS.index(task), draw))``."""
-    sequence = np.random.SeedSequence(seed, spawn_key=(TASKS.index(task), draw))
-    task_seq, noise_seq = sequence.spawn(2)
-    return np.random.default_rng(task_seq), np.random.default_rng(noise_seq)
+    return generator_pair(seed, (TASKS.index(task), draw))
 
 
 def demonstrate(

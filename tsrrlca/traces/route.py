@@ -33,7 +33,8 @@ from enum import StrEnum
 import numpy as np
 
 from tsrrlca.errors import TsrrlcaError
-from tsrrlca.sim.geometry import Pose, wrap_angle
+from tsrrlca.pipeline import goal_in_robot_frame
+from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import ROBOT_RADIUS, Map
 from tsrrlca.traces.planner import CostToGo, Planner, PlanningError
 
@@ -275,6 +276,4 @@ class GoalView:
         trail: np.ndarray | None = None,
     ) -> tuple[float, float]:
         """Distance (m) and bearing (rad, robot frame, CCW positive) of :meth:`point`."""
-        gx, gy = self.point(pose, goal, kind, trail)
-        dx, dy = gx - pose.x, gy - pose.y
-        return math.hypot(dx, dy), float(wrap_angle(math.atan2(dy, dx) - pose.theta))
+        return goal_in_robot_frame(pose, self.point(pose, goal, kind, trail))
