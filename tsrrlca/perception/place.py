@@ -491,10 +491,7 @@ class PlaceClassifier:
     @classmethod
     def from_dict(cls, data: dict, source: str = "place model") -> PlaceClassifier:
         """The classifier described by ``data``; a bad field raises :class:`TsrrlcaError`."""
-        if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
-            raise TsrrlcaError(f"{source}: field 'format': expected {MODEL_FORMAT!r}")
-        if data.get("version") != MODEL_VERSION:
-            raise TsrrlcaError(f"{source}: field 'version': expected {MODEL_VERSION}")
+        check_model_header(data, source, MODEL_FORMAT, MODEL_VERSION)
         names = tuple(data.get("features", ()))
         if names != FEATURE_NAMES:
             raise TsrrlcaError(
@@ -522,6 +519,16 @@ class PlaceClassifier:
     def load(cls, path: str | Path) -> PlaceClassifier:
         """Read a model written by :meth:`save`."""
         return cls.from_dict(read_model_json(path), source=str(path))
+
+
+def check_model_header(data: object, source: str, model_format: str, model_version: int) -> None:
+    """Raise TsrrlcaError naming ``source`` unless ``data`` is a JSON object whose fields
+    ``format`` and ``version`` are ``model_format`` and ``model_version`` (a model this code
+    reads)."""
+    if not isinstance(data, dict) or data.get("format") != model_format:
+        raise TsrrlcaError(f"{source}: field 'format': expected {model_format!r}")
+    if data.get("version") != model_version:
+        raise TsrrlcaError(f"{source}: field 'version': expected {model_version}")
 
 
 def read_model_json(path: str | Path) -> dict:

@@ -49,6 +49,7 @@ from tsrrlca.perception.doors import Doorway
 from tsrrlca.perception.place import (
     LONG_LINE,
     building_axis,
+    check_model_header,
     corridor_width,
     door_evidence,
     door_line_distance,
@@ -375,10 +376,7 @@ class ForestClassifier:
     @classmethod
     def from_dict(cls, data: dict, source: str = "forest model") -> ForestClassifier:
         """The classifier described by ``data``; a bad field raises :class:`TsrrlcaError`."""
-        if not isinstance(data, dict) or data.get("format") != FOREST_FORMAT:
-            raise TsrrlcaError(f"{source}: field 'format': expected {FOREST_FORMAT!r}")
-        if data.get("version") != FOREST_VERSION:
-            raise TsrrlcaError(f"{source}: field 'version': expected {FOREST_VERSION}")
+        check_model_header(data, source, FOREST_FORMAT, FOREST_VERSION)
         features = tuple(data.get("features", ()))
         unknown = [n for n in features if n not in GEOMETRIC_FEATURES]
         if not features or unknown:
