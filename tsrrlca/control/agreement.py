@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -341,14 +341,40 @@ def flat_choices(
     from tsrrlca.learning.flat_bc import LASER_SECTORS
 
     sonars = int(flat.features.shape[1]) - LASER_SECTORS - 3
+
+    def command(trace: Trace, j: int) -> tuple[float, float]:
+        laser, sonar = flat_features_of(trace, j, sonars)
+        return flat.command(
+            laser, sonar, float(trace.goal_distance[j]), float(trace.goal_bearing[j])
+        )
+
+    return command_choices(traces, command, "flat", go_band, turn_band)
+
+
+def straight_choices(
+    traces: Iterable[Trace], speed: float = 0.5, go_band: float = 0.1, turn_band: float = 5.0
+) -> list[FrameChoice]:
+    """The yardstick: going straight ahead at ``speed`` (m/s) in every frame, the paper's
+    ``(front, nil)``, beside the driver (described with the predicates' bands)."""
+    return command_choices(traces, lambda trace, j: (speed, 0.0), "straight", go_band, turn_band)
+
+
+def command_choices(
+    traces: Iterable[Trace],
+    command: Callable[[Trace, int], tuple[float, float]],
+    source: str,
+    go_band: float = 0.1,
+    turn_band: float = 5.0,
+) -> list[FrameChoice]:
+    """The choice of a policy with no r-states (``source``), whose continuous action in frame
+    ``j`` of ``trace`` is ``command(trace, j)`` (m/s, rad per control step), beside the driver
+    in each frame of ``traces``: both described as r-actions with the predicates' bands
+    (:func:`raction_of_command`)."""
     choices = []
     for trace in traces:
         name = trace.source.stem if trace.source is not None else trace.task
         for j in range(len(trace)):
-            laser, sonar = flat_features_of(trace, j, sonars)
-            speed, turn = flat.command(
-                laser, sonar, float(trace.goal_distance[j]), float(trace.goal_bearing[j])
-            )
+            speed, turn = command(trace, j)
             d_speed, d_turn = float(trace.odometry_speed[j]), float(trace.odometry_turn[j])
             choices.append(
                 FrameChoice(
@@ -358,37 +384,10 @@ def flat_choices(
                     d_speed,
                     d_turn,
                     raction_of_command(speed, turn, go_band, turn_band),
-                    "flat",
+                    source,
                     None,
                     speed,
                     turn,
-                )
-            )
-    return choices
-
-
-def straight_choices(
-    traces: Iterable[Trace], speed: float = 0.5, go_band: float = 0.1, turn_band: float = 5.0
-) -> list[FrameChoice]:
-    """The yardstick: going straight ahead at ``speed`` (m/s) in every frame, the paper's
-    ``(front, nil)``, beside the driver (described with the predicates' bands)."""
-    choices = []
-    for trace in traces:
-        name = trace.source.stem if trace.source is not None else trace.task
-        for j in range(len(trace)):
-            d_speed, d_turn = float(trace.odometry_speed[j]), float(trace.odometry_turn[j])
-            choices.append(
-                FrameChoice(
-                    name,
-                    j,
-                    raction_of_command(d_speed, d_turn, go_band, turn_band),
-                    d_speed,
-                    d_turn,
-                    raction_of_command(speed, 0.0, go_band, turn_band),
-                    "straight",
-                    None,
-                    speed,
-                    0.0,
                 )
             )
     return choices
