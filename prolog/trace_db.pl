@@ -544,29 +544,24 @@ nominal_prefix(3, [Orientation, Distance, Length|_], [Orientation, Distance, Len
 
 %   The offsets of the registers of a key or shape, ascending (the order they were added).
 key_offsets(KeyId, Offsets) :-
-    (   key_base(KeyId, Base)
-    ->  true
-    ;   Base = []
-    ),
-    findall(Offset, key_added(KeyId, Offset), Added),
-    append(Base, Added, Offsets).
+    base_then_added(key_base(KeyId), Offset, key_added(KeyId, Offset), Offsets).
 
 shape_offsets(ShapeId, Offsets) :-
-    (   shape_base(ShapeId, Base)
-    ->  true
-    ;   Base = []
-    ),
-    findall(Offset, shape_added(ShapeId, Offset), Added),
-    append(Base, Added, Offsets).
+    base_then_added(shape_base(ShapeId), Offset, shape_added(ShapeId, Offset), Offsets).
 
 %   The Frame-Offset pairs of a trace, ascending by offset.
 trace_pairs(Trace, Pairs) :-
-    (   trace_base(Trace, Base)
+    base_then_added(trace_base(Trace), Frame-Offset, trace_added(Trace, Frame, Offset), Pairs).
+
+%   base_then_added(:Base, ?Template, :Added, -Items): Items is the list of the snapshot,
+%   call(Base, List) (none: []), followed by every Template of Added since (journal order).
+base_then_added(Base, Template, Added, Items) :-
+    (   call(Base, BaseItems)
     ->  true
-    ;   Base = []
+    ;   BaseItems = []
     ),
-    findall(Frame-Offset, trace_added(Trace, Frame, Offset), Added),
-    append(Base, Added, Pairs).
+    findall(Template, Added, AddedItems),
+    append(BaseItems, AddedItems, Items).
 
 trace_frame(Trace, Frame, Offset) :-
     (   trace_base(Trace, Base),
