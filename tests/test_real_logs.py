@@ -491,3 +491,36 @@ def test_bag_time_that_goes_back_is_named(tmp_path, capsys):
 def test_topics_are_for_bags_only(tmp_path):
     with pytest.raises(LogError, match=r"a CARMEN log .* has no topics"):
         read_log(DRIVE, scan_topic="/scan")
+
+
+def test_a_real_drive_and_simulated_demonstrations_in_one_db_and_learned_from(tmp_path, capsys):
+    # A DB holds one sensor set-up unless asked: the real laser (180 beams, no sonars) beside
+    # the simulator's (181 beams, four sonars) is refused, then mixed with --mixed-sensors;
+    # the clone record keeps each trace's set-up and learning reads the mixed DB.
+    from tsrrlca.learning.cloning import CloneRecord
+    from tsrrlca.learning.rq_learning import RQConfig, learn
+    from tsrrlca.sim.mapfile import bundled_map
+    from tsrrlca.traces.recording import record_traces
+
+    real = tmp_path / "real"
+    assert main(["import-log", str(DRIVE), "-o", str(real)]) == 0
+    simulated = tmp_path / "sim"
+    record_traces(bundled_map("map1"), "navigate", 2, 5, simulated)
+    db = tmp_path / "db"
+    assert main(["clone", str(simulated), str(real), "-o", str(db), "--quiet"]) != 0
+    assert "one sensor set-up: clone these into another DB, or mix" in capsys.readouterr().err
+    assert (
+        main(["clone", str(simulated), str(real), "-o", str(db), "--mixed-sensors", "--json"]) == 0
+    )
+    out = capsys.readouterr()
+    cloned = json.loads(out.out)
+    assert cloned["traces"] == 3 and "mixed in one DB as asked" in out.err
+    origins = CloneRecord.read(db).origins.values()
+    sensors = {Path(o["file"]).parent.name: o["sensors"] for o in origins}
+    assert sensors["real"]["laser"]["beams"] == 180 and sensors["sim"]["laser"]["beams"] == 181
+    result = learn(
+        RQConfig(seed=4, iterations=60, checkpoint_every=60, eval_every=60, eval_tasks=1),
+        tmp_path / "run",
+        db,
+    )
+    assert result.counters.iteration == 60

@@ -424,15 +424,21 @@ def sensors_text(sensors: dict[str, Any] | None) -> str:
 
 
 def check_origins(
-    traces: list[Trace], ids: list[str], record: CloneRecord, in_db: Counter[str]
+    traces: list[Trace],
+    ids: list[str],
+    record: CloneRecord,
+    in_db: Counter[str],
+    *,
+    mixed_sensors: bool = False,
 ) -> list[str]:
-    """Refuse traces whose sensor set-up differs from one another's or from the DB's traces';
-    return a warning for each trace recorded on another map (name or file hash) than the first
-    trace of the DB or of this clone, and for each whose map file changed since recording.
+    """Refuse traces whose sensor set-up differs from one another's or from the DB's traces'
+    (with ``mixed_sensors``, warn instead); return a warning for each trace recorded on another
+    map (name or file hash) than the first trace of the DB or of this clone, and for each whose
+    map file changed since recording.
 
     Raises:
         TraceError: two sensor set-ups (the r-states of a 90-beam laser with no sonars are
-            not those of the 181-beam laser with four).
+            not those of the 181-beam laser with four) and not ``mixed_sensors``.
     """
     known = [
         (f"trace DB trace {t}", o)
@@ -451,14 +457,22 @@ def check_origins(
     if not everything:
         return []
     first_name, first = everything[0]
+    warnings = []
     for name, origin in everything[1:]:
         if origin["sensors"] != first["sensors"]:
+            if mixed_sensors:
+                warnings.append(
+                    f"{name}: sensors {sensors_text(origin['sensors'])}, {first_name}: "
+                    f"{sensors_text(first['sensors'])}; mixed in one DB as asked (each trace's "
+                    "set-up is in the clone record)"
+                )
+                continue
             raise TraceError(
                 f"{name}: header field 'sensors': {sensors_text(origin['sensors'])}, but "
                 f"{first_name} has {sensors_text(first['sensors'])}; a trace DB holds traces of "
-                "one sensor set-up: clone these into another DB"
+                "one sensor set-up: clone these into another DB, or mix them with "
+                "--mixed-sensors"
             )
-    warnings = []
     for name, origin in everything[1:]:
         if (origin.get("map"), origin.get("map_sha256")) != (
             first.get("map"),
@@ -625,6 +639,7 @@ def clone_traces(
     append: bool = False,
     classifier: PlaceClassifier | None = None,
     goal_relation: GoalRelation | str = GoalRelation.FAR,
+    mixed_sensors: bool = False,
 ) -> CloneSummary:
     """Algorithm 1: add the r-state/r-action pair of every frame of every trace to ``db``.
 
@@ -638,6 +653,10 @@ def clone_traces(
         classifier: the place classifier (default: perception's, trained on Map 1).
         goal_relation: the goal navigation r-states relate to (:mod:`tsrrlca.traces.route`);
             a DB holds traces of one relation only, and its clone record says which.
+        mixed_sensors: allow traces of different sensor set-ups in one DB (a real robot's
+            drives beside the simulator's demonstrations: the r-states are relations, not
+            readings, but a laser-only frame never shows what the back sonars would), with a
+            warning; the clone record keeps each trace's set-up.
 
     Traces already in the DB are skipped; an interrupted clone is repaired first (module
     docstring). Every trace is read and checked before the DB is touched.
@@ -651,9 +670,13 @@ def clone_traces(
     relation = GoalRelation.parse(str(goal_relation))
     traces = load_traces(traces_or_dir)
     if isinstance(db, TraceDB):
-        return _clone_into(traces, db, prolog, progress, append, classifier, relation)
+        return _clone_into(
+            traces, db, prolog, progress, append, classifier, relation, mixed_sensors
+        )
     with TraceDB(db, prolog=prolog) as opened:
-        return _clone_into(traces, opened, prolog, progress, append, classifier, relation)
+        return _clone_into(
+            traces, opened, prolog, progress, append, classifier, relation, mixed_sensors
+        )
 
 
 def _clone_into(
@@ -664,6 +687,7 @@ def _clone_into(
     append: bool,
     classifier: PlaceClassifier | None,
     relation: GoalRelation,
+    mixed_sensors: bool = False,
 ) -> CloneSummary:
     digests = [frames_digest(t) for t in traces]
     ids = [trace_id(t, d) for t, d in zip(traces, digests, strict=True)]
@@ -675,7 +699,7 @@ def _clone_into(
             f"not {relation.value}; clone into a new DB (--goal-relation {held.value} to add here)"
         )
     in_db = registers_per_trace(prolog)
-    warnings = check_origins(traces, ids, record, in_db)
+    warnings = check_origins(traces, ids, record, in_db, mixed_sensors=mixed_sensors)
     interrupted = record.interrupted()
     present = {id_digest(t): t for t in in_db if id_digest(t) and t not in interrupted}
 

@@ -41,6 +41,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--append", action="store_true", help="add to a DB that already holds other traces"
     )
     add_goal_relation_argument(clone, note="; the route is planned on each trace's map")
+    clone.add_argument(
+        "--mixed-sensors",
+        action="store_true",
+        help="allow traces of different sensor set-ups in one DB (e.g. a real robot's drives "
+        "beside simulated demonstrations), with a warning",
+    )
     clone.add_argument("--json", action="store_true", help="print the summary as JSON")
     clone.add_argument("--quiet", action="store_true", help="no progress bar")
     clone.set_defaults(func=_clone)
@@ -65,6 +71,7 @@ def _clone(args: argparse.Namespace) -> int:
             progress=on_frame,
             append=args.append,
             goal_relation=args.goal_relation,
+            mixed_sensors=args.mixed_sensors,
         )
         progress.update(bar, description="cloned")
     for warning in summary.warnings:
