@@ -21,23 +21,9 @@ from tsrrlca.perception.doors import Doorway, edge_point, jamb_distance
 from tsrrlca.perception.obstacles import find_obstacles
 from tsrrlca.perception.percept import Geometry
 from tsrrlca.perception.readings import LaserReadings, laser_readings, sonar_readings
-from tsrrlca.perception.walls import WallSegment, _hough
+from tsrrlca.perception.walls import WallSegment, _hough, fit_line
 from tsrrlca.sim.sensors import Scan
 from tsrrlca.vocabulary import Landmark, LandmarkKind
-
-
-def fit_line(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Orthogonal least-squares line through ``(K, 2)`` points (K >= 2).
-
-    Returns:
-        ``centroid, direction``: a point of the line and its unit direction, each ``(2,)``.
-        The direction minimises the sum of squared perpendicular distances.
-    """
-    centroid = points.sum(axis=0) / len(points)
-    d = points - centroid
-    (sxx, sxy), (_, syy) = (d.T @ d).tolist()
-    angle = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
-    return centroid, np.array([math.cos(angle), math.sin(angle)])
 
 
 def _line_distance(points: np.ndarray, centroid: np.ndarray, direction: np.ndarray) -> np.ndarray:
