@@ -54,6 +54,12 @@ def _v(base: dict[str, Any], **changes: Any) -> dict[str, Any]:
     return {**base, **changes}
 
 
+#: ``doors-close-trail-steer``, the default before r-states met while learning (``learned``)
+CHOSEN = _v(
+    DEFAULT, stuck=False, key_elements=NEAR_DOORS_KEY, goal_relation="trail", safety="steer"
+)
+
+
 #: name -> (reproduction variant, what it changes); in the order they were measured
 VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
     "paper": (
@@ -139,35 +145,18 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         _v(DEFAULT, stuck=False, goal_relation="trail", safety="steer", learn_from="trail"),
         "trail with the steering safety layer under the policy",
     ),
-    "doors-close-trail-steer": (
-        _v(
-            DEFAULT, stuck=False, key_elements=NEAR_DOORS_KEY, goal_relation="trail", safety="steer"
-        ),
-        "trail-steer with only the doors within 1.5 m in the key",
-    ),
+    "doors-close-trail-steer": (CHOSEN, "trail-steer with only the doors within 1.5 m in the key"),
     "learned": (
-        _v(
-            DEFAULT,
-            stuck=False,
-            key_elements=NEAR_DOORS_KEY,
-            goal_relation="trail",
-            safety="steer",
-            learned_rstates=True,
-            learn_from="doors-close-trail-steer",
-        ),
+        _v(CHOSEN, learned_rstates=True, learn_from="doors-close-trail-steer"),
         "doors-close-trail-steer acting in r-states met while learning (not in the DB) on the "
         "policy's own Q-values",
     ),
+    "learned-stuck": (
+        _v(CHOSEN, stuck=True, learned_rstates=True, learn_from="doors-close-trail-steer"),
+        "learned with the teacher also asked when a run makes no progress",
+    ),
     "follow-standstill": (
-        _v(
-            DEFAULT,
-            stuck=False,
-            key_elements=NEAR_DOORS_KEY,
-            goal_relation="trail",
-            safety="steer",
-            learned_rstates=True,
-            follow_standstill=True,
-        ),
+        _v(CHOSEN, learned_rstates=True, follow_standstill=True),
         "doors-close-trail-steer with standing still among a following robot's r-actions",
     ),
     "similar-close": (

@@ -30,7 +30,15 @@ from tsrrlca.learning.policy import Policy
 from tsrrlca.learning.qtable import QTable
 from tsrrlca.pipeline import goal_in_robot_frame, observe
 from tsrrlca.relational.prolog import bridge
-from tsrrlca.relational.rstate import Distance, Element, Go, Orientation, RAction, Turn
+from tsrrlca.relational.rstate import (
+    Distance,
+    Element,
+    Go,
+    Orientation,
+    RAction,
+    RState,
+    Turn,
+)
 from tsrrlca.relational.trace_db import Register, TraceDB
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.world import World
@@ -226,6 +234,21 @@ def test_without_a_teacher_unknown_rstates_get_random_ractions(fresh_db, box_map
     assert a.discrete != c.discrete
 
 
+def first_frame_seen_with_a_door(db: TraceDB, map_) -> tuple[RState, RState, RAction]:
+    """The r-state of NAVIGATE's first frame (seed 2), the same with a door added, and the
+    r-action of the one register ``db`` is given: that door r-state turning left."""
+    noise, _ = np.random.default_rng(2).spawn(2)
+    world = World(map_, rng=noise)
+    world.reset(NAVIGATE.start)
+    distance, bearing = goal_in_robot_frame(NAVIGATE.start, NAVIGATE.goal)
+    first = observe(bridge(), world.scan(), distance, bearing).rstate
+    door = Element(Orientation.LEFT, Distance.NEAR, 90.0, 2.0)
+    with_door = dataclasses.replace(first, doors=(door,))
+    turn_left = RAction(Go.NIL, 0.05, Turn.LEFT, 60.0)
+    db.add([Register(with_door, turn_left, "made", 0)])
+    return first, with_door, turn_left
+
+
 @pytest.mark.parametrize("continuous", [False, True])
 def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map, continuous: bool) -> None:
     # The DB holds one register: the robot's first frame with a door added, i.e. another
@@ -234,15 +257,7 @@ def test_similar_rstates_answer_before_the_teacher(fresh_db, box_map, continuous
     # answers with its demonstrated r-action; nobody is asked. Continuous, the regression
     # runs over the similar r-state's register, which is this very frame seen with a door:
     # d = 0, weight 1, so the command is (w0 * (0, 90) + (0.05, 60)) / (w0 + 1).
-    noise, _ = np.random.default_rng(2).spawn(2)
-    world = World(box_map, rng=noise)
-    world.reset(NAVIGATE.start)
-    distance, bearing = goal_in_robot_frame(NAVIGATE.start, NAVIGATE.goal)
-    first = observe(bridge(), world.scan(), distance, bearing).rstate
-    door = Element(Orientation.LEFT, Distance.NEAR, 90.0, 2.0)
-    with_door = dataclasses.replace(first, doors=(door,))
-    turn_left = RAction(Go.NIL, 0.05, Turn.LEFT, 60.0)
-    fresh_db.add([Register(with_door, turn_left, "made", 0)])
+    first, with_door, turn_left = first_frame_seen_with_a_door(fresh_db, box_map)
     decisions: list[Decision] = []
     executor = PolicyExecutor(
         box_map,
@@ -285,15 +300,7 @@ def test_rstates_met_while_learning_act_on_their_own_q_values(
     # the policy's choice there and the step counts as met; the regression runs over the
     # similar r-state's register. Without it the r-state is unknown and the similar one
     # answers with its demonstrated r-action.
-    noise, _ = np.random.default_rng(2).spawn(2)
-    world = World(box_map, rng=noise)
-    world.reset(NAVIGATE.start)
-    distance, bearing = goal_in_robot_frame(NAVIGATE.start, NAVIGATE.goal)
-    first = observe(bridge(), world.scan(), distance, bearing).rstate
-    door = Element(Orientation.LEFT, Distance.NEAR, 90.0, 2.0)
-    with_door = dataclasses.replace(first, doors=(door,))
-    turn_left = RAction(Go.NIL, 0.05, Turn.LEFT, 60.0)
-    fresh_db.add([Register(with_door, turn_left, "made", 0)])
+    first, with_door, turn_left = first_frame_seen_with_a_door(fresh_db, box_map)
     forward = next(a for a in ALL_RACTIONS if a.go == "front" and a.turn == "nil")
     qtable = QTable()
     qtable.add(first.key, [turn_left.key, forward])
