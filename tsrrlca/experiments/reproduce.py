@@ -123,7 +123,11 @@ SIZES = {
 #: (``safety``: :mod:`tsrrlca.traces.safety`; learning runs without it, ``learn_safety``).
 #: The r-state key keeps the doors within 1.5 m only (``doors@close``), with the walls and
 #: obstacles at hit distance: far doors split r-states without deciding the step.
-#: Asking when stuck (``--stuck``) is measured there and left off: it made following worse.
+#: With a teacher on call, the experiments also ask it when a run makes no progress
+#: (``stuck``: :mod:`tsrrlca.control.stuck`; first measured off, as it then made following
+#: worse, and on once a stretch in a known r-state kept the policy's choice). In an r-state the
+#: DB does not hold but the policy met while learning, the policy acts on its own values
+#: (``learned_rstates``).
 SETUPS: dict[str, dict[str, Any]] = {
     "paper": {
         "key_elements": list(KEY_ELEMENTS),
@@ -141,7 +145,7 @@ SETUPS: dict[str, dict[str, Any]] = {
         "key_elements": ["doors@close", "walls@hit", "obstacles@hit"],
         "similar": True,
         "goal_relation": "trail",
-        "stuck": False,
+        "stuck": True,
         "learn_unknown": "similar",
         "min_updates": 1000,
         "progress_reward": 4.0,
