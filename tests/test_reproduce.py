@@ -130,7 +130,27 @@ def test_the_default_is_the_projects_set_up_everywhere(quick) -> None:
     for row in alone:
         run = json.loads((quick / row["run"]).read_text())
         assert run["info"]["teacher"] is None and run["mode"] == "continuous"
-        assert run["info"]["safety"] == "steer"
+        assert run["info"]["safety"] == "steer" and run["info"]["learned"] is True
+    assert config["stuck"] is True and config["learned_rstates"] is True
+    for row in default["experiments"]:
+        if row["policy"] in ("discrete", "continuous"):  # asking when stuck, with the teacher
+            assert json.loads((quick / row["run"]).read_text())["info"]["stuck"] is not None
+
+
+def test_stage_one_is_measured_again_on_the_set_ups_layer(quick) -> None:
+    from tsrrlca.learning.run_evaluation import evaluate_run
+
+    learning = json.loads((quick / "results.json").read_text())["learning"]
+    assert "final_success_on_layer" not in learning["navigate"]["rl"]  # the grid: no layer
+    for task in TASKS:
+        for method in ("tsrrlca", "rrl"):
+            entry = learning[task][method]
+            assert len(entry["final_success_on_layer"]) == len(entry["runs"])
+    run = quick / learning["follow"]["tsrrlca"]["runs"][0]
+    saved = json.loads((run / "on_layer.json").read_text())
+    assert saved == {"safety": "steer", "unknown": "similar", "success": saved["success"]}
+    again = evaluate_run(str(run), unknown="similar", safety="steer")
+    assert again["success"] == learning["follow"]["tsrrlca"]["final_success_on_layer"][0]
 
 
 def test_the_claims_are_computed_without_the_report_module(tmp_path, monkeypatch) -> None:

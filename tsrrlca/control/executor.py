@@ -694,6 +694,7 @@ class PolicyExecutor:
                 "teacher": None if self.teacher is None else self.teacher.name,
                 "similar": self.options.similar,
                 "min_shared": self.options.min_shared,
+                "learned": self.options.learned,
                 "goal_relation": self.goal_view.relation.value,
                 "recompute": self.options.recompute.value,
                 "stuck": None if rule is None else asdict(rule),

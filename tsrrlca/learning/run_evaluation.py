@@ -33,9 +33,31 @@ def evaluate_run(
     (default: the run's own) bootstraps the greedy choice on the demonstrated r-action;
     ``safety`` (default: the run's own) is the layer the policy's r-actions go through.
 
+    The Prolog settings are as they were when it returns (it keys itself on the policy's
+    r-state key while it runs).
+
     Raises:
         TsrrlcaError: not a relational run, or one learned with another r-state key.
     """
+    from tsrrlca.relational.prolog import bridge
+
+    prolog = bridge()
+    before = prolog.settings()
+    try:
+        return _evaluate_run(run, unknown, min_shared, min_updates, safety)
+    finally:
+        if prolog.settings() != before:
+            prolog.configure(before)
+
+
+def _evaluate_run(
+    run: str,
+    unknown: str = "random",
+    min_shared: int = 1,
+    min_updates: int | None = None,
+    safety: str | None = None,
+) -> dict[str, Any]:
+    """:func:`evaluate_run`, leaving the Prolog settings keyed on the policy's r-state key."""
     import numpy as np
 
     from tsrrlca.learning.actions import STANDSTILL
