@@ -55,8 +55,7 @@ def _fsync_dir(directory: Path) -> None:
     except OSError:
         return
     try:
-        os.fsync(fd)
-    except OSError:
-        pass
+        with contextlib.suppress(OSError):  # some file systems refuse to sync a directory
+            os.fsync(fd)
     finally:
         os.close(fd)

@@ -491,10 +491,10 @@ class PolicyExecutor:
         """Whether the DB holds a register of the r-state ``key`` (including pairs taught)."""
         return key in self.offered
 
-    def met(self, key: RStateKey) -> bool:
-        """Whether the r-state ``key`` was met before this step: the DB holds it, or (with
-        :attr:`ExecutorOptions.learned`) the policy met it while learning."""
-        return self.known(key) or (self.options.learned and key in self.policy.qtable)
+    def learned(self, key: RStateKey) -> bool:
+        """Whether (with :attr:`ExecutorOptions.learned`) the policy met the r-state ``key``
+        while learning: its Q-table holds it (the DB may not)."""
+        return self.options.learned and key in self.policy.qtable
 
     def known_choice(self, key: RStateKey) -> tuple[RActionKey, Source]:
         """The r-action in the known r-state ``key``: a taught r-state's taught r-action, else
@@ -628,7 +628,8 @@ class PolicyExecutor:
             distance, bearing = env.goal_polar()
             obs = observe(self.prolog, scan, distance, bearing, classifier=self.classifier)
             key = obs.rstate.key
-            known, met = self.known(key), self.met(key)
+            known = self.known(key)
+            met = known or self.learned(key)  # before this step's guidance can add it
             guidance_seconds = 0.0
             if takeover:
                 assert rule is not None
@@ -724,12 +725,13 @@ class PolicyExecutor:
         if self.known(key):
             action, source = self.known_choice(key)
             return Decision(action, source, key), None
-        learned = self.policy.choose(key) if self.options.learned else None
-        if learned is not None:  # the regression's registers: the most similar r-state's
+        if self.learned(key):  # the regression's registers: the most similar r-state's
+            action = self.policy.choose(key)
+            assert action is not None, "the policy holds the r-state"
             found = self.similar_to(obs.rstate) if self.options.continuous else None
             if found is None:
-                return Decision(learned, Source.LEARNED, key), None
-            return Decision(learned, Source.LEARNED, found.key, found.shared), None
+                return Decision(action, Source.LEARNED, key), None
+            return Decision(action, Source.LEARNED, found.key, found.shared), None
         if self.options.similar:
             found = self.similar_to(obs.rstate)
             if found is not None:

@@ -443,7 +443,7 @@ def _setups_section(ctx: _Context, paper: Mapping[str, Any]) -> list[Block]:
         ),
         Table(["claim", "paper", "tsrrlca (this run)", "paper's set-up"], rows),
     ]
-    learning = []
+    learning, on_layer = [], []
     for task in TASKS:
         ours = ((ctx.results.get("learning") or {}).get(task) or {}).get("tsrrlca") or {}
         them = ((paper.get("learning") or {}).get(task) or {}).get("tsrrlca") or {}
@@ -454,9 +454,6 @@ def _setups_section(ctx: _Context, paper: Mapping[str, Any]) -> list[Block]:
                 ", ".join(_pct(v) for v in them.get("final_success", [])),
             ]
         )
-    on_layer = []
-    for task in TASKS:
-        ours = ((ctx.results.get("learning") or {}).get(task) or {}).get("tsrrlca") or {}
         if ours.get("final_success_on_layer"):
             on_layer.append(
                 [
