@@ -415,12 +415,14 @@ def confusion_table(agreement: Agreement, part: str = "turn") -> str:
     return "\n".join(lines)
 
 
+def percent(value: float | None, digits: int = 0) -> str:
+    """A share as a percentage with ``digits`` decimals; ``-`` when there is none."""
+    return "-" if value is None or not math.isfinite(value) else f"{value:.{digits}%}"
+
+
 def markdown_row(agreement: Agreement) -> str:
     """One row of the agreement table in ``docs/real-logs.md``."""
-
-    def pct(value: float | None) -> str:
-        return "-" if value is None or not math.isfinite(value) else f"{value:.0%}"
-
+    pct = percent
     return (
         f"| {agreement.name} | {agreement.frames} | {pct(agreement.share(agreement.agree))} | "
         f"{pct(agreement.share(agreement.exact))} | {pct(agreement.share(agreement.same_go))} | "

@@ -317,8 +317,10 @@ def agreement_choices(args: argparse.Namespace, traces: list[Any]) -> list[tuple
 
 
 def agreement_text(result: Any) -> str:
+    from tsrrlca.control.agreement import percent
+
     def pct(value: float | None) -> str:
-        return "-" if value is None or not math.isfinite(value) else f"{value:.1%}"
+        return percent(value, 1)
 
     return (
         f"{result.name}: {result.frames} frames; agreement {pct(result.share(result.agree))} "
