@@ -118,7 +118,9 @@ def lookup_rows(size: int, quick: bool) -> list[dict]:
             calls, blocks = (20, 5) if quick else (200, 15)
             registers_us = median_us(lambda: db.registers(next(probe)), calls, blocks)
             ractions_us = median_us(lambda: prolog.call("py_ractions", next(key)), calls, blocks)
-            assert len(db.registers(probes[0])) == REGISTERS_PER_RSTATE
+            # r-states that differ only outside the key (far obstacles) share its registers
+            sharing = sum(1 for s in rstates if s.key == probes[0].key)
+            assert len(db.registers(probes[0])) == REGISTERS_PER_RSTATE * sharing
         note = (
             f"{size:,} registers, {size // REGISTERS_PER_RSTATE:,} r-states; "
             f"{REGISTERS_PER_RSTATE} registers returned"
