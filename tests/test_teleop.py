@@ -54,23 +54,25 @@ def scripted(script: dict[int, list[tuple[int, int]]]):
 
 DOWN, UP = pygame.KEYDOWN, pygame.KEYUP
 
+#: The west end of Map 1's corridor, facing east, where the navigation drives start.
+WEST_END = Pose(1.0, 4.5, 0.0)
+
+
+def drive_east(map1: Map, path: Path, on_tick, goal=(14.2, 4.5), **options):
+    """A headless navigation drive from :data:`WEST_END` towards ``goal``, written to ``path``;
+    ``on_tick`` presses the keys."""
+    task = TeleopTask("navigate", WEST_END, goal=goal)
+    return run_teleop(map1, task, path, realtime=False, on_tick=on_tick, **options)
+
 
 def test_arrow_keys_drive_the_robot_and_escape_saves(map1: Map, tmp_path: Path) -> None:
-    start = Pose(1.0, 4.5, 0.0)  # west end of the corridor, facing east
     script = {
         0: [(DOWN, pygame.K_UP)],  # forward for 4 steps
         4: [(UP, pygame.K_UP), (DOWN, pygame.K_LEFT)],  # release, turn left for 3 steps
         7: [(UP, pygame.K_LEFT)],
         9: [(DOWN, pygame.K_ESCAPE)],
     }
-    result = run_teleop(
-        map1,
-        TeleopTask("navigate", start, goal=(14.2, 4.5)),
-        tmp_path / "drive.npz",
-        seed=1,
-        realtime=False,
-        on_tick=scripted(script),
-    )
+    result = drive_east(map1, tmp_path / "drive.npz", scripted(script), seed=1)
     assert result.finished_by == "key"
     trace = read_trace(tmp_path / "drive.npz")
     assert len(trace) == 9
@@ -91,15 +93,8 @@ def test_arrow_keys_drive_the_robot_and_escape_saves(map1: Map, tmp_path: Path) 
 
 
 def test_reaching_the_goal_ends_the_trace(map1: Map, tmp_path: Path) -> None:
-    start = Pose(1.0, 4.5, 0.0)
-    result = run_teleop(
-        map1,
-        TeleopTask("navigate", start, goal=(2.6, 4.5)),
-        tmp_path / "goal.npz",
-        realtime=False,
-        max_steps=50,
-        on_tick=scripted({0: [(DOWN, pygame.K_UP)]}),
-    )
+    forward = scripted({0: [(DOWN, pygame.K_UP)]})
+    result = drive_east(map1, tmp_path / "goal.npz", forward, goal=(2.6, 4.5), max_steps=50)
     assert result.finished_by == "goal"
     trace = read_trace(result.path)
     final = trace.truth.poses[-1, :2] + DT * trace.odometry_speed[-1] * np.array([1.0, 0.0])
@@ -108,14 +103,8 @@ def test_reaching_the_goal_ends_the_trace(map1: Map, tmp_path: Path) -> None:
 
 
 def test_window_close_and_ctrl_c_save_what_was_recorded(map1: Map, tmp_path: Path) -> None:
-    start = Pose(1.0, 4.5, 0.0)
-    closed = run_teleop(
-        map1,
-        TeleopTask("navigate", start, goal=(14.2, 4.5)),
-        tmp_path / "closed.npz",
-        realtime=False,
-        on_tick=scripted({0: [(DOWN, pygame.K_LEFT)], 3: [(pygame.QUIT, 0)]}),
-    )
+    turn_then_close = scripted({0: [(DOWN, pygame.K_LEFT)], 3: [(pygame.QUIT, 0)]})
+    closed = drive_east(map1, tmp_path / "closed.npz", turn_then_close)
     assert closed.finished_by == "window" and len(read_trace(closed.path)) == 3
 
     def interrupt(drive, steps: int) -> None:
@@ -124,13 +113,7 @@ def test_window_close_and_ctrl_c_save_what_was_recorded(map1: Map, tmp_path: Pat
         if steps == 5:
             raise KeyboardInterrupt
 
-    stopped = run_teleop(
-        map1,
-        TeleopTask("navigate", start, goal=(14.2, 4.5)),
-        tmp_path / "stopped.npz",
-        realtime=False,
-        on_tick=interrupt,
-    )
+    stopped = drive_east(map1, tmp_path / "stopped.npz", interrupt)
     assert stopped.finished_by == "interrupt"
     trace = read_trace(stopped.path)
     assert len(trace) == 5 and trace.header.outcome["finished_by"] == "interrupt"
@@ -166,13 +149,7 @@ def test_nothing_is_recorded_before_the_first_drive_key(map1: Map, tmp_path: Pat
         if ticks["n"] == 20:
             pygame.event.post(pygame.event.Event(DOWN, key=pygame.K_ESCAPE))
 
-    result = run_teleop(
-        map1,
-        TeleopTask("navigate", Pose(1.0, 4.5, 0.0), goal=(14.2, 4.5)),
-        tmp_path / "idle.npz",
-        realtime=False,
-        on_tick=wait_then_quit,
-    )
+    result = drive_east(map1, tmp_path / "idle.npz", wait_then_quit)
     assert result.path is None and result.finished_by == "key"
     assert not (tmp_path / "idle.npz").exists()
 

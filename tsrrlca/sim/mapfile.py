@@ -687,13 +687,26 @@ def _check_obstacles(
     for obstacle in obstacles:
         element = f"obstacles[{obstacle.name!r}]"
         shape = Polygon(obstacle.polygon)
-        outside = shape.difference(footprint)
-        if outside.area > AREA_TOLERANCE:
-            raise _ElementError(
-                element,
-                f"lies partly outside the walls, around {_fmt(outside.representative_point())}",
-            )
-        _check_not_crossed(shape, element, walls, wall_labels)
+        _check_within_walls(shape, element, "lies partly", footprint, walls, wall_labels)
+
+
+def _check_within_walls(
+    shape: Polygon,
+    element: str,
+    outside_verb: str,
+    footprint: Polygon,
+    walls: np.ndarray,
+    wall_labels: list[str],
+) -> None:
+    """``shape`` lies inside the building's ``footprint`` (else: "``element``: ``outside_verb``
+    outside the walls, around (x, y)") and no wall runs through it (:func:`_check_not_crossed`)."""
+    outside = shape.difference(footprint)
+    if outside.area > AREA_TOLERANCE:
+        raise _ElementError(
+            element,
+            f"{outside_verb} outside the walls, around {_fmt(outside.representative_point())}",
+        )
+    _check_not_crossed(shape, element, walls, wall_labels)
 
 
 def _check_not_crossed(
@@ -727,13 +740,7 @@ def _check_regions(
     """Regions lie inside the walls, no wall crosses one, and together they cover free space."""
     for element, region in regions:
         shape = Polygon(region.polygon)
-        outside = shape.difference(footprint)
-        if outside.area > AREA_TOLERANCE:
-            raise _ElementError(
-                element,
-                f"reaches outside the walls, around {_fmt(outside.representative_point())}",
-            )
-        _check_not_crossed(shape, element, walls, wall_labels)
+        _check_within_walls(shape, element, "reaches", footprint, walls, wall_labels)
     uncovered = free_space.difference(unary_union([Polygon(r.polygon) for _, r in regions]))
     if uncovered.area > AREA_TOLERANCE:
         pieces = sorted(getattr(uncovered, "geoms", [uncovered]), key=lambda g: -g.area)
