@@ -9,9 +9,11 @@
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(apply), [maplist/3, foldl/4]).
-:- use_module(library(lists), [append/2, clumped/2, member/2]).
+:- use_module(library(lists),
+              [append/2, clumped/2, member/2, nth0/3, numlist/3, reverse/2, selectchk/3]).
+:- use_module(library(pairs), [group_pairs_by_key/2]).
 :- use_module(rstate, [rstate_term/8]).
-:- use_module(trace_db, [trace_db_shapes/2]).
+:- use_module(trace_db, [trace_db_shapes/2, trace_db_opened/1]).
 :- use_module(tsrrlca_bridge, [rstate_py/2, key_py/2]).
 
 /** <module> The known r-state most similar to an unknown one
@@ -137,9 +139,9 @@ match(Descriptions, OtherDescriptions, Shared, Unshared) :-
 %   the number of descriptions they share.  Fails when no register qualifies (or no DB is
 %   open).
 %
-%   Answered from an index of the DB's shapes by description (see "The index" below):
-%   only the shapes that share a description with RState are visited.  The answer is
-%   most_similar_rstate_scan/4's.
+%   Answered from an index of the DB's shapes by description (see "The index" below), in
+%   a number of big-integer operations that grows with RState's descriptions, not with the
+%   DB.  The answer is most_similar_rstate_scan/4's.
 %
 %   @error type_error(nonneg, MinShared)
 %   @error domain_error(rstate, RState) if RState is not an r-state term.
@@ -148,43 +150,75 @@ most_similar_rstate(RState, MinShared, Key, Shared) :-
     must_be(nonneg, MinShared),
     rstate_parts(RState, Context, _, _, _, _),
     rstate_descriptions(RState, Descriptions),
-    length(Descriptions, N),
-    ensure_context(Context),
+    ensure_context(Context, ContextHash),
+    sim_context(ContextHash, Context0, _, All),
+    Context0 == Context,
+    All =\= 0,
     clumped(Descriptions, Counted),
-    findall(ShapeId,
-            ( member(Description-Copies, Counted),
-              between(1, Copies, Copy),
-              term_hash(Context-Description-Copy, Hash),
-              sim_posting(Hash, Context0, Description0, Copy, ShapeId),
-              Context0 == Context,
-              Description0 == Description
-            ),
-            Ids),
-    (   Ids == []
-    ->  MinShared =:= 0,                % no shape shares anything: every one scores -(N+M)
-        most_similar_rstate_scan(RState, MinShared, Key, Shared)
-    ;   msort(Ids, Sorted),
-        clumped(Sorted, Counts),
-        foldl(better_counted(N, MinShared), Counts, none, best(_, _, Key, Shared))
+    foldl(count_postings(Context), Counted, [], Planes),
+    most_shared(Planes, All, Candidates, Shared),
+    Shared >= MinShared,
+    fewest_descriptions(ContextHash, Candidates, Fewest),
+    Position is lsb(Fewest),
+    sim_position(ContextHash, Position, Key).
+
+%   count_postings(+Context, +Description-Copies, +Planes0, -Planes): the posting sets of
+%   Description for copies 1..Copies added to the counter Planes.
+count_postings(Context, Description-Copies, Planes0, Planes) :-
+    numlist(1, Copies, Ks),
+    foldl(count_posting(Context, Description), Ks, Planes0, Planes).
+
+count_posting(Context, Description, Copy, Planes0, Planes) :-
+    term_hash(Context-Description-Copy, Hash),
+    (   sim_posting(Hash, Context0, Description0, Copy, Set),
+        Context0 == Context,
+        Description0 == Description
+    ->  add_to_counter(Planes0, Set, Planes)
+    ;   Planes = Planes0
     ).
 
-%   better_counted(+N, +MinShared, +ShapeId-Shared, +Best0, -Best): better_shape/6 on a
-%   shape of the index, `best(Score, First, Key, Shared)`; equal scores go to the smaller
-%   First (the scan visits shapes in that order and keeps the first of equal scores).
-better_counted(N, MinShared, ShapeId-Shared, Best0, Best) :-
-    sim_shape(ShapeId, M, First, Key),
-    Score is Shared * 10000 - (N + M - 2 * Shared),
-    (   Shared >= MinShared,
-        (   Best0 == none
-        ;   Best0 = best(Score0, First0, _, _),
-            (   Score > Score0
-            ;   Score =:= Score0,
-                First < First0
-            )
-        )
-    ->  Best = best(Score, First, Key, Shared)
-    ;   Best = Best0
+%   The counter is a list of bit planes, least significant first: bit P of plane I is bit
+%   I of the number of posting sets added so far that hold position P (a bit-sliced
+%   adder: each set added is a ripple of carries through the planes).
+add_to_counter([], Carry, Planes) :-
+    (   Carry =:= 0
+    ->  Planes = []
+    ;   Planes = [Carry]
     ).
+add_to_counter([Plane0|Planes0], Carry, [Plane|Planes]) :-
+    (   Carry =:= 0
+    ->  Plane = Plane0,
+        Planes = Planes0
+    ;   Plane is Plane0 xor Carry,
+        Carry1 is Plane0 /\ Carry,
+        add_to_counter(Planes0, Carry1, Planes)
+    ).
+
+%   most_shared(+Planes, +All, -Candidates, -Shared): Candidates (a set of positions, a
+%   subset of All) are the positions whose count is the largest, Shared; from the most
+%   significant plane down, a plane that holds some of the remaining candidates keeps
+%   only those.
+most_shared(Planes, All, Candidates, Shared) :-
+    reverse(Planes, FromTop),
+    foldl(keep_highest, FromTop, All-0, Candidates-Shared).
+
+keep_highest(Plane, Candidates0-Shared0, Candidates-Shared) :-
+    Kept is Candidates0 /\ Plane,
+    (   Kept =\= 0
+    ->  Candidates = Kept,
+        Shared is Shared0 * 2 + 1
+    ;   Candidates = Candidates0,
+        Shared is Shared0 * 2
+    ).
+
+%   The candidates with the fewest descriptions: sim_lengths/2 holds, per context, the set
+%   of positions of each number of descriptions, in ascending order of that number.
+fewest_descriptions(ContextHash, Candidates, Fewest) :-
+    sim_lengths(ContextHash, Lengths),
+    member(_-Set, Lengths),
+    Fewest is Candidates /\ Set,
+    Fewest =\= 0,
+    !.
 
 %!  most_similar_rstate_scan(+RState, +MinShared, -Key, -Shared) is semidet.
 %
@@ -203,56 +237,131 @@ most_similar_rstate_scan(RState, MinShared, Key, Shared) :-
                  *           THE INDEX          *
                  *******************************/
 
-%   For each context (place, goal position, goal_reached) asked about, every shape of the
-%   DB in it: `sim_shape(ShapeId, M, First, Key)` (M descriptions, First the offset of its
-%   first register) and, for each description D it holds C times, the postings
-%   `sim_posting(Hash, Context, D, K, ShapeId)` for K = 1..C (Hash the term_hash/2 of
-%   Context-D-K, first-argument indexed): the shapes that hold D at least K times.  A query
-%   holding D Q times counts, per shape, its postings of D for K = 1..Q, which is the size
-%   of the multiset intersection.  A context's index is made from trace_db_shapes/2 when
-%   first asked about, and kept up to date by trace_db's shape_event/1 hook: a new shape
-%   joins it, anything else (a removal, another DB) drops the whole index.
+%   For each context (place, goal position, goal_reached) asked about, the DB's shapes in
+%   it are numbered 0, 1, ... in the order of their first register (a new shape's first
+%   register is the journal's last, so it takes the next number), and a set of those
+%   positions is an integer, bit P for position P:
+%
+%     - `sim_context(Hash, Context, Next, All)`: Hash the term_hash/2 of Context, Next the
+%       next free position, All the set of every position;
+%     - `sim_position(Hash, Position, Key)`: the r-state key of the shape at Position;
+%     - `sim_lengths(Hash, Lengths)`: `M-Set` for each number M of descriptions a shape of
+%       the context has, ascending, Set its shapes;
+%     - `sim_posting(PostingHash, Context, D, K, Set)`: the shapes that hold description D
+%       at least K times (PostingHash the term_hash/2 of Context-D-K).
+%
+%   A query holding D Q times adds the sets of D for K = 1..Q to a bit-sliced counter, so
+%   that each position counts the size of the multiset intersection of its shape with the
+%   query (Shared); the positions of the largest count, then of the fewest descriptions
+%   (so the fewest unshared), then the lowest position (the first register) make the
+%   answer of the scan.  A context's index is made from trace_db_shapes/2 when first asked
+%   about, and kept up to date by trace_db's shape_event/1 hook: a new shape joins it,
+%   anything else (a removal, another DB) drops the whole index.
 
 :- dynamic
-    sim_context/2,                      % Hash, Context: indexed
-    sim_shape/4,                        % ShapeId, M, First, Key
-    sim_posting/5.                      % Hash, Context, Description, K, ShapeId
+    sim_context/4,                      % Hash, Context, Next, All
+    sim_position/3,                     % Hash, Position, Key
+    sim_lengths/2,                      % Hash, [M-Set, ...]
+    sim_posting/5.                      % PostingHash, Context, Description, K, Set
 
 :- multifile trace_db:shape_event/1.
 
 trace_db:shape_event(reset) :-
-    retractall(sim_context(_, _)),
-    retractall(sim_shape(_, _, _, _)),
+    retractall(sim_context(_, _, _, _)),
+    retractall(sim_position(_, _, _)),
+    retractall(sim_lengths(_, _)),
     retractall(sim_posting(_, _, _, _, _)).
-trace_db:shape_event(created(ShapeId, Context, Shape, Key, First)) :-
+trace_db:shape_event(created(ShapeId, Context, Shape, Key, _First)) :-
     term_hash(Context, Hash),
-    (   sim_context(Hash, Context0),
+    (   sim_context(Hash, Context0, Position, All0),
         Context0 == Context
-    ->  index_shape(Context, ShapeId, Shape, Key, First)
+    ->  retract(sim_context(Hash, Context0, Position, All0)),
+        Next is Position + 1,
+        All is All0 \/ (1 << Position),
+        assertz(sim_context(Hash, Context, Next, All)),
+        shape_descriptions(ShapeId, Shape, Descriptions, M),
+        assertz(sim_position(Hash, Position, Key)),
+        add_length(Hash, M, Position),
+        forall(description_copy(Descriptions, Description, Copy),
+               add_posting(Context, Description, Copy, Position))
     ;   true
     ).
 
-ensure_context(Context) :-
+%   ensure_context(+Context, -Hash): the index of Context is made (a DB is open).
+ensure_context(Context, Hash) :-
+    trace_db_opened(_),
     term_hash(Context, Hash),
-    (   sim_context(Hash, Context0),
+    (   sim_context(Hash, Context0, _, _),
         Context0 == Context
     ->  true
     ;   trace_db_shapes(Context, Shapes),
-        forall(member(shape(First, ShapeId, Shape, Key), Shapes),
-               index_shape(Context, ShapeId, Shape, Key, First)),
-        assertz(sim_context(Hash, Context))
+        index_context(Hash, Context, Shapes)
     ).
 
-index_shape(Context, ShapeId, Shape, Key, First) :-
-    shape_descriptions(ShapeId, Shape, Descriptions, M),
-    assertz(sim_shape(ShapeId, M, First, Key)),
+index_context(Hash, Context, Shapes) :-
+    length(Shapes, Count),
+    All is (1 << Count) - 1,
+    findall(M-Position,
+            ( nth0(Position, Shapes, shape(_, ShapeId, Shape, Key)),
+              shape_descriptions(ShapeId, Shape, _, M),
+              assertz(sim_position(Hash, Position, Key))
+            ),
+            Lengths0),
+    group_positions(Lengths0, Lengths),
+    assertz(sim_lengths(Hash, Lengths)),
+    findall((Description-Copy)-Position,
+            ( nth0(Position, Shapes, shape(_, ShapeId, Shape, _)),
+              shape_descriptions(ShapeId, Shape, Descriptions, _),
+              description_copy(Descriptions, Description, Copy)
+            ),
+            Postings0),
+    group_positions(Postings0, Postings),
+    forall(member((Description-Copy)-Set, Postings),
+           ( term_hash(Context-Description-Copy, PostingHash),
+             assertz(sim_posting(PostingHash, Context, Description, Copy, Set))
+           )),
+    assertz(sim_context(Hash, Context, Count, All)).
+
+%   group_positions(+Pairs, -Sets): Pairs of Group-Position become Group-Set, each Group
+%   once, in standard order, Set the integer of its positions.
+group_positions(Pairs, Sets) :-
+    msort(Pairs, Sorted),
+    group_pairs_by_key(Sorted, Grouped),
+    maplist(positions_set, Grouped, Sets).
+
+positions_set(Group-Positions, Group-Set) :-
+    foldl(add_position, Positions, 0, Set).
+
+add_position(Position, Set0, Set) :-
+    Set is Set0 \/ (1 << Position).
+
+%   description_copy(+Descriptions, -Description, -Copy) is nondet: Description is held
+%   at least Copy times by the sorted list Descriptions.
+description_copy(Descriptions, Description, Copy) :-
     clumped(Descriptions, Counted),
-    forall(( member(Description-Copies, Counted),
-             between(1, Copies, Copy)
-           ),
-           ( term_hash(Context-Description-Copy, Hash),
-             assertz(sim_posting(Hash, Context, Description, Copy, ShapeId))
-           )).
+    member(Description-Copies, Counted),
+    between(1, Copies, Copy).
+
+add_length(Hash, M, Position) :-
+    retract(sim_lengths(Hash, Lengths0)),
+    (   selectchk(M-Set0, Lengths0, Rest)
+    ->  Set is Set0 \/ (1 << Position),
+        msort([M-Set|Rest], Lengths)
+    ;   Set is 1 << Position,
+        msort([M-Set|Lengths0], Lengths)
+    ),
+    assertz(sim_lengths(Hash, Lengths)).
+
+add_posting(Context, Description, Copy, Position) :-
+    term_hash(Context-Description-Copy, PostingHash),
+    (   sim_posting(PostingHash, Context0, Description0, Copy, Set0),
+        Context0 == Context,
+        Description0 == Description
+    ->  retract(sim_posting(PostingHash, Context0, Description0, Copy, Set0)),
+        Set is Set0 \/ (1 << Position)
+    ;   Set is 1 << Position
+    ),
+    assertz(sim_posting(PostingHash, Context, Description, Copy, Set)).
 
 %   better_shape(+Descriptions, +N, +MinShared, +Shape, +Best0, -Best): Best is the better
 %   of Best0 and the DB's Shape (trace_db_shapes/2: the registers with one nominal
