@@ -15,10 +15,10 @@ from __future__ import annotations
 import gzip
 import math
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
+from timing import best_seconds, row
 
 from tsrrlca.cli import main
 
@@ -109,14 +109,14 @@ def _text_bytes(path: Path) -> int:
         return len(fh.read())
 
 
-def _fastest_import(log: Path, out: Path, repeats: int) -> float:
-    best = math.inf
-    for _ in range(repeats):
-        started = time.perf_counter()
+def _import_seconds(log: Path, out: Path, repeats: int) -> float:
+    """Seconds of one ``tsrrlca import-log`` of ``log`` into ``out``, fastest of ``repeats``."""
+
+    def import_log() -> None:
         if main(["import-log", str(log), "-o", str(out), "--json"]) != 0:
             raise RuntimeError(f"import-log {log} failed")
-        best = min(best, time.perf_counter() - started)
-    return best
+
+    return best_seconds(import_log, 1, repeats)
 
 
 def run(quick: bool) -> list[dict]:
@@ -125,34 +125,31 @@ def run(quick: bool) -> list[dict]:
 
     scans = 500 if quick else SCANS
     repeats = 1 if quick else 3
-    rows = []
     with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):
         root = Path(tmp)
         log = carmen_log(root / "drive.log.gz", scans)
-        seconds = _fastest_import(log, root / "out", repeats)
-        rows.append(
-            {
-                "benchmark": f"import-log: CARMEN log of {scans:,} scans (180 beams, gzip)",
-                "value": seconds,
-                "unit": "s",
-                "note": f"fastest of {repeats}; {scans / seconds:,.0f} scans/s; "
-                f"{_text_bytes(log) / 1e6:.1f} MB of text, gzip; goal < 10 s for 5,000",
-            }
-        )
+        carmen = _import_seconds(log, root / "out", repeats)
+        text_mb = _text_bytes(log) / 1e6
         bag = ros2_bag(root / "drive", scans)
-        seconds = _fastest_import(bag, root / "out", repeats)
-        rows.append(
-            {
-                "benchmark": f"import-log: ROS 2 bag of {scans:,} scans (541 beams, sqlite3)",
-                "value": seconds,
-                "unit": "s",
-                "note": f"fastest of {repeats}; {scans / seconds:,.0f} scans/s; "
-                f"{4 * scans + 4:,} odometry messages",
-            }
-        )
-    return rows
+        ros2 = _import_seconds(bag, root / "out", repeats)
+    return [
+        row(
+            f"import-log: CARMEN log of {scans:,} scans (180 beams, gzip)",
+            carmen,
+            "s",
+            f"fastest of {repeats}; {scans / carmen:,.0f} scans/s; "
+            f"{text_mb:.1f} MB of text, gzip; goal < 10 s for 5,000",
+        ),
+        row(
+            f"import-log: ROS 2 bag of {scans:,} scans (541 beams, sqlite3)",
+            ros2,
+            "s",
+            f"fastest of {repeats}; {scans / ros2:,.0f} scans/s; "
+            f"{4 * scans + 4:,} odometry messages",
+        ),
+    ]
 
 
 if __name__ == "__main__":
-    for row in run(quick=False):
-        print(f"{row['benchmark']}: {row['value']:.2f} {row['unit']} ({row['note']})")
+    for result in run(quick=False):
+        print(f"{result['benchmark']}: {result['value']:.2f} {result['unit']} ({result['note']})")

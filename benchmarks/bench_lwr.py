@@ -18,11 +18,10 @@ one corner described differently (so correspondence is partial), half with the c
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable
 from functools import partial
 
 import numpy as np
+from timing import best_seconds
 
 from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
 from tsrrlca.relational.rstate import (
@@ -48,18 +47,6 @@ DOOR = (3.0, 1.5)
 CORNERS = [(2.5, -1.0), (4.0, 2.5), (-1.0, 3.0)]
 WALL_POINTS = [(3.5, 0.0), (0.0, 3.2), (-2.0, 0.5), (1.0, -2.0), (5.0, 1.0)]
 ORIENTATIONS = list(Orientation)
-
-
-def best_seconds(block: Callable[[], object], calls: int, repeats: int) -> float:
-    """The fastest of ``repeats`` blocks of ``calls`` calls, in seconds per call."""
-    block()
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        for _ in range(calls):
-            block()
-        times.append((time.perf_counter() - started) / calls)
-    return min(times)
 
 
 def _polar(x: float, y: float, heading: float, point: tuple[float, float]) -> tuple[float, float]:

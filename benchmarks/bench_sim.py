@@ -7,12 +7,12 @@ fastest of repeated blocks; the machine is shared, so expect 10-50% between runs
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
+from timing import best_seconds, row
 
 from tsrrlca.sim.env import MAX_EPISODE_STEPS, NAVIGATION_ID, command_to_action
 from tsrrlca.sim.mapfile import bundled_map
@@ -20,21 +20,6 @@ from tsrrlca.sim.world import SimConfig, World
 
 MAP = "map1"
 TURNS = np.radians([0.0, 45.0, -45.0, 90.0, -90.0, 135.0, -135.0])
-
-
-def best_seconds(block: Callable[[], None], calls: int, repeats: int) -> float:
-    """The time (s) per call of ``block`` in the fastest of ``repeats`` blocks of ``calls`` calls.
-
-    The fastest block is the one least disturbed by other work on the machine (as :mod:`timeit`
-    advises); the spread between runs is left to the reader of several runs.
-    """
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        for _ in range(calls):
-            block()
-        times.append((time.perf_counter() - started) / calls)
-    return min(times)
 
 
 def discrete_driver(world: World, seed: int, scan: bool) -> Callable[[], None]:
@@ -69,21 +54,21 @@ def run(quick: bool) -> list[dict]:
     one_scan = best_seconds(world.scan, calls * 4, repeats)
     env_step, env_reset = _env_seconds(min(calls, MAX_EPISODE_STEPS // 2), repeats)
     return [
-        _row(
+        row(
             f"control steps per second with a full scan ({MAP})",
             1.0 / with_scan,
             "steps/s",
             f"{physics}; {sensing}; {config.dt / with_scan:.0f}x real time",
         ),
-        _row("one control step without scan", 1e6 * without_scan, "us", physics),
-        _row("one scan (laser + sonars)", 1e6 * one_scan, "us", sensing),
-        _row(
+        row("one control step without scan", 1e6 * without_scan, "us", physics),
+        row("one scan (laser + sonars)", 1e6 * one_scan, "us", sensing),
+        row(
             f"{NAVIGATION_ID} env.step ({MAP})",
             1e6 * env_step,
             "us",
             "step + scan + observation and info",
         ),
-        _row(
+        row(
             f"{NAVIGATION_ID} env.reset ({MAP})",
             1e6 * env_reset,
             "us",
@@ -110,8 +95,3 @@ def _env_seconds(calls: int, repeats: int) -> tuple[float, float]:
                 env.reset()
         steps.append((time.perf_counter() - started) / calls)
     return min(steps), min(resets)
-
-
-def _row(benchmark: str, value: float, unit: str, note: str) -> dict:
-    assert math.isfinite(value), f"{benchmark}: measured {value}"
-    return {"benchmark": benchmark, "value": float(value), "unit": unit, "note": note}

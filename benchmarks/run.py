@@ -42,7 +42,10 @@ def discover(directory: Path = BENCH_DIR) -> dict[str, Path]:
 
 
 def load_module(name: str, path: Path) -> ModuleType:
-    """Import the benchmark module at ``path`` under the name ``benchmarks.bench_NAME``."""
+    """Import the benchmark module at ``path`` under the name ``benchmarks.bench_NAME``, with
+    its directory importable (the benchmarks share :mod:`timing`)."""
+    if str(path.parent) not in sys.path:
+        sys.path.insert(0, str(path.parent))
     spec = importlib.util.spec_from_file_location(f"benchmarks.{PREFIX}{name}", path)
     if spec is None or spec.loader is None:
         raise ImportError(f"{path}: cannot be imported as a module")
