@@ -36,22 +36,24 @@ from tsrrlca.traces.recording import record_traces
 SEED = 2010
 
 
+def map1_traces(tmp_path_factory: pytest.TempPathFactory, task: str, count: int) -> Path:
+    """A fresh directory of ``count`` traces of ``task`` recorded on Map 1 (seed :data:`SEED`)."""
+    out = tmp_path_factory.mktemp(task)
+    path = resolve_map_path("map1")
+    record_traces(load_map(path), task, count, SEED, out, map_file=path)
+    return out
+
+
 @pytest.fixture(scope="module")
 def nav_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Three navigation traces recorded on Map 1."""
-    out = tmp_path_factory.mktemp("nav")
-    path = resolve_map_path("map1")
-    record_traces(load_map(path), "navigate", 3, SEED, out, map_file=path)
-    return out
+    return map1_traces(tmp_path_factory, "navigate", 3)
 
 
 @pytest.fixture(scope="module")
 def follow_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """One following trace recorded on Map 1."""
-    out = tmp_path_factory.mktemp("follow")
-    path = resolve_map_path("map1")
-    record_traces(load_map(path), "follow", 1, SEED, out, map_file=path)
-    return out
+    return map1_traces(tmp_path_factory, "follow", 1)
 
 
 @pytest.fixture(scope="module")

@@ -287,16 +287,14 @@ class CostToGo:
 class Planner:
     """A* and Dijkstra on an :class:`OccupancyGrid`, returning smoothed paths."""
 
-    def __init__(
-        self,
-        map_: Map,
-        config: PlannerConfig | None = None,
-        *,
-        clearance: np.ndarray | None = None,
-    ) -> None:
-        config = config or PlannerConfig()
-        self.grid = OccupancyGrid(map_, config, clearance=clearance)
-        self.config = config
+    def __init__(self, where: Map | OccupancyGrid, config: PlannerConfig | None = None) -> None:
+        """Plans on ``where``: a map, sampled on a grid with ``config`` (default
+        :class:`PlannerConfig`), or a grid already made (with its own config)."""
+        if isinstance(where, OccupancyGrid):
+            self.grid = where
+        else:
+            self.grid = OccupancyGrid(where, config)
+        self.config = config = self.grid.config
         g = self.grid
         # Padded flat arrays: a blocked border lets the search skip bounds checks.
         self._width = g.cols + 2
@@ -323,7 +321,7 @@ class Planner:
     def reweighted(self, clearance_weight: float) -> Planner:
         """The same grid with another clearance weight (the clearances are not recomputed)."""
         config = replace(self.config, clearance_weight=clearance_weight)
-        return Planner(self.map, config, clearance=self.grid.clearance)
+        return Planner(OccupancyGrid(self.map, config, clearance=self.grid.clearance))
 
     def _flat(self, cell: tuple[int, int]) -> int:
         return (cell[0] + 1) * self._width + (cell[1] + 1)
