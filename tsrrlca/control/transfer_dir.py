@@ -35,11 +35,11 @@ from typing import Any
 
 import numpy as np
 
+from tsrrlca.atomic import atomic_write_json
 from tsrrlca.control.executor import GuidanceEvent, RunResult, load_run_json, save_run
 from tsrrlca.control.metrics import RunMetrics, Smoothness
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.episodes import Task
-from tsrrlca.learning.policy import atomic_write_json
 from tsrrlca.limits import shown
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.rstate import RActionKey, RStateKey

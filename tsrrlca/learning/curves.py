@@ -37,8 +37,9 @@ from typing import Any
 
 import numpy as np
 
+from tsrrlca.atomic import atomic_write_json, atomic_write_text
 from tsrrlca.errors import TsrrlcaError
-from tsrrlca.learning.policy import POLICY_NAME, Policy, atomic_write_text, save_policy
+from tsrrlca.learning.policy import POLICY_NAME, Policy, save_policy
 
 CURVES_NAME = "curves.csv"
 MANIFEST_NAME = "manifest.json"
@@ -295,27 +296,12 @@ class RunDir:
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = Path(path)
-
-    @property
-    def manifest(self) -> Path:
-        return self.path / MANIFEST_NAME
-
-    @property
-    def curves(self) -> Path:
-        return self.path / CURVES_NAME
-
-    @property
-    def checkpoint(self) -> Path:
-        return self.path / CHECKPOINT_NAME
-
-    @property
-    def heldout(self) -> Path:
-        return self.path / HELDOUT_NAME
-
-    @property
-    def db(self) -> Path:
-        """The run's own copy of the trace DB (TS-RRLCA adds guided pairs to it)."""
-        return self.path / "db"
+        self.manifest = self.path / MANIFEST_NAME
+        self.curves = self.path / CURVES_NAME
+        self.checkpoint = self.path / CHECKPOINT_NAME
+        self.heldout = self.path / HELDOUT_NAME
+        #: The run's own copy of the trace DB (TS-RRLCA adds guided pairs to it).
+        self.db = self.path / "db"
 
     def prepare(self, resume: bool) -> None:
         """Create the directory; refuse to overwrite a run unless resuming one.
@@ -360,7 +346,7 @@ class RunDir:
         return data
 
     def write_json(self, path: Path, data: dict[str, Any]) -> None:
-        atomic_write_text(path, json.dumps(data, indent=1, allow_nan=False) + "\n")
+        atomic_write_json(path, data)
 
     def save(self, rows: Sequence[dict[str, Any]], policy: Policy, state: dict[str, Any]) -> None:
         """A checkpoint: the curves, the policy, and ``checkpoint.json`` holding ``state``

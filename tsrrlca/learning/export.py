@@ -37,9 +37,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from tsrrlca.atomic import atomic_write_text
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import action_label
-from tsrrlca.learning.policy import Policy, atomic_write_text
+from tsrrlca.learning.policy import Policy
 from tsrrlca.relational.prolog import PrologBridge, key_to_prolog
 from tsrrlca.relational.rstate import Distance, Orientation, RStateKey, key_kinds
 from tsrrlca.vocabulary import Place

@@ -11,7 +11,8 @@ evaluate`` (:mod:`tsrrlca.learning.evaluate_commands`) is its command line.
 
 from __future__ import annotations
 
-from collections.abc import Hashable
+from collections.abc import Hashable, Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from typing import Any
 
@@ -21,6 +22,21 @@ from tsrrlca.errors import TsrrlcaError
 UNKNOWN_CHOICES = ("random", "similar", "teacher")
 
 
+@contextmanager
+def prolog_settings_kept() -> Iterator[None]:
+    """The Prolog settings as they were before, once the block (or decorated function) ends."""
+    from tsrrlca.relational.prolog import bridge
+
+    prolog = bridge()
+    before = prolog.settings()
+    try:
+        yield
+    finally:
+        if prolog.settings() != before:
+            prolog.configure(before)
+
+
+@prolog_settings_kept()
 def evaluate_run(
     run: str,
     unknown: str = "random",
@@ -39,25 +55,6 @@ def evaluate_run(
     Raises:
         TsrrlcaError: not a relational run, or one learned with another r-state key.
     """
-    from tsrrlca.relational.prolog import bridge
-
-    prolog = bridge()
-    before = prolog.settings()
-    try:
-        return _evaluate_run(run, unknown, min_shared, min_updates, safety)
-    finally:
-        if prolog.settings() != before:
-            prolog.configure(before)
-
-
-def _evaluate_run(
-    run: str,
-    unknown: str = "random",
-    min_shared: int = 1,
-    min_updates: int | None = None,
-    safety: str | None = None,
-) -> dict[str, Any]:
-    """:func:`evaluate_run`, leaving the Prolog settings keyed on the policy's r-state key."""
     import numpy as np
 
     from tsrrlca.learning.actions import STANDSTILL
