@@ -15,6 +15,7 @@ import pytest
 from tsrrlca.arguments import (
     GOAL_RELATIONS,
     SAFETY_LAYERS,
+    TASKS,
     GoalArg,
     StartArg,
     add_seed_argument,
@@ -233,9 +234,11 @@ def test_the_probe_sees_a_heavy_package() -> None:
 
 
 def test_the_shared_choices_are_the_enums_they_name() -> None:
+    from tsrrlca.sim.tasks import TASKS as SIM_TASKS
     from tsrrlca.traces.route import GoalRelation
     from tsrrlca.traces.safety import Safety
 
+    assert TASKS == SIM_TASKS
     assert tuple(g.value for g in GoalRelation) == GOAL_RELATIONS
     assert tuple(s.value for s in Safety) == SAFETY_LAYERS
 

@@ -7,9 +7,9 @@ The argparse types raise ArgumentTypeError, which argparse prints after the opti
 parsing (they need the map) and raise TsrrlcaError with the option and its value in front.
 
 Building a parser with these imports nothing beyond the standard library: the choices of
-``--goal-relation`` and ``--safety`` are written here and checked against
-:class:`tsrrlca.traces.route.GoalRelation` and :class:`tsrrlca.traces.safety.Safety` by
-``tests/test_cli.py``.
+``--task``, ``--goal-relation`` and ``--safety`` are written here and checked against
+:data:`tsrrlca.sim.tasks.TASKS`, :class:`tsrrlca.traces.route.GoalRelation` and
+:class:`tsrrlca.traces.safety.Safety` by ``tests/test_cli.py``.
 """
 
 from __future__ import annotations
@@ -26,6 +26,8 @@ if TYPE_CHECKING:
 
     from tsrrlca.sim.maps import Map
 
+#: ``--task``: the paper's two tasks (:data:`tsrrlca.sim.tasks.TASKS`).
+TASKS = ("navigate", "follow")
 #: ``--goal-relation``: what a navigating robot's ``goal_position`` relates to (GoalRelation).
 GOAL_RELATIONS = ("far", "route", "trail")
 #: ``--safety``: the safety layer under a policy (Safety).
@@ -181,6 +183,25 @@ def parse_goal(text: str, map: Map, clearance: float, *, option: str = "--goal")
 
 
 # ------------------------------------------------------------------ options of several commands
+
+
+def add_map_argument(
+    parser: argparse.ArgumentParser,
+    *,
+    required: bool = True,
+    help: str = "map file (YAML) or bundled map name",
+) -> None:
+    """Add ``--map``: a map file or the name of a bundled map (``map1``), resolved by
+    :func:`tsrrlca.sim.mapfile.resolve_map_path` when the command runs."""
+    parser.add_argument("--map", required=required, help=help)
+
+
+def add_task_argument(parser: argparse.ArgumentParser, default: str | None = None) -> None:
+    """Add ``--task navigate|follow``, required unless it has a ``default``."""
+    if default is None:
+        parser.add_argument("--task", required=True, choices=TASKS)
+    else:
+        parser.add_argument("--task", choices=TASKS, default=default)
 
 
 def add_goal_relation_argument(

@@ -29,11 +29,13 @@ from typing import TYPE_CHECKING, Any
 from tsrrlca.arguments import (
     GoalArg,
     StartArg,
+    add_map_argument,
     add_min_shared_argument,
     add_safety_argument,
     add_seed_argument,
     add_similar_argument,
     add_stuck_argument,
+    add_task_argument,
     parse_goal,
     parse_start,
     positive_int,
@@ -58,10 +60,8 @@ RUN_COLOURS = {"discrete": "#1f5fbf", "continuous": "#e07b00", "demonstrator": "
 
 
 def _common_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--map", required=True, help="map file or bundled map name (map1..3, val1, val2)"
-    )
-    parser.add_argument("--task", required=True, choices=("navigate", "follow"))
+    add_map_argument(parser, help="map file or bundled map name (map1..3, val1, val2)")
+    add_task_argument(parser)
     parser.add_argument(
         "--policy", required=True, type=Path, metavar="RUN", help="run directory or policy.json"
     )
@@ -340,8 +340,8 @@ def run_modes(
 
 
 def _run(args: argparse.Namespace) -> int:
+    from tsrrlca.atomic import atomic_write_json
     from tsrrlca.control.executor import save_run
-    from tsrrlca.learning.policy import atomic_write_json
     from tsrrlca.sim.world import SimConfig
     from tsrrlca.traces.demonstrator import Demonstrator
     from tsrrlca.traces.recording import TaskSampler
@@ -527,9 +527,9 @@ def _draw_task_ends(ax: Any, run: RunResult, colour: str) -> None:
 
 
 def _transfer(args: argparse.Namespace) -> int:
+    from tsrrlca.atomic import atomic_write_json
     from tsrrlca.control.guidance import guidance_trace
     from tsrrlca.control.transfer_dir import SUMMARY_NAME, TransferDir
-    from tsrrlca.learning.policy import atomic_write_json
     from tsrrlca.relational.prolog import bridge
     from tsrrlca.relational.trace_db import adopt_key_elements
     from tsrrlca.sim.mapfile import resolve_map_path

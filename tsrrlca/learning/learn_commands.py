@@ -19,6 +19,7 @@ from typing import Any
 from tsrrlca.arguments import (
     add_goal_relation_argument,
     add_seed_argument,
+    add_task_argument,
     nonnegative_int,
     positive_int,
     progress_bar,
@@ -42,7 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     learn.add_argument("--db", type=Path, help="trace DB directory (needed by tsrrlca)")
-    learn.add_argument("--task", choices=("navigate", "follow"), default="navigate")
+    add_task_argument(learn, default="navigate")
     learn.add_argument("--method", choices=("tsrrlca", "rrl", "rl"), default="tsrrlca")
     learn.add_argument(
         "--iterations", type=positive_int, default=20_000, help="Q updates (default %(default)s)"

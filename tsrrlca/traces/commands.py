@@ -13,7 +13,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from tsrrlca.arguments import (
+    add_map_argument,
     add_seed_argument,
+    add_task_argument,
     parse_goal,
     parse_start,
     positive_int,
@@ -39,8 +41,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "deterministic given --seed."
         ),
     )
-    rec.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
-    rec.add_argument("--task", required=True, choices=("navigate", "follow"))
+    add_map_argument(rec)
+    add_task_argument(rec)
     rec.add_argument(
         "--traces", type=positive_int, default=20, help="how many traces (default %(default)s)"
     )
@@ -62,8 +64,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "pygame-ce. Write negative coordinates as --start=-1,2,90."
         ),
     )
-    tele.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
-    tele.add_argument("--task", required=True, choices=("navigate", "follow"))
+    add_map_argument(tele)
+    add_task_argument(tele)
     tele.add_argument("--goal", metavar="NAME|X,Y", help="navigation goal: a map goal or x,y (m)")
     tele.add_argument(
         "--start", metavar="NAME|X,Y,THETA_DEG", help="start: a map start or x,y (m),heading (deg)"
@@ -87,7 +89,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Draw the true robot paths of trace files (or directories) over the map.",
     )
     plot.add_argument("paths", nargs="+", type=Path, help="trace files or directories")
-    plot.add_argument("--map", help="map file or bundled name (default: the traces' map)")
+    add_map_argument(
+        plot, required=False, help="map file or bundled name (default: the traces' map)"
+    )
     plot.add_argument("-o", "--output", required=True, type=Path, help="picture to write (.png)")
     plot.add_argument("--title", help="picture title")
     plot.set_defaults(func=_plot_traces)
