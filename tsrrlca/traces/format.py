@@ -329,6 +329,26 @@ def _columns(header: TraceHeader) -> dict[str, tuple[str, tuple[int, ...], str]]
     return cols
 
 
+#: The per-frame arrays of a trace file, each named as the :class:`Trace` attribute it fills.
+_FRAME_ARRAYS = (
+    "time",
+    "laser_ranges",
+    "sonar_ranges",
+    "odometry_speed",
+    "odometry_turn",
+    "goal_distance",
+    "goal_bearing",
+)
+#: The ground-truth arrays of a trace file and the :class:`TraceTruth` attributes they fill
+#: (``truth_target_pose`` only in following traces; ``truth_target_path`` is not per frame).
+_TRUTH_ARRAYS = {
+    "truth_pose": "poses",
+    "truth_goal": "goals",
+    "truth_hit": "hits",
+    "truth_command": "commands",
+    "truth_target_pose": "target_poses",
+}
+
 _FINITE_COLUMNS = (
     "time",
     "odometry_speed",
@@ -428,21 +448,10 @@ class Trace(Sequence[Frame]):
     def columns(self) -> dict[str, np.ndarray]:
         """Every stored array by its file name (``header`` excluded)."""
         t = self.truth
-        cols = {
-            "time": self.time,
-            "laser_ranges": self.laser_ranges,
-            "sonar_ranges": self.sonar_ranges,
-            "odometry_speed": self.odometry_speed,
-            "odometry_turn": self.odometry_turn,
-            "goal_distance": self.goal_distance,
-            "goal_bearing": self.goal_bearing,
-            "truth_pose": t.poses,
-            "truth_goal": t.goals,
-            "truth_hit": t.hits,
-            "truth_command": t.commands,
-        }
-        if t.target_poses is not None:
-            cols["truth_target_pose"] = t.target_poses
+        cols = {name: getattr(self, name) for name in _FRAME_ARRAYS}
+        for name, attribute in _TRUTH_ARRAYS.items():
+            if getattr(t, attribute) is not None:
+                cols[name] = getattr(t, attribute)
         if t.target_path is not None:
             cols["truth_target_path"] = t.target_path
         return cols
@@ -780,25 +789,11 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
                     f"{target_path.shape} {target_path.dtype}"
                 )
     truth = TraceTruth(
-        poses=arrays["truth_pose"],
-        goals=arrays["truth_goal"],
-        hits=arrays["truth_hit"],
-        commands=arrays["truth_command"],
-        target_poses=arrays.get("truth_target_pose"),
+        **{attribute: arrays.get(name) for name, attribute in _TRUTH_ARRAYS.items()},
         target_path=target_path,
     )
-    return Trace(
-        header=header,
-        time=arrays["time"],
-        laser_ranges=arrays["laser_ranges"],
-        sonar_ranges=arrays["sonar_ranges"],
-        odometry_speed=arrays["odometry_speed"],
-        odometry_turn=arrays["odometry_turn"],
-        goal_distance=arrays["goal_distance"],
-        goal_bearing=arrays["goal_bearing"],
-        truth=truth,
-        source=path,
-    )
+    frames = {name: arrays[name] for name in _FRAME_ARRAYS}
+    return Trace(header=header, **frames, truth=truth, source=path)
 
 
 def read_traces(directory: str | os.PathLike[str]) -> list[Trace]:
