@@ -22,6 +22,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from timing import block_seconds
 
 from tsrrlca.relational import reference
 from tsrrlca.relational.prolog import bridge, frame_to_prolog, key_to_prolog
@@ -47,14 +48,7 @@ REGISTERS_PER_RSTATE = 10
 
 def median_us(fn: Callable[[], object], calls: int, blocks: int) -> float:
     """Median over ``blocks`` of the mean time of one call (µs) in a block of ``calls``."""
-    fn()
-    times = []
-    for _ in range(blocks):
-        start = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        times.append((time.perf_counter() - start) / calls * 1e6)
-    return statistics.median(times)
+    return statistics.median(block_seconds(fn, calls, blocks)) * 1e6
 
 
 def table_1_facts() -> FrameFacts:

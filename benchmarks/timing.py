@@ -12,9 +12,9 @@ import time
 from collections.abc import Callable
 
 
-def best_seconds(block: Callable[[], object], calls: int, repeats: int) -> float:
-    """The time (s) per call of ``block`` in the fastest of ``repeats`` blocks of ``calls``
-    calls, after one call to warm up."""
+def block_seconds(block: Callable[[], object], calls: int, repeats: int) -> list[float]:
+    """The time (s) per call of ``block`` in each of ``repeats`` blocks of ``calls`` calls,
+    after one call to warm up."""
     block()
     times = []
     for _ in range(repeats):
@@ -22,7 +22,12 @@ def best_seconds(block: Callable[[], object], calls: int, repeats: int) -> float
         for _ in range(calls):
             block()
         times.append((time.perf_counter() - started) / calls)
-    return min(times)
+    return times
+
+
+def best_seconds(block: Callable[[], object], calls: int, repeats: int) -> float:
+    """The time (s) per call of ``block`` in the fastest of :func:`block_seconds`' blocks."""
+    return min(block_seconds(block, calls, repeats))
 
 
 def row(benchmark: str, value: float, unit: str, note: str) -> dict:
