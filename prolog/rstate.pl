@@ -16,11 +16,14 @@
             rstate_term/8,              % ?RState, ?Place, ..., ?Reached
             raction/1,                  % -RAction
             rstate_key/2,               % +RState, -Key
+            rstate_key/3,               % +Kinds, +RState, -Key
             rstate_key_hash/2,          % +Key, -Hash
             raction_key/2,              % +RAction, -Key
             rstate_canonical/2,         % +RState0, -RState
             same_rstate/2,              % +RState1, +RState2
-            key_element_spec/3          % ?Spec, ?Kind, ?Limit
+            key_element_spec/3,         % ?Spec, ?Kind, ?Limit
+            key_elements/1,             % -Kinds
+            checked_key_elements/2      % +Kinds0, -Kinds
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(lists), [append/3, memberchk/2, member/2, max_member/2]).
@@ -86,7 +89,9 @@ order in which landmarks were found; it keeps duplicates (a multiset), so that r
 sharing a key have the same number of doors, which the triangulation of Section 6 pairs
 one to one.
 
-Which elements enter the key is the setting `key_elements`, a list of specifications: a
+Which elements enter the key is a list of specifications, passed to rstate_key/3 (a
+trace DB keys its registers on the list its journal records; rstate_key/2 takes the
+setting `key_elements`, the default of an interactive session): a
 kind (`doors`, `walls`, `corners`, `obstacles`) puts every element of that kind in the key;
 `'Kind@Distance'` only those at that distance class or closer (`'walls@hit'`: the walls the
 robot touches).  By default the key holds every door and the walls and obstacles at `hit`
@@ -426,30 +431,64 @@ raction((go(Go, Speed), turn(Turn, AngleDeg))) :-
 
 %!  rstate_key(+RState, -Key) is det.
 %
-%   Key is the canonical description of RState: the same conjunction with only the
-%   nominal values of each element (`[Orientation, Distance]`, for walls
-%   `[Orientation, Distance, Length]`), each list sorted in the standard order of terms
-%   with duplicates kept.  Only the elements that the setting `key_elements` names are
-%   kept (key_element_spec/3): the lists of the kinds it leaves out are empty in the key.
-%   Two r-states are the same r-state iff their keys are ==.
+%   rstate_key/3 on the elements of the setting `key_elements` (key_elements/1): the key
+%   of an interactive session (the console).  Code that holds a DB or a policy passes the
+%   key it was built with to rstate_key/3 instead.
 %
 %   @error domain_error(rstate, RState) if RState is not an r-state.
 
 rstate_key(RState, Key) :-
+    key_elements(Kinds),
+    rstate_key(Kinds, RState, Key).
+
+%!  rstate_key(+Kinds, +RState, -Key) is det.
+%
+%   Key is the canonical description of RState: the same conjunction with only the
+%   nominal values of each element (`[Orientation, Distance]`, for walls
+%   `[Orientation, Distance, Length]`), each list sorted in the standard order of terms
+%   with duplicates kept.  Only the elements that Kinds (a list of key_element_spec/3
+%   specifications, e.g. `[doors, 'walls@hit', 'obstacles@hit']`) name are kept: the lists
+%   of the kinds it leaves out are empty in the key.  Two r-states are the same r-state
+%   iff their keys on the same Kinds are ==.
+%
+%   @error type_error(list, Kinds) if Kinds is not a list.
+%   @error domain_error(rstate, RState) if RState is not an r-state.
+
+rstate_key(Kinds, RState, Key) :-
+    must_be(list, Kinds),
     rstate_parts(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached),
-    setting(key_elements, Kinds),
     key_multiset(doors, Kinds, Doors, 2, DoorKeys),
     key_multiset(walls, Kinds, Walls, 3, WallKeys),
     key_multiset(corners, Kinds, Corners, 2, CornerKeys),
     key_multiset(obstacles, Kinds, Obstacles, 2, ObstacleKeys),
-    Key = ( place(Place),
-            doors_detected(DoorKeys),
-            walls_detected(WallKeys),
-            corners_detected(CornerKeys),
-            obstacles_detected(ObstacleKeys),
-            goal_position(Goal),
-            goal_reached(Reached)
-          ).
+    rstate_term(Key, Place, DoorKeys, WallKeys, CornerKeys, ObstacleKeys, Goal, Reached).
+
+%!  key_elements(-Kinds) is det.
+%
+%   Kinds is the setting `key_elements`: the r-state key of rstate_key/2.
+
+key_elements(Kinds) :-
+    setting(key_elements, Kinds).
+
+%!  checked_key_elements(+Kinds0, -Kinds) is det.
+%
+%   Kinds is the list Kinds0 of key specifications (key_element_spec/3), atoms or strings,
+%   as atoms.
+%
+%   @error type_error(list, Kinds0) if Kinds0 is not a list.
+%   @error domain_error(key_element_spec, Spec) for an entry that is not a specification.
+
+checked_key_elements(Kinds0, Kinds) :-
+    must_be(list, Kinds0),
+    maplist(key_spec_atom, Kinds0, Kinds).
+
+key_spec_atom(Spec0, Spec) :-
+    (   ( atom(Spec0) ; string(Spec0) ),
+        atom_string(Spec, Spec0),
+        key_element_spec(Spec, _, _)
+    ->  true
+    ;   domain_error(key_element_spec, Spec0)
+    ).
 
 key_multiset(Kind, Specs, Elements, Arity, Multiset) :-
     (   key_limit(Kind, Specs, Limit)
@@ -605,7 +644,8 @@ rstate_canonical(RState0, RState) :-
 
 %!  same_rstate(+RState1, +RState2) is semidet.
 %
-%   True if RState1 and RState2 are the same r-state: their keys are identical.
+%   True if RState1 and RState2 are the same r-state: their keys (rstate_key/2) are
+%   identical.
 
 same_rstate(RState1, RState2) :-
     rstate_key(RState1, Key1),

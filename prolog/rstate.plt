@@ -365,6 +365,35 @@ test(default_key, K == ( place('in-room'),
     table1_frame,
     rstate(S),
     rstate_key(S, K).
+% rstate_key/3 takes the key as a value: the full key of Table 1 whatever the setting ...
+test(key_passed, K == ( place('in-room'),
+                        doors_detected([[front, close]]),
+                        walls_detected([ [front, far, small], [front, near, medium],
+                                         ['left-front', near, medium],
+                                         ['left-front', near, small],
+                                         ['right-front', close, medium] ]),
+                        corners_detected([]),
+                        obstacles_detected([]),
+                        goal_position(['right-front', far]),
+                        goal_reached(false) )) :-
+    table1_frame,
+    rstate(S),
+    rstate_key([doors, walls], S, K).
+% ... and rstate_key/2 is rstate_key/3 on the setting.
+test(key_of_the_setting, K2 == K3) :-
+    table1_frame,
+    rstate(S),
+    rstate_key(S, K2),
+    setting(rstate:key_elements, Kinds),
+    rstate_key(Kinds, S, K3).
+test(key_not_a_list, [error(type_error(list, doors))]) :-
+    table1_frame,
+    rstate(S),
+    rstate_key(doors, S, _).
+test(checked_key_elements, Kinds == [doors, 'walls@hit']) :-
+    checked_key_elements([doors, "walls@hit"], Kinds).
+test(checked_key_elements_bad, [error(domain_error(key_element_spec, "walls@touching"))]) :-
+    checked_key_elements([doors, "walls@touching"], _).
 % The key does not depend on the order of the landmarks ...
 test(order_independent, K1 == K2) :-
     table1(Landmarks),

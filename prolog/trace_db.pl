@@ -1,6 +1,7 @@
 :- module(trace_db,
           [ trace_db_open/1,            % +Dir
             trace_db_open/2,            % +Dir, -Recovery
+            trace_db_open/3,            % +Dir, +Kinds, -Recovery
             trace_db_close/0,
             trace_db_opened/1,          % ?Dir
             trace_db_add/4,             % +RState, +RAction, +Trace, +Frame
@@ -24,11 +25,17 @@
 :- use_module(library(apply), [maplist/2, maplist/3, foldl/4, include/3, exclude/3]).
 :- use_module(library(pairs), [pairs_keys/2, pairs_values/2]).
 :- use_module(library(ordsets), [ord_subtract/3, ord_memberchk/2, ord_union/3]).
-:- use_module(library(settings), [setting/2]).
 :- use_module(library(filesex), [make_directory_path/1, directory_file_path/3]).
 :- use_module(library(readutil), [read_line_to_string/2]).
 :- use_module(library(http/json), [json_read/3]).
-:- use_module(rstate, [rstate_key/2, rstate_key_hash/2, raction_key/2, rstate_term/8]).
+:- use_module(rstate,
+              [ rstate_key/3,
+                rstate_key_hash/2,
+                raction_key/2,
+                rstate_term/8,
+                key_elements/1,
+                checked_key_elements/2
+              ]).
 
 /** <module> The trace DB: r-state/r-action registers of the demonstrations
 
@@ -41,8 +48,8 @@ r-state.
 The DB lives in a directory:
 
   - `trace_db.journal`: the journal, one term per line: `created(Time)`, then
-    `key_elements(Kinds)` (the r-state key the registers were made with, the setting
-    `rstate:key_elements`), then `assert(register(Hash, Key, RState, RAction, Trace,
+    `key_elements(Kinds)` (the r-state key the registers were made with, rstate_key/3 on
+    Kinds), then `assert(register(Hash, Key, RState, RAction, Trace,
     Frame))` per register and `retractall(register(...), Count)` per removal.  Every write
     is flushed before the call returns (a process killed with SIGKILL loses no complete
     register).  It is the DB: everything else is derived from it.
@@ -55,7 +62,8 @@ The DB lives in a directory:
     while a process has the DB open, and holding that process's id.  A second process
     gets an error naming it.
 
-In memory the DB is an index, not the registers: for each r-state key (rstate_key/2, found
+In memory the DB is an index, not the registers: for each r-state key (rstate_key/3 on
+the DB's Kinds, found
 through term_hash/2 of the key, first-argument indexed, and compared with ==/2 so that hash
 collisions cannot mix r-states) the journal offsets of its registers and the count of each
 r-action demonstrated; for each trace its frames; and, from the first trace_db_shapes/2
@@ -68,9 +76,11 @@ Opening checks every journal line it reads (syntax, a known entry, a register wh
 that of its r-state and whose hash that of its key), so a bad journal never half-loads.  A
 last line without its newline is kept (the newline added) when it is a complete entry, and
 cut off when it is not (a write cut short by a crash), with a warning saying which; any
-other damage raises `tsrrlca_db(corrupt_journal(File, Line, Reason))`.  A journal whose
-key is not the r-state predicates' key raises `tsrrlca_db(key_mismatch(Dir, Stored,
-Current))`: its registers could never be found.
+other damage raises `tsrrlca_db(corrupt_journal(File, Line, Reason))`.  The key is a
+value: trace_db_open/3 is given the key its caller looks registers up with (an
+interactive session's trace_db_open/1,2 the setting `rstate:key_elements`), and a journal
+that records another raises `tsrrlca_db(key_mismatch(Dir, Stored, Given))`: its registers
+could never be found.
 
 ```
 ?- trace_db_open('/tmp/db'),
@@ -87,7 +97,8 @@ Counts = [(go(nil), turn(right))-1].
     opened/3,                           % Dir, Journal, LockStream
     journal_out/2,                      % AppendStream, BytesBefore
     journal_in/1,                       % ReadStream
-    journal_key/1,                      % Kinds or none
+    journal_key/1,                      % Kinds or none: the key the journal records
+    db_key/1,                           % Kinds: the key of the open DB's registers
     journal_created/1,                  % Time
     snapshot_covers/2,                  % Bytes, Lines of the journal in trace_db.snapshot
     rkey/3,                             % Hash, KeyId, Key
@@ -113,37 +124,55 @@ snapshot_name('trace_db.snapshot').
 %!  trace_db_open(+Dir) is det.
 %!  trace_db_open(+Dir, -Recovery) is det.
 %
-%   Open (creating it if needed) the trace DB in directory Dir.  Recovery is `none`,
-%   `cut(Bytes)` if a half-written last line of Bytes bytes was removed from the journal, or
-%   `newline(Line)` if its complete last line Line lacked its newline and was given one.
-%   Opening the DB that is already open does nothing.  A new journal records the r-state
-%   key of the setting `rstate:key_elements`.
-%
-%   @error tsrrlca_db(locked(Dir, Pid)) if another process has the DB open.
-%   @error tsrrlca_db(corrupt_journal(File, Line, Reason)) if the journal is damaged.
-%   @error tsrrlca_db(key_mismatch(Dir, Stored, Current)) if its key is not the setting's.
-%   @error tsrrlca_db(already_open(OtherDir)) if another DB is open in this process.
+%   trace_db_open/3 with the key of rstate_key/2 (the setting `rstate:key_elements`): the
+%   DB of an interactive session.
 
 trace_db_open(Dir) :-
     trace_db_open(Dir, _Recovery).
 
-trace_db_open(Dir0, Recovery) :-
+trace_db_open(Dir, Recovery) :-
+    key_elements(Kinds),
+    trace_db_open(Dir, Kinds, Recovery).
+
+%!  trace_db_open(+Dir, +Kinds, -Recovery) is det.
+%
+%   Open (creating it if needed) the trace DB in directory Dir, whose registers are keyed
+%   on Kinds (rstate_key/3; atoms or strings).  A new journal records Kinds; a journal that
+%   records another key is refused, since none of its registers could be found by a key
+%   on Kinds (a journal of an older version, which records none, is checked against its
+%   `key_elements.json`, and keyed on Kinds when it has none either).  Recovery is `none`,
+%   `cut(Bytes)` if a half-written last line of Bytes bytes was removed from the journal,
+%   or `newline(Line)` if its complete last line Line lacked its newline and was given
+%   one.  Opening the DB that is already open, with the same key, does nothing.
+%
+%   @error domain_error(key_element_spec, Spec) for an entry of Kinds that is not one.
+%   @error tsrrlca_db(locked(Dir, Pid)) if another process has the DB open.
+%   @error tsrrlca_db(corrupt_journal(File, Line, Reason)) if the journal is damaged.
+%   @error tsrrlca_db(key_mismatch(Dir, Stored, Kinds)) if its key is not Kinds.
+%   @error tsrrlca_db(already_open(OtherDir)) if another DB is open in this process.
+
+trace_db_open(Dir0, Kinds0, Recovery) :-
     must_be(text, Dir0),
+    checked_key_elements(Kinds0, Kinds),
     make_directory_path(Dir0),
     absolute_file_name(Dir0, Dir, [file_type(directory)]),
     (   opened(Open, _, _)
     ->  (   Open == Dir
-        ->  Recovery = none
+        ->  db_key(Current),
+            (   Current == Kinds
+            ->  Recovery = none
+            ;   throw(error(tsrrlca_db(key_mismatch(Dir, Current, Kinds)), _))
+            )
         ;   throw(error(tsrrlca_db(already_open(Open)), _))
         )
-    ;   open_db(Dir, Recovery)
+    ;   open_db(Dir, Kinds, Recovery)
     ).
 
-open_db(Dir, Recovery) :-
+open_db(Dir, Kinds, Recovery) :-
     journal_name(Name),
     directory_file_path(Dir, Name, Journal),
     lock_db(Dir, Lock),
-    catch(load_journal(Dir, Journal, Recovery),
+    catch(load_journal(Dir, Journal, Kinds, Recovery),
           Error,
           ( clear_index,
             close(Lock),
@@ -152,16 +181,25 @@ open_db(Dir, Recovery) :-
     assertz(opened(Dir, Journal, Lock)),
     catch(maybe_snapshot, Error, print_message(warning, Error)).
 
-load_journal(Dir, Journal, Recovery) :-
-    cut_partial_line(Journal, Recovery),
+%   The key is checked before anything else, so that a DB refused for its key is left
+%   as it was (its last line is not cut by the rules of another key).
+load_journal(Dir, Journal, Given, Recovery) :-
+    (   trace_db_stored_key(Dir, Stored)
+    ->  (   Stored == Given
+        ->  true
+        ;   throw(error(tsrrlca_db(key_mismatch(Dir, Stored, Given)), _))
+        )
+    ;   true
+    ),
+    assertz(db_key(Given)),
+    cut_partial_line(Journal, Given, Recovery),
     (   exists_file(Journal),
         size_file(Journal, Size),
         Size > 0
     ->  true
-    ;   new_journal(Journal)
+    ;   new_journal(Journal, Given)
     ),
     journal_header(Journal, Created, Kinds),
-    check_key(Dir, Kinds),
     open(Journal, read, In, [encoding(utf8)]),      % registers are read through it
     assertz(journal_in(In)),
     assertz(journal_created(Created)),
@@ -170,18 +208,17 @@ load_journal(Dir, Journal, Recovery) :-
                        (   load_snapshot(Dir, Journal, Created, Kinds, Bytes, Lines)
                        ->  assertz(snapshot_covers(Bytes, Lines)),
                            seek(Load, Bytes, bof, _),
-                           load_terms(Load, Journal, Lines, later)
-                       ;   load_terms(Load, Journal, 0, first)
+                           load_terms(Load, Journal, Given, Lines, later)
+                       ;   load_terms(Load, Journal, Given, 0, first)
                        ),
                        close(Load)),
     size_file(Journal, End),
     open(Journal, append, Out, [encoding(utf8), close_on_abort(false)]),
     assertz(journal_out(Out, End)).
 
-%   A new (or empty) journal: its creation time and the key of the r-state predicates.
-new_journal(Journal) :-
+%   A new (or empty) journal: its creation time and the key of its registers.
+new_journal(Journal, Kinds) :-
     get_time(Now),
-    setting(rstate:key_elements, Kinds),
     setup_call_cleanup(open(Journal, write, Out, [encoding(utf8)]),
                        ( write_entry(Out, created(Now)),
                          write_entry(Out, key_elements(Kinds))
@@ -212,23 +249,6 @@ read_header(In, Journal, Created, Kinds) :-
         )
     ;   Created = 0,
         Kinds = none
-    ).
-
-%   The registers of a DB are keyed on the key it was built with: refuse to open one
-%   built with another.  A journal without a key_elements/1 line (older versions) is
-%   checked against key_elements.json beside it, when there is one.
-check_key(Dir, Kinds0) :-
-    (   Kinds0 == none
-    ->  (   json_key(Dir, Kinds)
-        ->  true
-        ;   Kinds = none
-        )
-    ;   Kinds = Kinds0
-    ),
-    setting(rstate:key_elements, Current),
-    (   ( Kinds == none ; Kinds == Current )
-    ->  true
-    ;   throw(error(tsrrlca_db(key_mismatch(Dir, Kinds, Current)), _))
     ).
 
 %   key_elements.json, a JSON list of strings, read as a Prolog list of atoms.  Fails
@@ -262,8 +282,9 @@ trace_db_stored_key(Dir, Kinds) :-
 
 %!  trace_db_key_elements(-Kinds) is det.
 %
-%   Kinds is the r-state key of the open DB (`none` for a DB of an older version that
-%   did not record it).
+%   Kinds is the r-state key the open DB's journal records (`none` for a DB of an older
+%   version that did not record it; its registers are keyed on the key it was opened
+%   with, trace_db_open/3).
 %
 %   @error tsrrlca_db(not_open) if no DB is open.
 
@@ -312,6 +333,7 @@ clear_index :-
     forall(retract(journal_out(Out, _)), close(Out)),
     forall(retract(journal_in(In)), close(In)),
     retractall(journal_key(_)),
+    retractall(db_key(_)),
     retractall(journal_created(_)),
     retractall(snapshot_covers(_, _)),
     retractall(rkey(_, _, _)),
@@ -384,7 +406,8 @@ checked_register(Register, checked(Hash, Key, RState, RAction, Trace, Frame)) :-
     ),
     must_be(atom, Trace),
     must_be(nonneg, Frame),
-    rstate_key(RState, Key),
+    db_key(Kinds),
+    rstate_key(Kinds, RState, Key),
     raction_key(RAction, _),
     rstate_key_hash(Key, Hash).
 
@@ -617,7 +640,7 @@ journal_changed(Offset) :-
 %!  trace_db_register(?Key, ?RState, ?RAction, ?Trace, ?Frame) is nondet.
 %
 %   The DB holds a register of frame Frame of trace Trace with r-state RState, whose key
-%   (rstate_key/2) is Key, and r-action RAction, in the order they were added.  With Key
+%   (rstate_key/3 on the DB's key) is Key, and r-action RAction, in the order they were added.  With Key
 %   ground only the registers of that r-state are read (indexed on its hash); otherwise
 %   those of every key that unifies with Key.
 
@@ -889,28 +912,28 @@ remove_offset(Base, Added, Id, Offset) :-
                  *       LOADING THE JOURNAL    *
                  *******************************/
 
-%   load_terms(+In, +Journal, +LinesBefore, +Position): check and index every entry of
-%   the journal from In's position (the start of a line) on, LinesBefore lines preceding
-%   it; Position is `first` at the start of the journal.  A stream's line count goes on
+%   load_terms(+In, +Journal, +Kinds, +LinesBefore, +Position): check (registers keyed on
+%   Kinds) and index every entry of the journal from In's position (the start of a line)
+%   on, LinesBefore lines preceding it; Position is `first` at the start of the journal.  A stream's line count goes on
 %   across seek/4, so lines are counted from the count at the start.
-load_terms(In, Journal, LinesBefore, Position) :-
+load_terms(In, Journal, Kinds, LinesBefore, Position) :-
     line_count(In, Start),
     Origin is LinesBefore + 1 - Start,
-    load_terms_(In, Journal, Origin, Position).
+    load_terms_(In, Journal, Kinds, Origin, Position).
 
-load_terms_(In, Journal, Origin, Position) :-
+load_terms_(In, Journal, Kinds, Origin, Position) :-
     byte_count(In, Offset),
     read_journal_term(In, Journal, Origin, Term, Line),
     (   Term == end_of_file
     ->  true
-    ;   (   journal_term_problem(Position, Term, Reason)
+    ;   (   journal_term_problem(Position, Kinds, Term, Reason)
         ->  throw(error(tsrrlca_db(corrupt_journal(Journal, Line, Reason)), _))
         ;   true
         ),
         load_entry(Term, Offset),
         flag(trace_db_lines, _, Line),
         next_position(Position, Term, Next),
-        load_terms_(In, Journal, Origin, Next)
+        load_terms_(In, Journal, Kinds, Origin, Next)
     ).
 
 next_position(first, created(_), second) :-
@@ -1098,21 +1121,21 @@ snapshot_item(t(Trace, Pairs), Base, Base) :-
                  *      JOURNAL RECOVERY        *
                  *******************************/
 
-%!  cut_partial_line(+Journal, -Recovery) is det.
+%!  cut_partial_line(+Journal, +Kinds, -Recovery) is det.
 %
 %   If Journal does not end in a newline, its last line was either cut short by a crash or
 %   written whole with its newline lost.  A last line that reads as one complete journal
-%   entry (the rules of journal_term_problem/3) is kept and given its newline; any other is removed.
+%   entry (the rules of journal_term_problem/4) is kept and given its newline; any other is removed.
 %   Recovery is `none`, `newline(Line)` (line Line kept, its newline added) or `cut(Bytes)`
 %   (a torn last line of Bytes bytes removed); each but `none` is reported as a warning.
 
-cut_partial_line(Journal, Recovery) :-
+cut_partial_line(Journal, Kinds, Recovery) :-
     (   exists_file(Journal),
         size_file(Journal, Size),
         Size > 0,
         \+ last_byte_is_newline(Journal, Size)
     ->  last_newline_end(Journal, Size, Keep),
-        (   complete_last_line(Journal, Keep, Size, Line)
+        (   complete_last_line(Journal, Kinds, Keep, Line)
         ->  append_newline(Journal),
             print_message(warning, trace_db(added_newline(Journal, Line))),
             Recovery = newline(Line)
@@ -1124,9 +1147,10 @@ cut_partial_line(Journal, Recovery) :-
     ;   Recovery = none
     ).
 
-%   complete_last_line(+Journal, +Start, +Size, -Line) is semidet: the bytes Start..Size of
-%   Journal (its last line, line number Line) read as one journal entry and nothing more.
-complete_last_line(Journal, Start, _Size, Line) :-
+%   complete_last_line(+Journal, +Kinds, +Start, -Line) is semidet: the bytes from Start
+%   to the end of Journal (its last line, line number Line) read as one journal entry
+%   (registers keyed on Kinds) and nothing more.
+complete_last_line(Journal, Kinds, Start, Line) :-
     catch(setup_call_cleanup(open(Journal, read, In, [encoding(utf8)]),
                              ( seek(In, Start, bof, _),
                                read_term(In, Term, [module(db), syntax_errors(error)]),
@@ -1138,7 +1162,7 @@ complete_last_line(Journal, Start, _Size, Line) :-
     Rest == end_of_file,
     line_of_offset(Journal, Start, Line),
     line_position(Line, Position),
-    \+ journal_term_problem(Position, Term, _).
+    \+ journal_term_problem(Position, Kinds, Term, _).
 
 line_position(1, first) :-
     !.
@@ -1231,39 +1255,40 @@ syntax_problem(Journal, Origin, What, Context) :-
     ),
     throw(error(tsrrlca_db(corrupt_journal(Journal, Line, syntax_error(What))), _)).
 
-%   journal_term_problem(+Position, +Term, -Reason) is semidet: Term is bad, for Reason.
-journal_term_problem(first, created(Time), not_a_number(Time)) :-
+%   journal_term_problem(+Position, +Kinds, +Term, -Reason) is semidet: Term is bad, for
+%   Reason; a register's key must be its r-state's key on Kinds.
+journal_term_problem(first, _, created(Time), not_a_number(Time)) :-
     !,
     \+ number(Time).
-journal_term_problem(second, key_elements(Kinds), not_a_key(Kinds)) :-
+journal_term_problem(second, _, key_elements(Kinds), not_a_key(Kinds)) :-
     !,
     \+ ( is_list(Kinds),
          maplist(atom, Kinds)
        ).
-journal_term_problem(_, assert(Register), Reason) :-
+journal_term_problem(_, Kinds, assert(Register), Reason) :-
     !,
-    register_problem(Register, Reason).
-journal_term_problem(_, retract(Register), not_a_register(Register)) :-
+    register_problem(Kinds, Register, Reason).
+journal_term_problem(_, _, retract(Register), not_a_register(Register)) :-
     !,
     \+ register_shape(Register).
-journal_term_problem(_, retractall(Register, Count), not_a_retraction) :-
+journal_term_problem(_, _, retractall(Register, Count), not_a_retraction) :-
     !,
     \+ ( register_shape(Register),
          integer(Count)
        ).
-journal_term_problem(_, Term, unexpected_term(Term)).
+journal_term_problem(_, _, Term, unexpected_term(Term)).
 
 register_shape(register(_, _, _, _, _, _)).
 
-register_problem(Register, not_a_register(Register)) :-
+register_problem(_, Register, not_a_register(Register)) :-
     \+ register_shape(Register),
     !.
-register_problem(register(Hash, Key, RState, RAction, Trace, Frame), Reason) :-
+register_problem(Kinds, register(Hash, Key, RState, RAction, Trace, Frame), Reason) :-
     (   \+ ground(register(Hash, Key, RState, RAction, Trace, Frame))
     ->  Reason = not_ground
     ;   \+ ( integer(Hash), atom(Trace), integer(Frame), Frame >= 0 )
     ->  Reason = bad_types
-    ;   \+ catch(rstate_key(RState, Key), _, fail)
+    ;   \+ catch(rstate_key(Kinds, RState, Key), _, fail)
     ->  Reason = key_not_of_rstate
     ;   \+ catch(raction_key(RAction, _), _, fail)
     ->  Reason = not_an_raction
@@ -1287,10 +1312,11 @@ db_error(corrupt_journal(File, Line, Reason)) -->
     [ 'trace DB journal ~w, line ~w: '-[File, Line] ],
     journal_reason(Reason),
     [ '; the journal was not loaded' ].
-db_error(key_mismatch(Dir, Stored, Current)) -->
-    [ 'trace DB ~w: its r-state keys are made of ~q, but the r-state predicates '-[Dir, Stored],
-      'now key on ~q; rebuild the DB (tsrrlca clone) or key the predicates '-[Current],
-      'the same (set_setting(rstate:key_elements, ~q))'-[Stored]
+db_error(key_mismatch(Dir, Stored, Given)) -->
+    [ 'trace DB ~w: its r-state keys are made of ~q, but it was opened to '-[Dir, Stored],
+      'key on ~q; rebuild the DB (tsrrlca clone) or open it with its own key '-[Given],
+      '(trace_db_open(Dir, ~q, _); in a session, set_setting(rstate:key_elements, ~q))'-
+      [Stored, Stored]
     ].
 db_error(already_open(Dir)) -->
     [ 'trace DB ~w is already open in this process; close it first'-[Dir] ].

@@ -237,6 +237,26 @@ test(refused_open_releases, [Size == 1, setup(keyed_db(Dir)), cleanup(drop_db(Di
     trace_db_open(Dir),
     trace_db_size(Size).
 
+% The key as a value: trace_db_open/3 is given it, whatever the setting holds.
+test(given_key_recorded, [ Stored-Walls == [doors, walls]-[[front, near, small]],
+                           setup(tmp_file(trace_db, Dir)), cleanup(drop_db(Dir)) ]) :-
+    trace_db_open(Dir, [doors, "walls"], _),        % the setting keys on no far wall
+    numbered_rstate(0, S),
+    action(0, A),
+    trace_db_add(S, A, t, 0),
+    trace_db_register(Key, _, _, t, 0),
+    Key = (_, _, walls_detected(Walls), _, _, _, _),
+    trace_db_stored_key(Dir, Stored).
+test(given_key_refuses_other, [ error(tsrrlca_db(key_mismatch(_, [doors, 'walls@hit', 'obstacles@hit'], ['doors@close']))),
+                                setup(keyed_db(Dir)), cleanup(delete_directory_and_contents(Dir)) ]) :-
+    trace_db_open(Dir, ["doors@close"], _).
+test(given_key_bad_spec, [ error(domain_error(key_element_spec, chairs)),
+                           setup(tmp_file(trace_db, Dir)) ]) :-
+    trace_db_open(Dir, [doors, chairs], _).
+test(given_key_opens_without_the_setting, [ Size == 1, setup(keyed_db(Dir)), cleanup(drop_db(Dir)) ]) :-
+    with_key([doors], trace_db_open(Dir, [doors, 'walls@hit', 'obstacles@hit'], _)),
+    trace_db_size(Size).
+
 :- end_tests(key).
 
 % A DB large enough for a snapshot (the flag lowered to 4): reopening reads it and the

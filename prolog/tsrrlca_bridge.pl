@@ -4,7 +4,7 @@
             rstate_py/2,                % ?RState, ?PyRState
             raction_py/2,               % ?RAction, ?PyRAction
             key_py/2,                   % ?Key, ?PyKey
-            py_rstate_key/2,            % +PyRState, -PyKey
+            py_rstate_key/3,            % +Kinds, +PyRState, -PyKey
             py_record/2,                % +PyItems, -PyRegisters
             py_add/1,                   % +PyRegisters
             py_registers/2,             % +PyKey, -PyRegisters
@@ -12,15 +12,15 @@
             py_rstate_keys/1,           % -PyKeys
             py_set_settings/1,          % +PySettings
             py_settings/1,              % -PySettings
-            py_set_key_elements/1,      % +Kinds
-            py_key_elements/1,          % -Kinds
+            py_default_key_elements/1,  % -Kinds
             error_kind/2                % +Error, -Kind
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(apply), [maplist/3, maplist/2]).
 :- use_module(library(settings), [setting/2, set_setting/2]).
 :- use_module(frame_facts, [set_frame/1]).
-:- use_module(rstate, [rstate/1, raction/1, rstate_key/2]).
+:- use_module(rstate,
+              [rstate/1, raction/1, rstate_key/3, key_elements/1, checked_key_elements/2]).
 :- use_module(trace_db,
               [ trace_db_add_all/1,
                 trace_db_registers/2,
@@ -125,15 +125,18 @@ raction_py((go(Go, Speed), turn(Turn, AngleDeg)), -(Go, Speed, Turn, AngleDeg)).
 key_py(Key, PyKey) :-
     rstate_py(Key, PyKey).
 
-%!  py_rstate_key(+PyRState, -PyKey) is det.
+%!  py_rstate_key(+Kinds, +PyRState, -PyKey) is det.
 %
-%   PyKey is the key (rstate_key/2) of PyRState.
+%   PyKey is the key of PyRState on the key elements Kinds (rstate_key/3; atoms or
+%   strings).
 %
 %   @error domain_error(rstate, RState) if PyRState is not an r-state.
+%   @error domain_error(key_element_spec, Spec) for an entry of Kinds that is not one.
 
-py_rstate_key(PyRState, PyKey) :-
+py_rstate_key(Kinds0, PyRState, PyKey) :-
+    checked_key_elements(Kinds0, Kinds),
     py_to_rstate(PyRState, RState),
-    rstate_key(RState, Key),
+    rstate_key(Kinds, RState, Key),
     key_py(Key, PyKey).
 
 py_to_rstate(PyRState, RState) :-
@@ -249,30 +252,14 @@ py_settings(PySettings) :-
             ),
             PySettings).
 
-%!  py_set_key_elements(+Kinds) is det.
-%!  py_key_elements(-Kinds) is det.
+%!  py_default_key_elements(-Kinds) is det.
 %
-%   Set or read the elements that make the r-state key (rstate_key/2): a list of
-%   specifications, each a kind (`doors`, `walls`, `corners`, `obstacles`) or
-%   `'Kind@Distance'` (rstate:key_element_spec/3).  Strings are taken as atoms.
-%
-%   @error domain_error(key_element_spec, Spec) for an entry that is neither
+%   Kinds is the default r-state key, the setting `rstate:key_elements` (the key of an
+%   interactive session).  The Python side never changes it: it passes its key to each
+%   predicate that needs one (py_rstate_key/3, trace_db:trace_db_open/3).
 
-py_set_key_elements(Kinds0) :-
-    must_be(list, Kinds0),
-    maplist(key_spec_atom, Kinds0, Kinds),
-    set_setting(rstate:key_elements, Kinds).
-
-key_spec_atom(Spec0, Spec) :-
-    (   ( atom(Spec0) ; string(Spec0) ),
-        atom_string(Spec, Spec0),
-        rstate:key_element_spec(Spec, _, _)
-    ->  true
-    ;   domain_error(key_element_spec, Spec0)
-    ).
-
-py_key_elements(Kinds) :-
-    setting(rstate:key_elements, Kinds).
+py_default_key_elements(Kinds) :-
+    key_elements(Kinds).
 
 setting_module(turn_nil_band, discretization).
 setting_module(go_nil_band, discretization).

@@ -13,7 +13,7 @@ import pytest
 
 import tsrrlca
 from tsrrlca.errors import PrologError
-from tsrrlca.relational.prolog import PrologBridge, bridge, find_swipl
+from tsrrlca.relational.prolog import PrologBridge, bridge, find_swipl, rstate_to_prolog
 from tsrrlca.relational.rstate import KEY_ELEMENTS, FrameFacts, RelationalSettings
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.vocabulary import Landmark, Place
@@ -195,9 +195,36 @@ def test_key_elements_take_kind_at_distance() -> None:
 
 
 @pytest.mark.parametrize("spec", ["walls@nowhere", "chairs", "walls@", "walls@hit@close"])
-def test_bad_key_element_specs_are_refused(spec: str) -> None:
+def test_bad_key_element_specs_are_refused(spec: str, tmp_path: Path) -> None:
     with pytest.raises(ValueError, match=f"key_elements: expected a kind .* got '{spec}'"):
         RelationalSettings(key_elements=("doors", spec))
+    rstate = bridge().rstate(FrameFacts((), Place.ROOM, Pose(0.0, 0.0, 0.0), (5.0, 0.0)))
+    with pytest.raises(ValueError, match=f"got '{spec}'"):
+        bridge().rstate_key(rstate, ("doors", spec))
     with pytest.raises(PrologError, match="key_element_spec"):
-        bridge().query_once("tsrrlca_bridge:py_set_key_elements(Kinds)", {"Kinds": ["doors", spec]})
+        bridge().call("py_rstate_key", ["doors", spec], rstate_to_prolog(rstate))
+    with pytest.raises(PrologError, match="key_element_spec"):
+        bridge().query_once(
+            "trace_db:trace_db_open(Dir, Kinds, _)", {"Dir": str(tmp_path), "Kinds": [spec]}
+        )
     assert bridge().settings().key_elements == KEY_ELEMENTS
+
+
+def test_the_key_is_a_value_prolog_keeps_its_own_default() -> None:
+    """A key passed to the bridge keys that call only; configuring the bridge's key leaves
+    Prolog's setting (an interactive session's default) as it was."""
+    prolog = bridge()
+    wall = Landmark(0.2, 0.0, 1.0, "w")  # a wall the robot touches: in the default key
+    facts = FrameFacts((wall,), Place.ROOM, Pose(0.0, 0.0, 0.0), (5.0, 0.0))
+    doors_only = prolog.rstate(facts, ("doors",))
+    assert doors_only.key.walls == () and doors_only.key_elements == ("doors",)
+    assert prolog.rstate(facts).key.walls == (("front", "hit", "small"),)
+    assert prolog.rstate_key(doors_only) == prolog.rstate(facts).key  # the bridge's key
+    assert prolog.rstate_key(doors_only, ("doors",)) == doors_only.key
+    default = prolog.settings()
+    prolog.configure(dataclasses.replace(default, key_elements=("doors",)))
+    try:
+        assert prolog.rstate(facts).key == doors_only.key
+        assert tuple(prolog.call("py_default_key_elements")) == KEY_ELEMENTS
+    finally:
+        prolog.configure(default)

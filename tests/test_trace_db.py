@@ -301,3 +301,25 @@ def test_a_command_can_key_itself_as_a_db_was_built(db_dir: Path) -> None:
     finally:
         prolog.configure(default)
     assert adopt_key_elements(db_dir.parent / "nowhere", prolog) is False
+
+
+def test_a_db_opened_with_its_own_key_whatever_the_bridge_keys_on(db_dir: Path) -> None:
+    """The key is a value: a DB opened with a key records it, is refused under another and
+    gives back r-states keyed on it, while the bridge keeps its own."""
+    near = ("doors@close", "walls@hit", "obstacles@hit")
+    prolog = bridge()
+    with TraceDB(db_dir, prolog, key_elements=near) as db:
+        assert db.keyed_on == near
+        [added] = db.record([(frame(0), "nav01", 0)])
+        assert added.rstate.key_elements == near
+        assert db.key_elements() == near
+        mine = prolog.rstate(frame(0))  # keyed on the bridge's default
+        assert mine.key_elements == KEY_ELEMENTS
+        # a look-up by an r-state keys it on the DB's key
+        assert [r.frame for r in db.registers(mine)] == [0]
+        assert db.registers(mine)[0].rstate.key_elements == near
+    assert prolog.key_elements == KEY_ELEMENTS
+    with pytest.raises(DatabaseError, match=r"made of \['doors@close'.*key on \[doors,"):
+        TraceDB(db_dir, prolog)
+    with TraceDB(db_dir, prolog, key_elements=near) as db:
+        assert len(db) == 1

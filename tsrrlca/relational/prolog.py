@@ -50,6 +50,7 @@ from tsrrlca.relational.rstate import (
     RState,
     RStateKey,
     WallElement,
+    check_key_elements,
 )
 
 SWIPL_ENV = "TSRRLCA_SWIPL"
@@ -196,8 +197,12 @@ class PrologBridge:
         if not files:
             raise PrologError(f"{self.prolog_dir}: no Prolog files (*.pl) to load")
         self.load_files(files)
-        #: The element predicates that make the r-state key (Prolog's ``key_elements``).
-        self.key_elements: tuple[str, ...] = tuple(self.call("py_key_elements"))
+        #: The r-state key (the element predicates that make it) of the r-states this bridge
+        #: computes and of the trace DBs opened through it, unless a call is given its own. A
+        #: Python value, passed to each Prolog predicate that needs a key: Prolog's setting
+        #: ``rstate:key_elements`` is only its default (an interactive session's key) and is
+        #: never changed from Python.
+        self.key_elements: tuple[str, ...] = tuple(self.call("py_default_key_elements"))
 
     # ------------------------------------------------------------------ calling Prolog
 
@@ -259,39 +264,46 @@ class PrologBridge:
 
     # ------------------------------------------------------------------ the r-state layer
 
-    def rstate_raction(self, facts: FrameFacts) -> tuple[RState, RAction]:
-        """The r-state and r-action of one frame, computed by the Prolog predicates."""
+    def rstate_raction(
+        self, facts: FrameFacts, key_elements: tuple[str, ...] | None = None
+    ) -> tuple[RState, RAction]:
+        """The r-state and r-action of one frame, computed by the Prolog predicates; the
+        r-state is keyed on ``key_elements`` (default :attr:`key_elements`)."""
         py_rstate, py_raction = self.call("py_rstate_raction", frame_to_prolog(facts))
         return (
-            rstate_from_prolog(py_rstate, self.key_elements),
+            rstate_from_prolog(py_rstate, self.key_or_default(key_elements)),
             raction_from_prolog(py_raction),
         )
 
-    def rstate(self, facts: FrameFacts) -> RState:
+    def rstate(self, facts: FrameFacts, key_elements: tuple[str, ...] | None = None) -> RState:
         """The r-state of one frame (see :meth:`rstate_raction`)."""
-        return self.rstate_raction(facts)[0]
+        return self.rstate_raction(facts, key_elements)[0]
 
-    def rstate_key(self, rstate: RState) -> RStateKey:
-        """The key of an r-state as Prolog's ``rstate_key/2`` computes it."""
-        return key_from_prolog(self.call("py_rstate_key", rstate_to_prolog(rstate)))
+    def rstate_key(self, rstate: RState, key_elements: tuple[str, ...] | None = None) -> RStateKey:
+        """The key of an r-state on ``key_elements`` (default :attr:`key_elements`) as
+        Prolog's ``rstate_key/3`` computes it."""
+        kinds = list(self.key_or_default(key_elements))
+        return key_from_prolog(self.call("py_rstate_key", kinds, rstate_to_prolog(rstate)))
+
+    def key_or_default(self, key_elements: tuple[str, ...] | None) -> tuple[str, ...]:
+        """``key_elements`` checked (ValueError naming a bad entry), or :attr:`key_elements`
+        when None."""
+        return self.key_elements if key_elements is None else check_key_elements(key_elements)
 
     def settings(self) -> RelationalSettings:
-        """The settings the Prolog predicates use now."""
-        return RelationalSettings(
-            **dict(self.call("py_settings")), key_elements=tuple(self.call("py_key_elements"))
-        )
+        """The settings the Prolog predicates use now, with this bridge's key."""
+        return RelationalSettings(**dict(self.call("py_settings")), key_elements=self.key_elements)
 
     def configure(self, settings: RelationalSettings) -> None:
-        """Make the Prolog predicates use ``settings``."""
+        """Make the Prolog predicates use the numeric ``settings`` and this bridge key on
+        ``settings.key_elements`` (:attr:`key_elements`; Prolog's own default key is left as
+        it is)."""
         pairs = [
             (f.name, float(getattr(settings, f.name)))
             for f in dataclasses.fields(settings)
             if f.name != "key_elements"
         ]
         self.query_once("tsrrlca_bridge:py_set_settings(Settings)", {"Settings": pairs})
-        self.query_once(
-            "tsrrlca_bridge:py_set_key_elements(Kinds)", {"Kinds": list(settings.key_elements)}
-        )
         self.key_elements = settings.key_elements
 
 

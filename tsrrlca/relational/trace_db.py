@@ -15,7 +15,7 @@ import json
 import os
 import shutil
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from types import TracebackType
 from typing import ClassVar
@@ -61,8 +61,11 @@ def _register_from_prolog(shape: tuple, key_elements: tuple[str, ...]) -> Regist
     )
 
 
-def _key(of: RState | RStateKey) -> RStateKey:
-    return of.key if isinstance(of, RState) else of
+def _key(of: RState | RStateKey, key_elements: tuple[str, ...]) -> RStateKey:
+    """The key of ``of`` on ``key_elements`` (an RStateKey is taken as it is)."""
+    if not isinstance(of, RState):
+        return of
+    return of.key if of.key_elements == key_elements else replace(of, key_elements=key_elements).key
 
 
 def copy_db(source: str | Path, target: str | Path) -> None:
@@ -90,8 +93,6 @@ def adopt_key_elements(path: str | Path, prolog: PrologBridge | None = None) -> 
     Raises:
         DatabaseError: the recorded key is not a list of key-element specifications (named).
     """
-    from dataclasses import replace
-
     from tsrrlca.relational.rstate import check_key_elements
 
     prolog = prolog or bridge()
@@ -113,17 +114,28 @@ def adopt_key_elements(path: str | Path, prolog: PrologBridge | None = None) -> 
 
 
 class TraceDB:
-    """The trace DB in directory ``path``, opened (and created if needed) on construction.
+    """The trace DB in directory ``path``, opened (and created if needed) on construction,
+    its registers keyed on ``key_elements`` (default: the bridge's
+    :attr:`~tsrrlca.relational.prolog.PrologBridge.key_elements`).
 
-    One DB can be open per process, and one process can have a DB open at a time (a second
-    one gets a :class:`DatabaseError` naming the first). A journal whose last line was cut
-    short by a crash is repaired on opening (``recovered_bytes`` says how much was cut); any
-    other damage raises :class:`DatabaseError` naming the file and line.
+    A new DB records that key in its journal; a DB that records another is refused
+    (:class:`DatabaseError` naming both), since none of its registers could be found by a key
+    made otherwise. One DB can be open per process, and one process can have a DB open at a
+    time (a second one gets a :class:`DatabaseError` naming the first). A journal whose last
+    line was cut short by a crash is repaired on opening (``recovered_bytes`` says how much
+    was cut); any other damage raises :class:`DatabaseError` naming the file and line.
     """
 
-    def __init__(self, path: str | Path, prolog: PrologBridge | None = None) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        prolog: PrologBridge | None = None,
+        key_elements: tuple[str, ...] | None = None,
+    ) -> None:
         self.path = Path(path)
         self._prolog = prolog or bridge()
+        #: The r-state key the registers are looked up by (the r-states read back carry it).
+        self.keyed_on: tuple[str, ...] = self._prolog.key_or_default(key_elements)
         if self.path.exists() and not self.path.is_dir():
             raise DatabaseError(f"{self.path}: a trace DB is a directory, this is a file")
         self._lock_directory()
@@ -180,17 +192,17 @@ class TraceDB:
 
     def _open_in_prolog(self) -> dict:
         return self._prolog.query_once(
-            "trace_db:trace_db_open(Dir, _Recovery),"
+            "trace_db:trace_db_open(Dir, Kinds, _Recovery),"
             "( _Recovery = cut(Cut) -> Line = 0"
             "; _Recovery = newline(Line) -> Cut = 0"
             "; Cut = 0, Line = 0 )",
             # absolute: Prolog keeps its own working directory, which os.chdir does not move
-            {"Dir": os.path.abspath(self.path)},
+            {"Dir": os.path.abspath(self.path), "Kinds": list(self.keyed_on)},
         )
 
     def _write_key_elements(self) -> None:
         """A copy of the key the journal records, as JSON, for readers of the directory
-        (the journal's is the one ``trace_db_open/2`` checks)."""
+        (the journal's is the one ``trace_db_open/3`` checks)."""
         path = self.path / KEY_NAME
         kinds = self.key_elements()
         if kinds is not None and not path.exists():
@@ -234,8 +246,7 @@ class TraceDB:
         self._check_open()
         items = [(frame_to_prolog(facts), str(trace), int(frame)) for facts, trace, frame in frames]
         return [
-            _register_from_prolog(r, self._prolog.key_elements)
-            for r in self._prolog.call("py_record", items)
+            _register_from_prolog(r, self.keyed_on) for r in self._prolog.call("py_record", items)
         ]
 
     def add(self, registers: Iterable[Register]) -> None:
@@ -248,16 +259,16 @@ class TraceDB:
         self._prolog.query_once("tsrrlca_bridge:py_add(Registers)", {"Registers": shapes})
 
     def registers(self, of: RState | RStateKey) -> list[Register]:
-        """All registers of the same r-state as ``of`` (an r-state or its key), in the order
-        they were added."""
+        """All registers of the same r-state as ``of`` (an r-state, keyed on :attr:`keyed_on`
+        whatever its own key, or a key), in the order they were added."""
         self._check_open()
-        shapes = self._prolog.call("py_registers", key_to_prolog(_key(of)))
-        return [_register_from_prolog(r, self._prolog.key_elements) for r in shapes]
+        shapes = self._prolog.call("py_registers", key_to_prolog(_key(of, self.keyed_on)))
+        return [_register_from_prolog(r, self.keyed_on) for r in shapes]
 
     def ractions(self, of: RState | RStateKey) -> dict[RActionKey, int]:
         """The r-actions demonstrated in the r-state of ``of``, with how many registers each."""
         self._check_open()
-        counts = self._prolog.call("py_ractions", key_to_prolog(_key(of)))
+        counts = self._prolog.call("py_ractions", key_to_prolog(_key(of, self.keyed_on)))
         return {RActionKey(str(go), str(turn)): int(n) for go, turn, n in counts}
 
     def rstate_keys(self) -> list[RStateKey]:
