@@ -64,7 +64,7 @@ from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.mapfile import load_map, resolve_map_path
 from tsrrlca.sim.sensors import Scan
 from tsrrlca.traces.demonstrator import Demonstrator
-from tsrrlca.traces.format import TRACE_SUFFIX, Trace, read_trace, trace_files
+from tsrrlca.traces.format import FRAME_ARRAYS, TRACE_SUFFIX, Trace, read_trace, trace_files
 from tsrrlca.traces.route import GoalRelation, GoalView
 
 #: The r-actions the paper counts per r-state for its RRL baseline (Section 6): a state-action
@@ -80,16 +80,9 @@ TraceSource = str | os.PathLike[str] | Trace | Iterable[Trace | str | os.PathLik
 #: ``progress(frames_done, frames_total, trace_id)``, called after every frame cloned.
 Progress = Callable[[int, int, str], None]
 
-# The columns of a trace that cloning reads, in the order they are hashed.
-_CLONED_COLUMNS = (
-    "time",
-    "laser_ranges",
-    "sonar_ranges",
-    "odometry_speed",
-    "odometry_turn",
-    "goal_distance",
-    "goal_bearing",
-)
+# The columns of a trace that cloning reads, in the order they are hashed: every per-frame
+# array of the file (the ground truth is not read).
+_CLONED_COLUMNS = FRAME_ARRAYS
 
 
 # --------------------------------------------------------------------------- trace ids

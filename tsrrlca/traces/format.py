@@ -330,7 +330,7 @@ def _columns(header: TraceHeader) -> dict[str, tuple[str, tuple[int, ...], str]]
 
 
 #: The per-frame arrays of a trace file, each named as the :class:`Trace` attribute it fills.
-_FRAME_ARRAYS = (
+FRAME_ARRAYS = (
     "time",
     "laser_ranges",
     "sonar_ranges",
@@ -448,7 +448,7 @@ class Trace(Sequence[Frame]):
     def columns(self) -> dict[str, np.ndarray]:
         """Every stored array by its file name (``header`` excluded)."""
         t = self.truth
-        cols = {name: getattr(self, name) for name in _FRAME_ARRAYS}
+        cols = {name: getattr(self, name) for name in FRAME_ARRAYS}
         for name, attribute in _TRUTH_ARRAYS.items():
             if getattr(t, attribute) is not None:
                 cols[name] = getattr(t, attribute)
@@ -792,7 +792,7 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
         **{attribute: arrays.get(name) for name, attribute in _TRUTH_ARRAYS.items()},
         target_path=target_path,
     )
-    frames = {name: arrays[name] for name in _FRAME_ARRAYS}
+    frames = {name: arrays[name] for name in FRAME_ARRAYS}
     return Trace(header=header, **frames, truth=truth, source=path)
 
 

@@ -38,6 +38,9 @@ from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import ROBOT_RADIUS, Map
 from tsrrlca.traces.planner import CostToGo, Planner, PlanningError
 
+#: A point ``(x, y)`` in the map frame (m).
+Point = tuple[float, float]
+
 #: Metres of route ahead of the robot the sub-goal may lie.
 LOOKAHEAD = 2.5
 #: The straight line to the sub-goal keeps at least this clearance (m): the robot's radius.
@@ -90,7 +93,7 @@ class Route:
     def map(self) -> Map:
         return self.planner.map
 
-    def subgoal(self, xy: tuple[float, float], goal: tuple[float, float]) -> tuple[float, float]:
+    def subgoal(self, xy: Point, goal: Point) -> Point:
         """The sub-goal (m, map frame) for a robot at ``xy`` heading for ``goal``.
 
         The route is the pointer walk of the goal's cost-to-go field from the free cell nearest
@@ -117,7 +120,7 @@ class Route:
         k = int(seen[-1]) if len(seen) else 0
         return float(points[k, 0]), float(points[k, 1])
 
-    def trail_point(self, xy: tuple[float, float], trail: np.ndarray) -> tuple[float, float]:
+    def trail_point(self, xy: Point, trail: np.ndarray) -> Point:
         """The latest point of ``trail`` ``(K, 2)`` (where the target has been, oldest first,
         the target now last; m) in sight from ``xy``: the target itself when it is in sight or
         when no point of its trail is."""
@@ -134,7 +137,7 @@ class Route:
         k = int(seen[-1])
         return float(trail[k, 0]), float(trail[k, 1])
 
-    def to_go(self, xy: tuple[float, float], goal: tuple[float, float]) -> float:
+    def to_go(self, xy: Point, goal: Point) -> float:
         """The route's cost from ``xy`` to ``goal``: metres, weighted up next to walls as the
         planner weighs them (inf where the goal cannot be reached)."""
         try:
@@ -144,15 +147,13 @@ class Route:
         cell = self._start_cell(xy, field)
         return math.inf if cell is None else float(field.cost[cell])
 
-    def in_sight(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
+    def in_sight(self, a: Point, b: Point) -> bool:
         """Whether the straight line from ``a`` to ``b`` keeps ``sight`` metres from every wall
         and obstacle (sampled every two grid cells; the first ``sight`` metres from ``a`` excepted,
         where a robot that touches a wall stands)."""
         return bool(self.sight_mask(a, np.asarray([b], dtype=float))[0])
 
-    def sight_mask(
-        self, a: tuple[float, float], points: np.ndarray, reach: float | None = None
-    ) -> np.ndarray:
+    def sight_mask(self, a: Point, points: np.ndarray, reach: float | None = None) -> np.ndarray:
         """:meth:`in_sight` from ``a`` to each of ``points`` ``(K, 2)``, in one array pass:
         every line sampled as finely as the longest (or a line of ``reach`` metres) needs."""
         points = np.asarray(points, dtype=float).reshape(-1, 2)
@@ -170,7 +171,7 @@ class Route:
         return np.all((clear >= self.sight) | ignored, axis=1)
 
     # ------------------------------------------------------------------ internals
-    def _start_cell(self, xy: tuple[float, float], field: CostToGo) -> tuple[int, int] | None:
+    def _start_cell(self, xy: Point, field: CostToGo) -> tuple[int, int] | None:
         """The robot's cell, or the nearest free cell with a finite cost in a window around it
         (a robot next to a wall stands in the grid's inflation zone)."""
         grid = self.grid
@@ -249,13 +250,7 @@ class GoalView:
         #: The map's routes (None under ``far`` when no planner was given).
         self.route = route
 
-    def point(
-        self,
-        pose: Pose,
-        goal: tuple[float, float],
-        kind: str,
-        trail: np.ndarray | None = None,
-    ) -> tuple[float, float]:
+    def point(self, pose: Pose, goal: Point, kind: str, trail: np.ndarray | None = None) -> Point:
         """The point (m, map frame) the robot relates to: under ``far`` the goal itself;
         navigating under ``route`` or ``trail``, the sub-goal; following under ``trail``, the
         latest point of ``trail`` (where the target has been, the target now last) in sight."""
@@ -269,11 +264,7 @@ class GoalView:
         return goal
 
     def polar(
-        self,
-        pose: Pose,
-        goal: tuple[float, float],
-        kind: str,
-        trail: np.ndarray | None = None,
+        self, pose: Pose, goal: Point, kind: str, trail: np.ndarray | None = None
     ) -> tuple[float, float]:
         """Distance (m) and bearing (rad, robot frame, CCW positive) of :meth:`point`."""
         return goal_in_robot_frame(pose, self.point(pose, goal, kind, trail))
