@@ -292,6 +292,97 @@ def find_wall_segments(
 ) -> tuple[WallSegment, ...]:
     """The walls of ``readings``, by the steps of the module docstring, in no particular order.
 
+    Each Hough round is two compiled calls (:mod:`tsrrlca.perception.wall_kernels`): the
+    transform, then the greedy walk over its candidates, which decides the walls and their
+    points. Each wall's numbers are then computed here by :func:`fit_line`'s numpy arithmetic
+    on exactly those points, so they are those of :func:`search_walls`, the same search in
+    numpy, which is used for the frame should a wall's length computed here fall on the other
+    side of ``wall_min_length`` than the walk's.
+    """
+    from tsrrlca.perception import wall_kernels  # here: importing perception loads no numba
+
+    points = readings.points()
+    live = readings.echo.astype(float)
+    max_rho = float(readings.max_range) + 1.0
+    theta_max = math.pi
+    sines, cosines, _ = wall_kernels.trig_table(
+        config.hough_rho_step, 0.0, theta_max, config.hough_theta_step_rad
+    )
+    low = config.wall_min_points
+    found: list[WallSegment] = []
+    for _ in range(config.hough_rounds):
+        if np.count_nonzero(live) < low:
+            break
+        lines = wall_kernels.hough_lines(
+            points,
+            live,
+            config.hough_candidates,
+            low,
+            -max_rho,
+            max_rho,
+            config.hough_rho_step,
+            0.0,
+            config.hough_theta_step_rad,
+            sines,
+            cosines,
+        )
+        theta = lines[:, 2:3]
+        spans, fits, bounds, _ = wall_kernels.walk_candidates(
+            points,
+            live,
+            lines,
+            np.cos(theta).ravel(),
+            np.sin(theta).ravel(),
+            config.hough_band,
+            config.inlier_tolerance,
+            low,
+            config.wall_min_length,
+            config.wall_split_gap,
+            config.wall_split_gap_always,
+        )
+        if not len(bounds):
+            break
+        centroids, centred_fit, centred_span = wall_kernels.centred_points(
+            points, spans, fits, bounds
+        )
+        kept_any = False
+        for (first, last, fit_first, fit_last, keep), (cx, cy) in zip(
+            bounds.tolist(), centroids.tolist(), strict=True
+        ):
+            wall = _exact_wall(
+                centred_fit[fit_first:fit_last], centred_span[first:last], cx, cy, spans[first:last]
+            )
+            if (wall.length >= config.wall_min_length) != bool(keep):
+                return search_walls(readings, config)
+            if keep:
+                found.append(wall)
+                kept_any = True
+        if not kept_any:
+            break
+    return tuple(found)
+
+
+def _exact_wall(
+    centred_fit: np.ndarray, centred: np.ndarray, cx: float, cy: float, indices: np.ndarray
+) -> WallSegment:
+    """The wall of the points ``indices`` on the line :func:`fit_line` gives for the fitted
+    points (``centred_fit``, less their centroid ``cx, cy``; ``centred``: the wall's points
+    less it): :func:`_fit` then :func:`_spanning`, with the same numpy products."""
+    (sxx, sxy), (_, syy) = (centred_fit.T @ centred_fit).tolist()
+    angle = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    ux, uy = math.cos(angle), math.sin(angle)
+    t = (centred @ np.array([ux, uy])).tolist()
+    low, high = min(t), max(t)
+    if t[-1] < t[0]:
+        low, high = high, low
+    return _wall(cx + low * ux, cy + low * uy, cx + high * ux, cy + high * uy, indices)
+
+
+def search_walls(
+    readings: LaserReadings, config: PerceptionConfig = DEFAULT_CONFIG
+) -> tuple[WallSegment, ...]:
+    """:func:`find_wall_segments` in numpy: the same walls, by the same steps.
+
     The candidates of one transform are taken in order, each in a fixed handful of array
     operations over all beams: a line fit is one product of the points' :func:`moments` with a
     0/1 weight vector, and the candidates whose bands have lost their points to earlier walls

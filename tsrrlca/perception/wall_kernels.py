@@ -1,0 +1,347 @@
+"""The compiled inner loops of the wall search (:mod:`tsrrlca.perception.walls`), with numba.
+
+Two kernels, each one call per Hough round:
+
+* :func:`hough_lines` is OpenCV's ``cv2.HoughLinesPointSet`` step for step (OpenCV 4.x/5.x,
+  ``modules/imgproc/src/hough.cpp``): the ``float32`` trigonometric table scaled by ``1 / rho``
+  (:func:`trig_table`), the votes ``cvRound(x cos + y sin - rho_min / rho_step)`` in ``float32``
+  (round half to even), the local maxima of the accumulator above ``threshold`` (strictly
+  greater than the cells before them in rho and theta, at least the cells after), sorted by
+  votes then by cell. It returns the same ``(votes, rho, theta)`` rows as OpenCV; the tests and
+  ``benchmarks/bench_perception.py --check`` compare the two.
+* :func:`walk_candidates` takes the candidates of one transform greedily as
+  :func:`tsrrlca.perception.walls.find_wall_segments` says, and returns, for each wall it keeps,
+  its points and the points its line is fitted on. It decides only: which candidates, which
+  inliers, where the cuts are, which pieces are long enough. The walls' numbers are then
+  computed by the numpy code of :mod:`walls` on exactly those points, so they are the same
+  numbers to the last bit; the length of each piece is computed here too (sums in another
+  order than numpy's, equal to about 1e-15 m), and the caller checks each decision against the
+  exact length.
+
+Numba compiles each kernel on its first call and keeps the machine code in its cache
+(``__pycache__`` beside this file, or the user's cache directory when that is not writable;
+``NUMBA_CACHE_DIR`` chooses another). Importing this module imports numba, so
+:mod:`tsrrlca.perception.walls` imports it where the walls are searched, not at the top.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from numba import njit
+
+
+@lru_cache(maxsize=8)
+def trig_table(
+    rho_step: float, min_theta: float, max_theta: float, theta_step: float
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """OpenCV's ``createTrigTable`` and ``computeNumangle``: ``sin(angle) / rho_step`` and
+    ``cos(angle) / rho_step`` as ``float32`` for the ``numangle`` angles ``min_theta + n *
+    theta_step`` (rad, summed in ``float32`` as OpenCV does), and ``numangle``."""
+    numangle = math.floor((max_theta - min_theta) / theta_step) + 1
+    if numangle > 1 and abs(math.pi - (numangle - 1) * theta_step) < theta_step / 2:
+        numangle -= 1
+    irho = np.float32(1.0) / np.float32(rho_step)
+    sines = np.empty(numangle, dtype=np.float32)
+    cosines = np.empty(numangle, dtype=np.float32)
+    angle = np.float32(min_theta)
+    for n in range(numangle):
+        sines[n] = np.float32(math.sin(float(angle)) * float(irho))
+        cosines[n] = np.float32(math.cos(float(angle)) * float(irho))
+        angle = np.float32(angle + np.float32(theta_step))
+    sines.flags.writeable = False
+    cosines.flags.writeable = False
+    return sines, cosines, numangle
+
+
+@njit(cache=True, nogil=True)
+def hough_lines(
+    points: np.ndarray,
+    live: np.ndarray,
+    lines_max: int,
+    threshold: int,
+    min_rho: float,
+    max_rho: float,
+    rho_step: float,
+    min_theta: float,
+    theta_step: float,
+    sines: np.ndarray,
+    cosines: np.ndarray,
+) -> np.ndarray:
+    """``(L, 3)`` ``votes, rho, theta`` of ``cv2.HoughLinesPointSet`` over the points of
+    ``points`` (``(B, 2)`` float64, m) whose ``live`` is above 0, taken as ``float32``.
+
+    Points farther than ``max_rho`` from the origin are outside OpenCV's accumulator (it
+    writes past it); here their votes out of the rho range are dropped.
+    """
+    numangle = sines.shape[0]
+    irho = np.float32(1.0) / np.float32(rho_step)
+    irho_min = np.float32(min_rho) * irho
+    numrho = int(np.rint((max_rho - min_rho + 1.0) / rho_step))
+    width = numrho + 2
+    accum = np.zeros((numangle + 2) * width, dtype=np.int32)
+    rows = np.empty(numangle, dtype=np.int64)
+    for n in range(numangle):
+        rows[n] = (n + 1) * width + 1
+    above = []  # the cells whose votes passed the threshold, each once
+    cell = np.empty(numangle, dtype=np.int64)
+    for i in range(points.shape[0]):
+        if live[i] <= 0.0:
+            continue
+        x = np.float32(points[i, 0])
+        y = np.float32(points[i, 1])
+        for n in range(numangle):
+            cell[n] = int(np.rint(x * cosines[n] + y * sines[n] - irho_min))
+        for n in range(numangle):
+            r = cell[n]
+            if r < -1 or r > numrho:  # beyond max_rho: OpenCV writes outside its accumulator
+                continue
+            base = rows[n] + r
+            votes = accum[base] + 1
+            accum[base] = votes
+            if votes == threshold + 1 and 0 <= r < numrho:
+                above.append(base)
+    found = []
+    for base in above:  # OpenCV scans every cell; the others are not above the threshold
+        votes = accum[base]
+        if (
+            votes > accum[base - 1]
+            and votes >= accum[base + 1]
+            and votes > accum[base - width]
+            and votes >= accum[base + width]
+        ):
+            found.append(base)
+    cells = np.array(found, dtype=np.int64)
+    keys = np.empty(cells.shape[0], dtype=np.int64)
+    for i in range(cells.shape[0]):
+        keys[i] = -accum[cells[i]] * (1 << 40) + cells[i]  # votes down, then cell up
+    order = np.argsort(keys)
+    count = min(lines_max, cells.shape[0])
+    out = np.empty((count, 3))
+    rho_min32, rho_step32 = np.float32(min_rho), np.float32(rho_step)
+    theta_min32, theta_step32 = np.float32(min_theta), np.float32(theta_step)
+    for i in range(count):
+        idx = cells[order[i]]
+        n = idx // width - 1
+        r = idx - (n + 1) * width - 1
+        out[i, 0] = accum[idx]
+        out[i, 1] = rho_min32 + np.float32(r) * rho_step32
+        out[i, 2] = theta_min32 + np.float32(n) * theta_step32
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _line_of(points: np.ndarray, chosen: np.ndarray) -> tuple[float, float, float, float, int]:
+    """The moment fit (``walls.fit_moments``) of the points where ``chosen`` is above 0:
+    centroid, unit direction, and how many points."""
+    n = 0
+    sx = sy = sxx = sxy = syy = 0.0
+    for i in range(points.shape[0]):
+        if chosen[i] > 0.0:
+            x, y = points[i, 0], points[i, 1]
+            n += 1
+            sx += x
+            sy += y
+            sxx += x * x
+            sxy += x * y
+            syy += y * y
+    if n == 0:
+        return 0.0, 0.0, 1.0, 0.0, 0
+    cx, cy = sx / n, sy / n
+    angle = 0.5 * math.atan2(2.0 * (sxy - cx * sy), (sxx - cx * sx) - (syy - cy * sy))
+    return cx, cy, math.cos(angle), math.sin(angle), n
+
+
+@njit(cache=True, nogil=True)
+def _mark_inliers(
+    points: np.ndarray,
+    live: np.ndarray,
+    cx: float,
+    cy: float,
+    ux: float,
+    uy: float,
+    tol: float,
+    out: np.ndarray,
+) -> None:
+    """``out`` 1.0 for the unclaimed points within ``tol`` (m) of the line, else 0.0."""
+    c = cy * ux - cx * uy
+    for i in range(points.shape[0]):
+        offset = points[i, 0] * uy - points[i, 1] * ux + c
+        out[i] = live[i] if abs(offset) <= tol else 0.0
+
+
+@njit(cache=True, nogil=True)
+def _span_length(points: np.ndarray, idx: np.ndarray, a: int, b: int, fit: np.ndarray) -> float:
+    """Length (m) of the wall of the points ``idx[a:b]`` on the line fitted to ``fit``."""
+    n = fit.shape[0]
+    sx = sy = 0.0
+    for i in range(n):
+        sx += points[fit[i], 0]
+        sy += points[fit[i], 1]
+    cx, cy = sx / n, sy / n
+    sxx = sxy = syy = 0.0
+    for i in range(n):
+        dx, dy = points[fit[i], 0] - cx, points[fit[i], 1] - cy
+        sxx += dx * dx
+        sxy += dx * dy
+        syy += dy * dy
+    angle = 0.5 * math.atan2(2.0 * sxy, sxx - syy)
+    ux, uy = math.cos(angle), math.sin(angle)
+    low = high = (points[idx[a], 0] - cx) * ux + (points[idx[a], 1] - cy) * uy
+    for i in range(a + 1, b):
+        t = (points[idx[i], 0] - cx) * ux + (points[idx[i], 1] - cy) * uy
+        low = min(low, t)
+        high = max(high, t)
+    return high - low
+
+
+@njit(cache=True, nogil=True)
+def walk_candidates(
+    points: np.ndarray,
+    live: np.ndarray,
+    lines: np.ndarray,
+    cos_theta: np.ndarray,
+    sin_theta: np.ndarray,
+    band: float,
+    tol: float,
+    low: int,
+    min_length: float,
+    gap: float,
+    gap_always: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The walls of one Hough round (``walls.find_wall_segments``' loop), ``live`` updated.
+
+    Returns ``spans, fits, bounds, lengths``: wall ``w`` has the points ``spans[bounds[w, 0]:
+    bounds[w, 1]]`` and its line is fitted on ``fits[bounds[w, 2]:bounds[w, 3]]`` (beam indices,
+    ascending); ``bounds[w, 4]`` is 1 for a kept wall and 0 for a piece dropped as shorter than
+    ``min_length``, whose length is ``lengths[w]`` as computed here.
+    """
+    count_lines = lines.shape[0]
+    beams = points.shape[0]
+    bands = np.zeros((count_lines, beams))
+    for k in range(count_lines):
+        c, s, rho = cos_theta[k], sin_theta[k], lines[k, 1]
+        for i in range(beams):
+            offset = c * points[i, 0] + s * points[i, 1]
+            if abs(offset - rho) <= band:
+                bands[k, i] = 1.0
+    counts = np.zeros(count_lines)
+    for k in range(count_lines):
+        total = 0.0
+        for i in range(beams):
+            total += bands[k, i] * live[i]
+        counts[k] = total
+    seeds = np.zeros(beams)
+    chosen = np.zeros(beams)
+    inliers = np.zeros(beams)
+    spans = []
+    fits = []
+    bounds = []
+    lengths = []
+    k = 0
+    while True:
+        while k < count_lines and counts[k] < low:
+            k += 1
+        if k == count_lines:
+            break
+        for i in range(beams):
+            chosen[i] = bands[k, i] * live[i]
+        cx, cy, ux, uy, _ = _line_of(points, chosen)
+        k += 1
+        _mark_inliers(points, live, cx, cy, ux, uy, tol, seeds)
+        cx, cy, ux, uy, n = _line_of(points, seeds)
+        if n < low:
+            continue
+        _mark_inliers(points, live, cx, cy, ux, uy, tol, inliers)
+        idx = np.flatnonzero(inliers > 0.0)
+        if idx.shape[0] < low:
+            continue
+        # the cuts (walls._cut_bounds) on the coordinates along the moments' direction
+        cuts = [0]
+        previous = points[idx[0], 0] * ux + points[idx[0], 1] * uy
+        for j in range(1, idx.shape[0]):
+            t = points[idx[j], 0] * ux + points[idx[j], 1] * uy
+            step = abs(t - previous)
+            if step > gap and (idx[j] - idx[j - 1] > 1 or step > gap_always):
+                cuts.append(j)
+            previous = t
+        cuts.append(idx.shape[0])
+        kept = False
+        first_wall = len(bounds)
+        seed_idx = np.flatnonzero(seeds > 0.0)
+        for c in range(len(cuts) - 1):
+            a, b = cuts[c], cuts[c + 1]
+            uncut = len(cuts) == 2
+            if not uncut and b - a < low:
+                continue
+            fit = seed_idx if uncut else idx[a:b]
+            length = _span_length(points, idx, a, b, fit)
+            keep = length >= min_length
+            bounds.append(
+                (len(spans), len(spans) + b - a, len(fits), len(fits) + fit.shape[0], int(keep))
+            )
+            for j in range(a, b):
+                spans.append(idx[j])
+            for j in range(fit.shape[0]):
+                fits.append(fit[j])
+            lengths.append(length)
+            kept = kept or keep
+        if kept:
+            # claimed once every piece of this candidate is decided, as walls._pieces does
+            for w in range(first_wall, len(bounds)):
+                first, last, _, _, keep = bounds[w]
+                if keep:
+                    for j in range(first, last):
+                        live[spans[j]] = 0.0
+            if k < count_lines:
+                for q in range(count_lines):
+                    total = 0.0
+                    for i in range(beams):
+                        total += bands[q, i] * live[i]
+                    counts[q] = total
+    out_bounds = np.zeros((len(bounds), 5), dtype=np.int64)
+    for w in range(len(bounds)):
+        for j in range(5):
+            out_bounds[w, j] = bounds[w][j]
+    return (
+        np.array(spans, dtype=np.int64),
+        np.array(fits, dtype=np.int64),
+        out_bounds,
+        np.array(lengths, dtype=np.float64),
+    )
+
+
+@njit(cache=True, nogil=True)
+def centred_points(
+    points: np.ndarray, spans: np.ndarray, fits: np.ndarray, bounds: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each wall of :func:`walk_candidates`: the centroid of its fitted points, and its
+    fitted points and its own points less that centroid (m).
+
+    The centroid is the rows summed in order and divided by their count, as ``np.add.reduce``
+    over the rows of a ``(K, 2)`` array sums them, so these are the numbers of
+    :func:`tsrrlca.perception.walls.fit_line`. Returns ``(W, 2)``, ``(F, 2)`` and ``(S, 2)``
+    arrays laid out as ``fits`` and ``spans``.
+    """
+    walls = bounds.shape[0]
+    centroids = np.empty((walls, 2))
+    centred_fit = np.empty((fits.shape[0], 2))
+    centred_span = np.empty((spans.shape[0], 2))
+    for w in range(walls):
+        first, last, fit_first, fit_last = bounds[w, 0], bounds[w, 1], bounds[w, 2], bounds[w, 3]
+        sx = points[fits[fit_first], 0]
+        sy = points[fits[fit_first], 1]
+        for j in range(fit_first + 1, fit_last):
+            sx += points[fits[j], 0]
+            sy += points[fits[j], 1]
+        cx, cy = sx / (fit_last - fit_first), sy / (fit_last - fit_first)
+        centroids[w, 0], centroids[w, 1] = cx, cy
+        for j in range(fit_first, fit_last):
+            centred_fit[j, 0] = points[fits[j], 0] - cx
+            centred_fit[j, 1] = points[fits[j], 1] - cy
+        for j in range(first, last):
+            centred_span[j, 0] = points[spans[j], 0] - cx
+            centred_span[j, 1] = points[spans[j], 1] - cy
+    return centroids, centred_fit, centred_span
