@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from tsrrlca.errors import TsrrlcaError
@@ -194,6 +195,17 @@ def add_map_argument(
     """Add ``--map``: a map file or the name of a bundled map (``map1``), resolved by
     :func:`tsrrlca.sim.mapfile.resolve_map_path` when the command runs."""
     parser.add_argument("--map", required=required, help=help)
+
+
+def add_trace_paths_argument(
+    parser: argparse.ArgumentParser,
+    *,
+    metavar: str | None = None,
+    help: str = "trace files or directories",
+) -> None:
+    """Add the positional ``paths`` (one or more): trace files and directories of them, as
+    :func:`tsrrlca.traces.format.trace_files` lists a directory."""
+    parser.add_argument("paths", nargs="+", type=Path, metavar=metavar, help=help)
 
 
 def add_task_argument(parser: argparse.ArgumentParser, default: str | None = None) -> None:

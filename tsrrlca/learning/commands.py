@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from tsrrlca.arguments import add_goal_relation_argument, progress_bar
+from tsrrlca.arguments import add_goal_relation_argument, add_trace_paths_argument, progress_bar
 
 if TYPE_CHECKING:
     from tsrrlca.learning.cloning import CloneSummary
@@ -33,9 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "DB holding other traces is refused unless --append is given."
         ),
     )
-    clone.add_argument(
-        "paths", nargs="+", type=Path, metavar="DIR", help="directory of traces (or trace files)"
-    )
+    add_trace_paths_argument(clone, metavar="DIR", help="directory of traces (or trace files)")
     clone.add_argument("-o", "--output", required=True, type=Path, metavar="DB", help="trace DB")
     clone.add_argument(
         "--append", action="store_true", help="add to a DB that already holds other traces"

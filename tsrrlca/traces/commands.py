@@ -16,6 +16,7 @@ from tsrrlca.arguments import (
     add_map_argument,
     add_seed_argument,
     add_task_argument,
+    add_trace_paths_argument,
     parse_goal,
     parse_start,
     positive_int,
@@ -79,7 +80,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="validate trace files and print their headers",
         description="Read and validate trace files (or directories of them) and summarise them.",
     )
-    info.add_argument("paths", nargs="+", type=Path, help="trace files or directories")
+    add_trace_paths_argument(info)
     info.add_argument("--json", action="store_true", help="print the full headers as JSON")
     info.set_defaults(func=_trace_info)
 
@@ -88,7 +89,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="draw the paths of traces over their map (PNG)",
         description="Draw the true robot paths of trace files (or directories) over the map.",
     )
-    plot.add_argument("paths", nargs="+", type=Path, help="trace files or directories")
+    add_trace_paths_argument(plot)
     add_map_argument(
         plot, required=False, help="map file or bundled name (default: the traces' map)"
     )
