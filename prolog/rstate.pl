@@ -27,7 +27,7 @@
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(lists), [append/3, memberchk/2, member/2, max_member/2]).
-:- use_module(library(apply), [maplist/3, foldl/4, include/3]).
+:- use_module(library(apply), [maplist/3, foldl/4]).
 :- use_module(library(sort), [predsort/3]).
 :- use_module(library(settings), [setting/4, setting/2]).
 :- use_module(frame_facts,
@@ -455,13 +455,37 @@ rstate_key(RState, Key) :-
 %   @error domain_error(rstate, RState) if RState is not an r-state.
 
 rstate_key(Kinds, RState, Key) :-
-    must_be(list, Kinds),
+    key_ranks(Kinds, ranks(DoorRank, WallRank, CornerRank, ObstacleRank)),
     rstate_parts(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached),
-    key_multiset(doors, Kinds, Doors, 2, DoorKeys),
-    key_multiset(walls, Kinds, Walls, 3, WallKeys),
-    key_multiset(corners, Kinds, Corners, 2, CornerKeys),
-    key_multiset(obstacles, Kinds, Obstacles, 2, ObstacleKeys),
+    key_multiset(DoorRank, Doors, 2, DoorKeys),
+    key_multiset(WallRank, Walls, 3, WallKeys),
+    key_multiset(CornerRank, Corners, 2, CornerKeys),
+    key_multiset(ObstacleRank, Obstacles, 2, ObstacleKeys),
     rstate_term(Key, Place, DoorKeys, WallKeys, CornerKeys, ObstacleKeys, Goal, Reached).
+
+%   key_ranks(+Kinds, -Ranks): for each element kind, in the order of rstate/1, the rank
+%   (distance_rank/2) of the farthest distance class Kinds keep, or `none`; worked out
+%   once per list of Kinds (a process meets a few).
+:- dynamic key_ranks_known/2.                    % Kinds, Ranks
+
+key_ranks(Kinds, Ranks) :-
+    (   key_ranks_known(Kinds0, Ranks0),
+        Kinds0 == Kinds
+    ->  Ranks = Ranks0
+    ;   must_be(list, Kinds),
+        maplist(kind_rank(Kinds), [doors, walls, corners, obstacles], [D, W, C, O]),
+        Ranks = ranks(D, W, C, O),
+        (   ground(Kinds)
+        ->  assertz(key_ranks_known(Kinds, Ranks))
+        ;   true
+        )
+    ).
+
+kind_rank(Kinds, Kind, Rank) :-
+    (   key_limit(Kind, Kinds, Limit)
+    ->  distance_rank(Limit, Rank)
+    ;   Rank = none
+    ).
 
 %!  key_elements(-Kinds) is det.
 %
@@ -490,12 +514,23 @@ key_spec_atom(Spec0, Spec) :-
     ;   domain_error(key_element_spec, Spec0)
     ).
 
-key_multiset(Kind, Specs, Elements, Arity, Multiset) :-
-    (   key_limit(Kind, Specs, Limit)
-    ->  include(within(Limit), Elements, Kept),
-        nominal_multiset(Kept, Arity, Multiset)
-    ;   Multiset = []
-    ).
+key_multiset(none, _, _, []) :-
+    !.
+key_multiset(Rank, Elements, Arity, Multiset) :-
+    kept_nominals(Elements, Rank, Arity, Nominals),
+    msort(Nominals, Multiset).
+
+%   The nominal prefixes (of Arity values) of the elements at distance rank Rank or closer.
+kept_nominals([], _, _, []).
+kept_nominals([Element|Elements], Rank, Arity, Nominals) :-
+    Element = [_Orientation, Distance|_],
+    distance_rank(Distance, ElementRank),
+    (   ElementRank =< Rank
+    ->  nominal_prefix(Arity, Element, Nominal),
+        Nominals = [Nominal|Nominals1]
+    ;   Nominals = Nominals1
+    ),
+    kept_nominals(Elements, Rank, Arity, Nominals1).
 
 %!  key_element_spec(?Spec, ?Kind, ?Limit) is nondet.
 %
@@ -545,10 +580,6 @@ key_limit(Kind, Specs, Limit) :-
     Limits \== [],
     max_member(_-Limit, Limits).
 
-within(Limit, [_Orientation, Distance|_]) :-
-    distance_rank(Distance, Rank),
-    distance_rank(Limit, LimitRank),
-    Rank =< LimitRank.
 
 distance_rank(hit, 0).
 distance_rank(close, 1).
@@ -590,10 +621,6 @@ element(wall, [Orientation, Distance, Length, AngleDeg, Metres]) :-
 
 reached_name(true).
 reached_name(false).
-
-nominal_multiset(Elements, Arity, Multiset) :-
-    maplist(nominal_prefix(Arity), Elements, Nominals),
-    msort(Nominals, Multiset).
 
 nominal_prefix(2, [Orientation, Distance|_], [Orientation, Distance]).
 nominal_prefix(3, [Orientation, Distance, Length|_], [Orientation, Distance, Length]).

@@ -6,7 +6,7 @@
             key_py/2,                   % ?Key, ?PyKey
             py_rstate_key/3,            % +Kinds, +PyRState, -PyKey
             py_record/2,                % +PyItems, -PyRegisters
-            py_add/1,                   % +PyRegisters
+            py_add/2,                   % +PyRegisters, -Count
             py_registers/2,             % +PyKey, -PyRegisters
             py_ractions/2,              % +PyKey, -PyCounts
             py_rstate_keys/1,           % -PyKeys
@@ -175,14 +175,16 @@ record_item(-(PyFrame, Trace, Frame), register(RState, RAction, Trace, Frame)) :
 record_item(Item, _) :-
     domain_error(py_record_item, Item).
 
-%!  py_add(+PyRegisters) is det.
+%!  py_add(+PyRegisters, -Count) is det.
 %
-%   Add registers given in their Python shape to the open trace DB (all or none).
+%   Add registers given in their Python shape to the open trace DB (all or none); Count is
+%   how many were added.
 
-py_add(PyRegisters) :-
+py_add(PyRegisters, Count) :-
     must_be(list, PyRegisters),
     maplist(py_register, PyRegisters, Registers),
-    trace_db_add_all(Registers).
+    trace_db_add_all(Registers),
+    length(Registers, Count).
 
 py_register(-(PyRState, PyRAction, Trace, Frame), register(RState, RAction, Trace, Frame)) :-
     !,

@@ -256,7 +256,7 @@ class TraceDB:
             (rstate_to_prolog(r.rstate), raction_to_prolog(r.raction), str(r.trace), int(r.frame))
             for r in registers
         ]
-        self._prolog.query_once("tsrrlca_bridge:py_add(Registers)", {"Registers": shapes})
+        self._prolog.call("py_add", shapes)
 
     def registers(self, of: RState | RStateKey) -> list[Register]:
         """All registers of the same r-state as ``of`` (an r-state, keyed on :attr:`keyed_on`
