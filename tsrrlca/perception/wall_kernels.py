@@ -76,6 +76,36 @@ def hough_lines(
     Points farther than ``max_rho`` from the origin are outside OpenCV's accumulator (it
     writes past it); here their votes out of the rho range are dropped.
     """
+    return _hough(
+        points,
+        live,
+        lines_max,
+        threshold,
+        min_rho,
+        max_rho,
+        rho_step,
+        min_theta,
+        theta_step,
+        sines,
+        cosines,
+    )[0]
+
+
+@njit(cache=True, nogil=True)
+def _hough(
+    points: np.ndarray,
+    live: np.ndarray,
+    lines_max: int,
+    threshold: int,
+    min_rho: float,
+    max_rho: float,
+    rho_step: float,
+    min_theta: float,
+    theta_step: float,
+    sines: np.ndarray,
+    cosines: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`hough_lines`, and the index of each line's angle in the table."""
     numangle = sines.shape[0]
     irho = np.float32(1.0) / np.float32(rho_step)
     irho_min = np.float32(min_rho) * irho
@@ -120,6 +150,7 @@ def hough_lines(
     order = np.argsort(keys)
     count = min(lines_max, cells.shape[0])
     out = np.empty((count, 3))
+    angles = np.empty(count, dtype=np.int64)
     rho_min32, rho_step32 = np.float32(min_rho), np.float32(rho_step)
     theta_min32, theta_step32 = np.float32(min_theta), np.float32(theta_step)
     for i in range(count):
@@ -129,7 +160,8 @@ def hough_lines(
         out[i, 0] = accum[idx]
         out[i, 1] = rho_min32 + np.float32(r) * rho_step32
         out[i, 2] = theta_min32 + np.float32(n) * theta_step32
-    return out
+        angles[i] = n
+    return out, angles
 
 
 @njit(cache=True, nogil=True)
@@ -345,3 +377,84 @@ def centred_points(
             centred_span[j, 0] = points[spans[j], 0] - cx
             centred_span[j, 1] = points[spans[j], 1] - cy
     return centroids, centred_fit, centred_span
+
+
+@njit(cache=True, nogil=True)
+def search(
+    points: np.ndarray,
+    echo: np.ndarray,
+    trig32: np.ndarray,
+    trig64: np.ndarray,
+    params: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The whole wall search of one frame: up to ``rounds`` transforms, each over the points
+    no wall has claimed, and the greedy walk over its candidates; then
+    :func:`centred_points`.
+
+    Args:
+        points: ``(B, 2)`` laser end points (m).
+        echo: ``(B,)`` True where the beam met something.
+        trig32: ``(2, A)`` OpenCV's ``float32`` table, sines then cosines (:func:`trig_table`).
+        trig64: ``(2, A)`` the cosine and sine of each of the ``A`` angles, as numpy computes
+            them (the candidates' bands).
+        params: ``candidates, min_points, rounds, max_rho (m), rho_step (m), theta_step
+            (rad), band, tolerance, min_length, gap, gap_always (m)``.
+
+    Returns:
+        ``spans, fits, bounds, centroids, centred_fit, centred_span`` as
+        :func:`walk_candidates` and :func:`centred_points` give them, over every round.
+    """
+    candidates, low, rounds = int(params[0]), int(params[1]), int(params[2])
+    max_rho, rho_step, theta_step = params[3], params[4], params[5]
+    live = np.zeros(points.shape[0])
+    for i in range(points.shape[0]):
+        if echo[i]:
+            live[i] = 1.0
+    spans = np.zeros(0, dtype=np.int64)
+    fits = np.zeros(0, dtype=np.int64)
+    bounds = np.zeros((0, 5), dtype=np.int64)
+    for _ in range(rounds):
+        if np.count_nonzero(live) < low:
+            break
+        lines, angles = _hough(
+            points,
+            live,
+            candidates,
+            low,
+            -max_rho,
+            max_rho,
+            rho_step,
+            0.0,
+            theta_step,
+            trig32[0],
+            trig32[1],
+        )
+        cos_theta = np.empty(angles.shape[0])
+        sin_theta = np.empty(angles.shape[0])
+        for k in range(angles.shape[0]):
+            cos_theta[k] = trig64[0, angles[k]]
+            sin_theta[k] = trig64[1, angles[k]]
+        new_spans, new_fits, new_bounds, _ = walk_candidates(
+            points,
+            live,
+            lines,
+            cos_theta,
+            sin_theta,
+            params[6],
+            params[7],
+            low,
+            params[8],
+            params[9],
+            params[10],
+        )
+        new_bounds[:, 0] += spans.shape[0]
+        new_bounds[:, 1] += spans.shape[0]
+        new_bounds[:, 2] += fits.shape[0]
+        new_bounds[:, 3] += fits.shape[0]
+        spans = np.concatenate((spans, new_spans))
+        fits = np.concatenate((fits, new_fits))
+        bounds = np.concatenate((bounds, new_bounds))
+        if not np.any(new_bounds[:, 4]):
+            break
+    centroids, centred_fit, centred_span = centred_points(points, spans, fits, bounds)
+    return spans, fits, bounds, centroids, centred_fit, centred_span

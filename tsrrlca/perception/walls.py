@@ -27,6 +27,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -302,64 +303,70 @@ def find_wall_segments(
     from tsrrlca.perception import wall_kernels  # here: importing perception loads no numba
 
     points = readings.points()
-    live = readings.echo.astype(float)
-    max_rho = float(readings.max_range) + 1.0
-    theta_max = math.pi
-    sines, cosines, _ = wall_kernels.trig_table(
-        config.hough_rho_step, 0.0, theta_max, config.hough_theta_step_rad
+    trig32, trig64 = _trig_tables(config)
+    spans, _, bounds, centroids, centred_fit, centred_span = wall_kernels.search(
+        points, readings.echo, trig32, trig64, _search_params(config, float(readings.max_range))
     )
-    low = config.wall_min_points
     found: list[WallSegment] = []
-    for _ in range(config.hough_rounds):
-        if np.count_nonzero(live) < low:
-            break
-        lines = wall_kernels.hough_lines(
-            points,
-            live,
-            config.hough_candidates,
-            low,
-            -max_rho,
-            max_rho,
-            config.hough_rho_step,
-            0.0,
-            config.hough_theta_step_rad,
-            sines,
-            cosines,
+    for (first, last, fit_first, fit_last, keep), (cx, cy) in zip(
+        bounds.tolist(), centroids.tolist(), strict=True
+    ):
+        wall = _exact_wall(
+            centred_fit[fit_first:fit_last], centred_span[first:last], cx, cy, spans[first:last]
         )
-        theta = lines[:, 2:3]
-        spans, fits, bounds, _ = wall_kernels.walk_candidates(
-            points,
-            live,
-            lines,
-            np.cos(theta).ravel(),
-            np.sin(theta).ravel(),
-            config.hough_band,
-            config.inlier_tolerance,
-            low,
-            config.wall_min_length,
-            config.wall_split_gap,
-            config.wall_split_gap_always,
-        )
-        if not len(bounds):
-            break
-        centroids, centred_fit, centred_span = wall_kernels.centred_points(
-            points, spans, fits, bounds
-        )
-        kept_any = False
-        for (first, last, fit_first, fit_last, keep), (cx, cy) in zip(
-            bounds.tolist(), centroids.tolist(), strict=True
-        ):
-            wall = _exact_wall(
-                centred_fit[fit_first:fit_last], centred_span[first:last], cx, cy, spans[first:last]
-            )
-            if (wall.length >= config.wall_min_length) != bool(keep):
-                return search_walls(readings, config)
-            if keep:
-                found.append(wall)
-                kept_any = True
-        if not kept_any:
-            break
+        if (wall.length >= config.wall_min_length) != bool(keep):
+            return search_walls(readings, config)
+        if keep:
+            found.append(wall)
     return tuple(found)
+
+
+@lru_cache(maxsize=8)
+def _trig_tables(config: PerceptionConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The Hough transform's ``float32`` table (sines, cosines) and, for the same angles, the
+    cosines and sines numpy computes for the candidates' bands (``np.cos`` of a column of
+    the transform's lines, as :func:`search_walls` takes them)."""
+    from tsrrlca.perception import wall_kernels
+
+    sines, cosines, count = wall_kernels.trig_table(
+        config.hough_rho_step, 0.0, math.pi, config.hough_theta_step_rad
+    )
+    step = np.float32(config.hough_theta_step_rad)
+    angles = np.zeros((count, 3))
+    angles[:, 2] = [float(np.float32(0.0) + np.float32(n) * step) for n in range(count)]
+    theta = angles[:, 2:3]
+    trig64 = np.stack([np.cos(theta).ravel(), np.sin(theta).ravel()])
+    return np.stack([sines, cosines]), trig64
+
+
+_PARAMS: dict[tuple[PerceptionConfig, float], np.ndarray] = {}
+
+
+def _search_params(config: PerceptionConfig, max_range: float) -> np.ndarray:
+    """The numbers :func:`wall_kernels.search` takes, kept per configuration and range."""
+    params = _PARAMS.get((config, max_range))
+    if params is None:
+        if len(_PARAMS) >= 16:
+            _PARAMS.clear()
+        params = np.array(
+            [
+                config.hough_candidates,
+                config.wall_min_points,
+                config.hough_rounds,
+                max_range + 1.0,
+                config.hough_rho_step,
+                config.hough_theta_step_rad,
+                config.hough_band,
+                config.inlier_tolerance,
+                config.wall_min_length,
+                config.wall_split_gap,
+                config.wall_split_gap_always,
+            ],
+            dtype=float,
+        )
+        params.flags.writeable = False
+        _PARAMS[(config, max_range)] = params
+    return params
 
 
 def _exact_wall(
