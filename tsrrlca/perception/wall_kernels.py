@@ -112,37 +112,42 @@ def _hough(
     numrho = int(np.rint((max_rho - min_rho + 1.0) / rho_step))
     width = numrho + 2
     accum = np.zeros((numangle + 2) * width, dtype=np.int32)
-    rows = np.empty(numangle, dtype=np.int64)
-    for n in range(numangle):
-        rows[n] = (n + 1) * width + 1
-    above = []  # the cells whose votes passed the threshold, each once
-    cell = np.empty(numangle, dtype=np.int64)
+    xs = np.empty(points.shape[0], dtype=np.float32)
+    ys = np.empty(points.shape[0], dtype=np.float32)
+    count = 0
     for i in range(points.shape[0]):
-        if live[i] <= 0.0:
-            continue
-        x = np.float32(points[i, 0])
-        y = np.float32(points[i, 1])
-        for n in range(numangle):
-            cell[n] = int(np.rint(x * cosines[n] + y * sines[n] - irho_min))
-        for n in range(numangle):
-            r = cell[n]
-            if r < -1 or r > numrho:  # beyond max_rho: OpenCV writes outside its accumulator
-                continue
-            base = rows[n] + r
-            votes = accum[base] + 1
-            accum[base] = votes
-            if votes == threshold + 1 and 0 <= r < numrho:
-                above.append(base)
+        if live[i] > 0.0:
+            xs[count] = np.float32(points[i, 0])
+            ys[count] = np.float32(points[i, 1])
+            count += 1
+    # Angle by angle (OpenCV goes point by point; the counts are the same), each point's vote
+    # into one of four copies of the row so that neighbouring points, which vote for the same
+    # cell, do not wait on each other; the copies are then added.
+    lanes = np.zeros((4, width), dtype=np.int32)
+    for n in range(numangle):
+        c, s = cosines[n], sines[n]
+        lanes[:] = 0
+        for i in range(count):
+            r = int(np.rint(xs[i] * c + ys[i] * s - irho_min))
+            if -1 <= r <= numrho:  # beyond max_rho OpenCV writes outside its accumulator
+                lanes[i & 3, r + 1] += 1
+        row = (n + 1) * width
+        for j in range(width):
+            accum[row + j] = lanes[0, j] + lanes[1, j] + lanes[2, j] + lanes[3, j]
     found = []
-    for base in above:  # OpenCV scans every cell; the others are not above the threshold
-        votes = accum[base]
-        if (
-            votes > accum[base - 1]
-            and votes >= accum[base + 1]
-            and votes > accum[base - width]
-            and votes >= accum[base + width]
-        ):
-            found.append(base)
+    for n in range(numangle):  # OpenCV walks rho first; the order is undone by the sort
+        row = (n + 1) * width + 1
+        for r in range(numrho):
+            base = row + r
+            votes = accum[base]
+            if (
+                votes > threshold
+                and votes > accum[base - 1]
+                and votes >= accum[base + 1]
+                and votes > accum[base - width]
+                and votes >= accum[base + width]
+            ):
+                found.append(base)
     cells = np.array(found, dtype=np.int64)
     keys = np.empty(cells.shape[0], dtype=np.int64)
     for i in range(cells.shape[0]):
