@@ -61,7 +61,7 @@ T = right.
 %   @error type_error(number, AngleDeg)
 
 orientation(AngleDeg, Orientation) :-
-    must_be(number, AngleDeg),
+    checked_number(AngleDeg),
     wrap_degrees(AngleDeg, Angle),
     sector(Angle, Orientation).
 
@@ -92,7 +92,7 @@ sector(A, Orientation) :-
 %   @error type_error(number, Metres)
 
 distance_description(Metres, Description) :-
-    must_be(number, Metres),
+    checked_number(Metres),
     (   Metres =< 0.3
     ->  Description = hit
     ;   Metres =< 1.5
@@ -110,7 +110,7 @@ distance_description(Metres, Description) :-
 %   @error type_error(number, Metres)
 
 wall_length(Metres, Length) :-
-    must_be(number, Metres),
+    checked_number(Metres),
     Metres >= 0.15,
     (   Metres =< 1.5
     ->  Length = small
@@ -127,7 +127,7 @@ wall_length(Metres, Length) :-
 %   @error type_error(number, Speed)
 
 go_description(Speed, Go) :-
-    must_be(number, Speed),
+    checked_number(Speed),
     setting(go_nil_band, Band),
     (   Speed > Band
     ->  Go = front
@@ -146,7 +146,7 @@ go_description(Speed, Go) :-
 %   @error type_error(number, AngleDeg)
 
 turn_description(AngleDeg, Turn) :-
-    must_be(number, AngleDeg),
+    checked_number(AngleDeg),
     setting(turn_nil_band, Band),
     (   abs(AngleDeg) =< Band
     ->  Turn = nil
@@ -178,11 +178,16 @@ left_turn(A, Turn) :-
 %   @error type_error(number, AngleDeg0)
 
 wrap_degrees(AngleDeg0, AngleDeg) :-
-    must_be(number, AngleDeg0),
-    A is AngleDeg0 - 360*floor((AngleDeg0+180)/360),
-    (   A =:= -180
-    ->  AngleDeg = 180.0
-    ;   AngleDeg is float(A)
+    (   float(AngleDeg0),
+        AngleDeg0 > -180.0,
+        AngleDeg0 =< 180.0
+    ->  AngleDeg = AngleDeg0            % already wrapped: what the arithmetic below gives
+    ;   checked_number(AngleDeg0),
+        A is AngleDeg0 - 360*floor((AngleDeg0+180)/360),
+        (   A =:= -180
+        ->  AngleDeg = 180.0
+        ;   AngleDeg is float(A)
+        )
     ).
 
 %!  round_value(+Number, -Rounded) is det.
@@ -193,8 +198,16 @@ wrap_degrees(AngleDeg0, AngleDeg) :-
 %   @error type_error(number, Number)
 
 round_value(Number, Rounded) :-
-    must_be(number, Number),
+    checked_number(Number),
     Rounded is round(Number*100)/100.0.
+
+%   checked_number(+X): X is a number; else the error of must_be(number, X).  The test
+%   comes first: the predicates here run tens of times per frame.
+checked_number(X) :-
+    (   number(X)
+    ->  true
+    ;   must_be(number, X)
+    ).
 
 %!  orientation_name(?Orientation) is nondet.
 %!  distance_name(?Description) is nondet.

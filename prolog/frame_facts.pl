@@ -3,6 +3,7 @@
             clear_frame/0,
             frame_loaded/0,
             frame_landmark/5,           % ?Kind, ?Index, ?Distance, ?AngleDeg, ?Attribute
+            frame_landmarks/1,          % -Landmarks
             frame_place/1,              % ?Place
             frame_robot_pose/3,         % ?X, ?Y, ?Theta
             frame_goal/2,               % ?X, ?Y
@@ -12,7 +13,7 @@
             landmark_kind/1             % ?Kind
           ]).
 :- use_module(library(error), [must_be/2, domain_error/2]).
-:- use_module(library(lists), [nth1/3]).
+:- use_module(library(lists), [member/2]).
 :- use_module(library(apply), [maplist/2]).
 
 /** <module> The facts of the current frame
@@ -46,7 +47,8 @@ frame(Landmarks, Place, robot(X, Y, Theta), goal(GX, GY), odometry(Speed, TurnDe
     are in line with the walls that end at them.
 
 The facts are thread-local: each Prolog thread (and each janus engine) has its own current
-frame.
+frame.  They are held as one term in a global variable of the thread (nb_setval/2), which
+set_frame/1 replaces in one step and the accessors read without copying it.
 
 ```
 ?- set_frame(frame([landmark(0.92, -17.6, 4.8, r)], 'in-room',
@@ -56,13 +58,11 @@ Kind = r, I = 1, D = 0.92, A = -17.6, Att = 4.8.
 ```
 */
 
-:- thread_local
-    landmark/5,                         % Kind, Index, Distance, AngleDeg, Attribute
-    wall_segment/5,                     % Index, X1, Y1, X2, Y2
-    place/1,
-    robot_pose/3,
-    goal/2,
-    odometry/2.
+%   The current frame of the thread: `frame(Landmarks, Walls, Place, X, Y, Theta, GX, GY,
+%   Speed, TurnDeg)`, Landmarks a list of `landmark(Kind, Index, Distance, AngleDeg,
+%   Attribute)` and Walls of `wall_segment(Index, X1, Y1, X2, Y2)`, both in frame order;
+%   the atom `none` (or no value) when no frame is set.
+frame_key(tsrrlca_frame).
 
 %!  set_frame(+Frame) is det.
 %
@@ -85,16 +85,14 @@ set_frame(Frame) :-
     check_robot(Robot),
     check_goal(Goal),
     check_odometry(Odometry),
-    clear_frame,
-    assert_landmarks(Landmarks),
-    assertz(place(Place)),
+    numbered_landmarks(Landmarks, 1, Numbered),
+    numbered_walls(Walls, 1, NumberedWalls),
     Robot = robot(X, Y, Theta),
-    assertz(robot_pose(X, Y, Theta)),
     Goal = goal(GX, GY),
-    assertz(goal(GX, GY)),
     Odometry = odometry(Speed, TurnDeg),
-    assertz(odometry(Speed, TurnDeg)),
-    assert_wall_segments(Walls).
+    frame_key(Key),
+    nb_setval(Key, frame(Numbered, NumberedWalls, Place, X, Y, Theta, GX, GY, Speed,
+                         TurnDeg)).
 
 frame_parts(frame(Landmarks, Place, Robot, Goal, Odometry),
             Landmarks, Place, Robot, Goal, Odometry, []).
@@ -102,7 +100,15 @@ frame_parts(frame(Landmarks, Place, Robot, Goal, Odometry, Walls),
             Landmarks, Place, Robot, Goal, Odometry, Walls).
 
 check_landmark(Landmark) :-
-    (   Landmark = landmark(Distance, AngleDeg, Attribute, Kind)
+    (   Landmark = landmark(Distance, AngleDeg, Attribute, Kind),
+        number(Distance),
+        Distance >= 0,
+        number(AngleDeg),
+        number(Attribute),
+        atom(Kind),
+        landmark_kind(Kind)
+    ->  true                            % the common case, checked without must_be/2
+    ;   Landmark = landmark(Distance, AngleDeg, Attribute, Kind)
     ->  check_distance(Distance),
         must_be(number, AngleDeg),
         must_be(number, Attribute),
@@ -111,7 +117,10 @@ check_landmark(Landmark) :-
     ).
 
 check_wall_segment(Wall) :-
-    (   Wall = wall_segment(X1, Y1, X2, Y2)
+    (   Wall = wall_segment(X1, Y1, X2, Y2),
+        number(X1), number(Y1), number(X2), number(Y2)
+    ->  true
+    ;   Wall = wall_segment(X1, Y1, X2, Y2)
     ->  maplist(must_be(number), [X1, Y1, X2, Y2])
     ;   domain_error(wall_segment, Wall)
     ).
@@ -155,32 +164,38 @@ check_odometry(Odometry) :-
     ;   domain_error(odometry, Odometry)
     ).
 
-assert_landmarks(Landmarks) :-
-    forall(nth1(Index, Landmarks, landmark(Distance, AngleDeg, Attribute, Kind)),
-           assertz(landmark(Kind, Index, Distance, AngleDeg, Attribute))).
+numbered_landmarks([], _, []).
+numbered_landmarks([landmark(Distance, AngleDeg, Attribute, Kind)|Landmarks], Index,
+                   [landmark(Kind, Index, Distance, AngleDeg, Attribute)|Numbered]) :-
+    Next is Index + 1,
+    numbered_landmarks(Landmarks, Next, Numbered).
 
-assert_wall_segments(Walls) :-
-    forall(nth1(Index, Walls, wall_segment(X1, Y1, X2, Y2)),
-           assertz(wall_segment(Index, X1, Y1, X2, Y2))).
+numbered_walls([], _, []).
+numbered_walls([wall_segment(X1, Y1, X2, Y2)|Walls], Index,
+               [wall_segment(Index, X1, Y1, X2, Y2)|Numbered]) :-
+    Next is Index + 1,
+    numbered_walls(Walls, Next, Numbered).
 
 %!  clear_frame is det.
 %
 %   Remove the facts of the current frame.
 
 clear_frame :-
-    retractall(landmark(_, _, _, _, _)),
-    retractall(wall_segment(_, _, _, _, _)),
-    retractall(place(_)),
-    retractall(robot_pose(_, _, _)),
-    retractall(goal(_, _)),
-    retractall(odometry(_, _)).
+    frame_key(Key),
+    nb_setval(Key, none).
+
+%   current_frame(-Frame) is semidet: the thread's current frame term (not copied).
+current_frame(Frame) :-
+    frame_key(Key),
+    nb_current(Key, Frame),
+    Frame \== none.
 
 %!  frame_loaded is semidet.
 %
 %   True if a current frame has been set (and not cleared).
 
 frame_loaded :-
-    place(_).
+    current_frame(_).
 
 %!  frame_landmark(?Kind, ?Index, ?Distance, ?AngleDeg, ?Attribute) is nondet.
 %
@@ -189,28 +204,38 @@ frame_loaded :-
 %   distinctive attribute Attribute.  Enumerates the landmarks in that order.
 
 frame_landmark(Kind, Index, Distance, AngleDeg, Attribute) :-
-    landmark(Kind, Index, Distance, AngleDeg, Attribute).
+    current_frame(frame(Landmarks, _, _, _, _, _, _, _, _, _)),
+    member(landmark(Kind, Index, Distance, AngleDeg, Attribute), Landmarks).
+
+%!  frame_landmarks(-Landmarks) is semidet.
+%
+%   Landmarks lists `landmark(Kind, Index, Distance, AngleDeg, Attribute)` for every
+%   frame_landmark/5 of the current frame, in their order: for one pass over all of them.
+%   Fails when no frame is set.
+
+frame_landmarks(Landmarks) :-
+    current_frame(frame(Landmarks, _, _, _, _, _, _, _, _, _)).
 
 %!  frame_place(?Place) is semidet.
 %
 %   Place is the robot's place in the current frame.
 
 frame_place(Place) :-
-    place(Place).
+    current_frame(frame(_, _, Place, _, _, _, _, _, _, _)).
 
 %!  frame_robot_pose(?X, ?Y, ?Theta) is semidet.
 %
 %   The robot's pose in the current frame: metres and radians, map frame.
 
 frame_robot_pose(X, Y, Theta) :-
-    robot_pose(X, Y, Theta).
+    current_frame(frame(_, _, _, X, Y, Theta, _, _, _, _)).
 
 %!  frame_goal(?X, ?Y) is semidet.
 %
 %   The goal point (m, map frame) of the current frame.
 
 frame_goal(X, Y) :-
-    goal(X, Y).
+    current_frame(frame(_, _, _, _, _, _, X, Y, _, _)).
 
 %!  frame_odometry(?Speed, ?TurnDeg) is semidet.
 %
@@ -218,7 +243,7 @@ frame_goal(X, Y) :-
 %   counter-clockwise positive) over the last control step.
 
 frame_odometry(Speed, TurnDeg) :-
-    odometry(Speed, TurnDeg).
+    current_frame(frame(_, _, _, _, _, _, _, _, Speed, TurnDeg)).
 
 %!  frame_wall_segment(?Index, ?X1, ?Y1, ?X2, ?Y2) is nondet.
 %
@@ -226,7 +251,8 @@ frame_odometry(Speed, TurnDeg) :-
 %   (X2, Y2), metres in the robot frame.  A frame set without wall segments has none.
 
 frame_wall_segment(Index, X1, Y1, X2, Y2) :-
-    wall_segment(Index, X1, Y1, X2, Y2).
+    current_frame(frame(_, Walls, _, _, _, _, _, _, _, _)),
+    member(wall_segment(Index, X1, Y1, X2, Y2), Walls).
 
 %!  place_name(?Place) is nondet.
 %

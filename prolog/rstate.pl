@@ -33,6 +33,7 @@
 :- use_module(frame_facts,
               [ frame_loaded/0,
                 frame_landmark/5,
+                frame_landmarks/1,
                 frame_place/1,
                 frame_robot_pose/3,
                 frame_goal/2,
@@ -142,11 +143,20 @@ place(Place) :-
 %   makes a plausible door with Left.
 
 door(Right, Left) :-
+    door_rules(Rules),
     discontinuity_sweep(Discontinuities),
     append(Swept, [Left|_], Discontinuities),
     Left = discontinuity(l, _, _, _),
-    open_candidates(Swept, Open),
-    closes(Open, Left, Right, _).
+    open_candidates(Rules, Swept, Open),
+    closes(Rules, Open, Left, Right, _).
+
+%   door_rules(-Rules): the settings of plausible_door/2, read once for a frame's doors:
+%   `door_rules(MinWidth, MaxWidth, JambReach, WallAngle)`.
+door_rules(door_rules(MinWidth, MaxWidth, Reach, MaxAngle)) :-
+    setting(door_min_width, MinWidth),
+    setting(door_max_width, MaxWidth),
+    setting(door_jamb_reach, Reach),
+    setting(door_wall_angle, MaxAngle).
 
 %!  discontinuity_sweep(-Discontinuities) is det.
 %
@@ -156,12 +166,19 @@ door(Right, Left) :-
 %   in the frame, so that the order in which perception listed them never matters.
 
 discontinuity_sweep(Discontinuities) :-
-    findall(discontinuity(Kind, Index, Metres, AngleDeg),
-            ( discontinuity_kind(Kind),
-              frame_landmark(Kind, Index, Metres, AngleDeg, _)
-            ),
-            Unordered),
+    (   frame_landmarks(Landmarks)
+    ->  discontinuities(Landmarks, Unordered)
+    ;   Unordered = []
+    ),
     predsort(sweep_order, Unordered, Discontinuities).
+
+discontinuities([], []).
+discontinuities([landmark(Kind, Index, Metres, AngleDeg, _)|Landmarks], Discontinuities) :-
+    (   discontinuity_kind(Kind)
+    ->  Discontinuities = [discontinuity(Kind, Index, Metres, AngleDeg)|Discontinuities1]
+    ;   Discontinuities = Discontinuities1
+    ),
+    discontinuities(Landmarks, Discontinuities1).
 
 discontinuity_kind(r).
 discontinuity_kind(l).
@@ -185,29 +202,43 @@ compare_numbers(Order, X, Y) :-
     ;   Order = (>)
     ).
 
-%   open_candidates(+Swept, -Open): after the sweep has met the discontinuities Swept (in
-%   order), Open are the right discontinuities still open, the most recent first.
+%   open_candidates(+Rules, +Swept, -Open): after the sweep has met the discontinuities
+%   Swept (in order), Open are the right discontinuities still open, the most recent first.
 
-open_candidates(Swept, Open) :-
-    foldl(sweep_step, Swept, [], Open).
+open_candidates(Rules, Swept, Open) :-
+    foldl(sweep_step(Rules), Swept, [], Open).
 
-sweep_step(Discontinuity, Open0, Open) :-
+sweep_step(Rules, Discontinuity, Open0, Open) :-
     (   Discontinuity = discontinuity(r, _, _, _)
     ->  Open = [Discontinuity|Open0]
-    ;   closes(Open0, Discontinuity, _, Open1)
+    ;   closes(Rules, Open0, Discontinuity, _, Open1)
     ->  Open = Open1
     ;   Open = Open0
     ).
 
-%   closes(+Open, +Left, -Right, -Rest): Left closes Right, the first of the open
+%   closes(+Rules, +Open, +Left, -Right, -Rest): Left closes Right, the first of the open
 %   candidates Open that makes a plausible door with it; Rest are the candidates opened
 %   before Right, still open after Left.
 
-closes([Candidate|Open0], Left, Right, Open) :-
-    (   plausible_door(Candidate, Left)
+closes(Rules, [Candidate|Open0], Left, Right, Open) :-
+    (   plausible_door(Rules, Candidate, Left)
     ->  Right = Candidate,
         Open = Open0
-    ;   closes(Open0, Left, Right, Open)
+    ;   closes(Rules, Open0, Left, Right, Open)
+    ).
+
+%   sweep_doors(+Discontinuities, +Rules, +Open, -Pairs): every Right-Left of door/2, in
+%   the order of their Left, in one pass of the sweep of open_candidates/3 that records
+%   each door it closes (door/2 sweeps again for each Left).
+
+sweep_doors([], _, _, []).
+sweep_doors([Discontinuity|Discontinuities], Rules, Open0, Pairs) :-
+    (   Discontinuity = discontinuity(r, _, _, _)
+    ->  sweep_doors(Discontinuities, Rules, [Discontinuity|Open0], Pairs)
+    ;   closes(Rules, Open0, Discontinuity, Right, Open)
+    ->  Pairs = [Right-Discontinuity|Pairs1],
+        sweep_doors(Discontinuities, Rules, Open, Pairs1)
+    ;   sweep_doors(Discontinuities, Rules, Open0, Pairs)
     ).
 
 %!  plausible_door(+Right, +Left) is semidet.
@@ -223,16 +254,18 @@ closes([Candidate|Open0], Left, Right, Open) :-
 %   A frame without wall segments is not checked against walls.
 
 plausible_door(Right, Left) :-
+    door_rules(Rules),
+    plausible_door(Rules, Right, Left).
+
+plausible_door(door_rules(MinWidth, MaxWidth, Reach, MaxAngle), Right, Left) :-
     door_width(Right, Left, Width),
-    setting(door_min_width, MinWidth),
-    setting(door_max_width, MaxWidth),
     Width >= MinWidth,
     Width =< MaxWidth,
     jamb_point(Right, RightJamb),
     jamb_point(Left, LeftJamb),
     Line = line(RightJamb, LeftJamb),
-    jamb_in_wall_line(RightJamb, Line),
-    jamb_in_wall_line(LeftJamb, Line).
+    jamb_in_wall_line(Reach, MaxAngle, RightJamb, Line),
+    jamb_in_wall_line(Reach, MaxAngle, LeftJamb, Line).
 
 door_width(discontinuity(_, _, D1, A1), discontinuity(_, _, D2, A2), Width) :-
     Width is sqrt(max(0.0, D1*D1 + D2*D2 - 2*D1*D2*cos((A2-A1)*pi/180))).
@@ -241,25 +274,23 @@ jamb_point(discontinuity(_, _, Metres, AngleDeg), point(X, Y)) :-
     X is Metres*cos(AngleDeg*pi/180),
     Y is Metres*sin(AngleDeg*pi/180).
 
-jamb_in_wall_line(Jamb, Line) :-
-    (   wall_ending_at(Jamb, _)
-    ->  once(( wall_ending_at(Jamb, Wall),
-               runs_along(Wall, Line)
+jamb_in_wall_line(Reach, MaxAngle, Jamb, Line) :-
+    (   wall_ending_at(Reach, Jamb, _)
+    ->  once(( wall_ending_at(Reach, Jamb, Wall),
+               runs_along(MaxAngle, Wall, Line)
              ))
     ;   true
     ).
 
-wall_ending_at(point(X, Y), line(point(X1, Y1), point(X2, Y2))) :-
+wall_ending_at(Reach, point(X, Y), line(point(X1, Y1), point(X2, Y2))) :-
     frame_wall_segment(_, X1, Y1, X2, Y2),
-    setting(door_jamb_reach, Reach),
     Gap is min(sqrt((X1-X)*(X1-X) + (Y1-Y)*(Y1-Y)), sqrt((X2-X)*(X2-X) + (Y2-Y)*(Y2-Y))),
     Gap =< Reach.
 
 % The acute angle between the two lines is at most `door_wall_angle` degrees.
-runs_along(Wall, Line) :-
+runs_along(MaxAngle, Wall, Line) :-
     line_vector(Wall, UX, UY),
     line_vector(Line, VX, VY),
-    setting(door_wall_angle, MaxAngle),
     Angle is atan2(abs(UX*VY - UY*VX), abs(UX*VX + UY*VY)) * 180/pi,
     Angle =< MaxAngle.
 
@@ -275,7 +306,9 @@ line_vector(line(point(X1, Y1), point(X2, Y2)), DX, DY) :-
 
 doors_detected(Doors) :-
     frame_loaded,
-    findall(Right-Left, door(Right, Left), Pairs),
+    door_rules(Rules),
+    discontinuity_sweep(Discontinuities),
+    sweep_doors(Discontinuities, Rules, [], Pairs),
     predsort(by_right_discontinuity, Pairs, Sorted),
     maplist(door_element, Sorted, Doors).
 
@@ -294,13 +327,19 @@ door_element(discontinuity(_, _, D1, A1)-discontinuity(_, _, D2, A2), Element) :
 %   frame is set.
 
 walls_detected(Walls) :-
-    frame_loaded,
-    findall(Wall, wall_element(Wall), Walls).
+    frame_landmarks(Landmarks),
+    wall_elements(Landmarks, Walls).
 
-wall_element([Orientation, Distance, Length, AngleDeg, Metres]) :-
-    frame_landmark(w, _, Dist, Angle, WallLength),
-    wall_length(WallLength, Length),
-    point_description(Angle, Dist, [Orientation, Distance, AngleDeg, Metres]).
+%   One pass over the frame's landmarks (frame_landmark/5 in order), keeping the walls.
+wall_elements([], []).
+wall_elements([landmark(Kind, _, Dist, Angle, WallLength)|Landmarks], Walls) :-
+    (   Kind == w,
+        wall_length(WallLength, Length)
+    ->  point_description(Angle, Dist, [Orientation, Distance, AngleDeg, Metres]),
+        Walls = [[Orientation, Distance, Length, AngleDeg, Metres]|Walls1]
+    ;   Walls = Walls1
+    ),
+    wall_elements(Landmarks, Walls1).
 
 %!  corners_detected(-Corners) is semidet.
 %
@@ -308,8 +347,8 @@ wall_element([Orientation, Distance, Length, AngleDeg, Metres]) :-
 %   landmark (`c`) of the current frame.  Fails when no frame is set.
 
 corners_detected(Corners) :-
-    frame_loaded,
-    findall(Corner, kind_element(c, Corner), Corners).
+    frame_landmarks(Landmarks),
+    kind_elements(Landmarks, c, Corners).
 
 %!  obstacles_detected(-Obstacles) is semidet.
 %
@@ -317,12 +356,18 @@ corners_detected(Corners) :-
 %   landmark (`o`, a sonar echo) of the current frame.  Fails when no frame is set.
 
 obstacles_detected(Obstacles) :-
-    frame_loaded,
-    findall(Obstacle, kind_element(o, Obstacle), Obstacles).
+    frame_landmarks(Landmarks),
+    kind_elements(Landmarks, o, Obstacles).
 
-kind_element(Kind, Element) :-
-    frame_landmark(Kind, _, Dist, Angle, _),
-    point_description(Angle, Dist, Element).
+%   One pass over the frame's landmarks (frame_landmark/5 in order), keeping those of Kind.
+kind_elements([], _, []).
+kind_elements([landmark(Kind0, _, Dist, Angle, _)|Landmarks], Kind, Elements) :-
+    (   Kind0 == Kind
+    ->  point_description(Angle, Dist, Element),
+        Elements = [Element|Elements1]
+    ;   Elements = Elements1
+    ),
+    kind_elements(Landmarks, Kind, Elements1).
 
 point_description(Angle, Dist, [Orientation, Distance, AngleDeg, Metres]) :-
     orientation(Angle, Orientation),

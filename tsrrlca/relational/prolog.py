@@ -319,36 +319,39 @@ def bridge() -> PrologBridge:
 
 
 def frame_to_prolog(facts: FrameFacts) -> tuple[Any, ...]:
-    """A frame in the shape ``py_frame/2`` reads."""
-    landmarks = [
-        (float(m.distance), float(m.angle_deg), float(m.attribute), m.kind.value)
-        for m in facts.landmarks
-    ]
+    """A frame in the shape ``py_frame/2`` reads.
+
+    :class:`~tsrrlca.vocabulary.Landmark` and :class:`FrameFacts` hold floats already (they
+    convert on construction), and their kinds and place are string enums, which janus
+    passes as atoms: they go across as they are.
+    """
     return (
-        landmarks,
-        facts.place.value,
+        [(m.distance, m.angle_deg, m.attribute, m.kind) for m in facts.landmarks],
+        facts.place,
         float(facts.robot.x),
         float(facts.robot.y),
         float(facts.robot.theta),
-        float(facts.goal[0]),
-        float(facts.goal[1]),
-        float(facts.speed),
-        float(facts.turn_deg),
-        [tuple(float(v) for v in wall) for wall in facts.wall_segments],
+        facts.goal[0],
+        facts.goal[1],
+        facts.speed,
+        facts.turn_deg,
+        list(facts.wall_segments),
     )
 
 
 def _point_from_prolog(item: list[Any]) -> Element:
-    return Element(ORIENTATIONS[item[0]], DISTANCES[item[1]], float(item[2]), float(item[3]))
+    orientation, distance, angle_deg, metres = item
+    return Element(ORIENTATIONS[orientation], DISTANCES[distance], float(angle_deg), float(metres))
 
 
 def _wall_from_prolog(item: list[Any]) -> WallElement:
+    orientation, distance, length, angle_deg, metres = item
     return WallElement(
-        ORIENTATIONS[item[0]],
-        DISTANCES[item[1]],
-        WALL_LENGTHS[item[2]],
-        float(item[3]),
-        float(item[4]),
+        ORIENTATIONS[orientation],
+        DISTANCES[distance],
+        WALL_LENGTHS[length],
+        float(angle_deg),
+        float(metres),
     )
 
 
