@@ -538,6 +538,31 @@ def _pair_distances(
 ) -> np.ndarray:
     """:func:`stacked_distances` of the ``n`` registers of a ``(slots, 3, n)`` :func:`_layout`,
     this robot's element ``e`` corresponding to the registers' slot ``columns[e]``."""
+    if options.method is Method.EXACT:
+        from tsrrlca.control import triangulation_kernels  # here: importing loads no numba
+
+        return triangulation_kernels.exact_pair_distances(
+            robot,
+            slots,
+            columns,
+            float(options.min_baseline),
+            float(options.max_baseline_mismatch),
+            options.max_elements,
+            options.baseline is Baseline.MEAN,
+            options.pairing is Pairing.MEDIAN,
+            DEGENERATE_BASELINE,
+        )
+    return _numpy_pair_distances(robot, slots, columns, options)
+
+
+def _numpy_pair_distances(
+    robot: np.ndarray,
+    slots: np.ndarray,
+    columns: np.ndarray,
+    options: TriangulationOptions,
+) -> np.ndarray:
+    """:func:`_pair_distances` in numpy, for either method (the exact one is compiled in
+    :mod:`tsrrlca.control.triangulation_kernels` with the same numbers)."""
     n = slots.shape[2]
     pairs, a, b, alpha, ee_r = _robot_pairs(robot, options.min_baseline, options.max_elements)
     p = pairs.shape[0]
