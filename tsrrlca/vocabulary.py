@@ -65,6 +65,19 @@ class Landmark:
     kind: LandmarkKind
 
     def __post_init__(self) -> None:
+        # What the detectors make (floats, not NaN, a kind, a distance >= 0) passes at once;
+        # anything else is converted or refused below.
+        distance, angle, attribute = self.distance, self.angle_deg, self.attribute
+        if (
+            type(distance) is float
+            and type(angle) is float
+            and type(attribute) is float
+            and type(self.kind) is LandmarkKind
+            and distance >= 0.0  # False for NaN
+            and angle == angle
+            and attribute == attribute
+        ):
+            return
         if not isinstance(self.kind, LandmarkKind):
             object.__setattr__(self, "kind", LandmarkKind(self.kind))
         for name in ("distance", "angle_deg", "attribute"):
