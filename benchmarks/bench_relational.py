@@ -51,6 +51,18 @@ def median_us(fn: Callable[[], object], calls: int, blocks: int) -> float:
     return statistics.median(block_seconds(fn, calls, blocks)) * 1e6
 
 
+def interleaved_ratio(
+    first: Callable[[], object], second: Callable[[], object], calls: int, pairs: int
+) -> float:
+    """Median over ``pairs`` of (time of a block of ``first``) / (time of the block of
+    ``second`` run right after it): a ratio that other work on the machine moves less than
+    the ratio of two medians taken apart."""
+    ratios = [
+        block_seconds(first, calls, 1)[0] / block_seconds(second, calls, 1)[0] for _ in range(pairs)
+    ]
+    return statistics.median(ratios)
+
+
 def table_1_facts() -> FrameFacts:
     return FrameFacts(
         tuple(Landmark(*row) for row in TABLE_1),
@@ -63,17 +75,17 @@ def table_1_facts() -> FrameFacts:
 
 
 def numbered_rstate(n: int, rng: np.random.Generator) -> RState:
-    """A distinct r-state for each n < 19,840: place and three obstacle descriptions vary,
-    the numbers are random."""
+    """An r-state of its own key for each n < 19,840: place and three door descriptions vary
+    (doors are in the default key, every one), the numbers are random."""
     combos = _COMBOS
     place = list(Place)[n % 4]
     pairs = [_PAIRS[i] for i in combos[(n // 4) % len(combos)]]
-    obstacles = tuple(
+    doors = tuple(
         Element(o, d, float(round(rng.uniform(-180, 180), 2)), float(round(rng.uniform(0, 6), 2)))
         for o, d in pairs
     )
     wall = WallElement(Orientation.FRONT, Distance.NEAR, WallLength.MEDIUM, 3.5, 2.2)
-    return RState(place, (), (wall,), (), obstacles, (Orientation.RIGHT, Distance.FAR), False)
+    return RState(place, doors, (wall,), (), (), (Orientation.RIGHT, Distance.FAR), False)
 
 
 _PAIRS = list(itertools.product(Orientation, Distance))
@@ -112,9 +124,8 @@ def lookup_rows(size: int, quick: bool) -> list[dict]:
             calls, blocks = (20, 5) if quick else (200, 15)
             registers_us = median_us(lambda: db.registers(next(probe)), calls, blocks)
             ractions_us = median_us(lambda: prolog.call("py_ractions", next(key)), calls, blocks)
-            # r-states that differ only outside the key (far obstacles) share its registers
-            sharing = sum(1 for s in rstates if s.key == probes[0].key)
-            assert len(db.registers(probes[0])) == REGISTERS_PER_RSTATE * sharing
+            assert len({s.key for s in rstates}) == len(rstates)  # one key each
+            assert len(db.registers(probes[0])) == REGISTERS_PER_RSTATE
         note = (
             f"{size:,} registers, {size // REGISTERS_PER_RSTATE:,} r-states; "
             f"{REGISTERS_PER_RSTATE} registers returned"
@@ -159,6 +170,12 @@ def run(quick: bool) -> list[dict]:
     reference_us = median_us(
         lambda: (reference.rstate(facts), reference.raction(facts)), calls, blocks
     )
+    ratio = interleaved_ratio(
+        lambda: prolog.rstate_raction(facts),
+        lambda: (reference.rstate(facts), reference.raction(facts)),
+        calls,
+        blocks * 2,
+    )
     rows = [
         {
             "benchmark": "15 landmarks -> r-state + r-action, through Prolog",
@@ -180,9 +197,10 @@ def run(quick: bool) -> list[dict]:
         },
         {
             "benchmark": "Prolog bridge / Python reference",
-            "value": round(bridge_us / reference_us, 2),
+            "value": round(ratio, 2),
             "unit": "x",
-            "note": "ratio of the two medians above",
+            "note": "median over pairs of blocks run back to back (the same load on both); "
+            f"the two medians above give {bridge_us / reference_us:.2f}",
         },
     ]
     for size in (1_000, 10_000) if quick else (1_000, 100_000):
