@@ -331,6 +331,22 @@ test(order_kept, Is == [1, 2, 3]) :-
                landmark(1.0, 0.0, 0.0, o)
              ]),
     findall(I, frame_landmark(o, I, _, _, _), Is).
+% The frame is the thread's own: another thread sees none, and its own frame is not ours.
+test(thread_local, Seen-P == none-'in-room') :-
+    table1_frame,
+    thread_create(( frame_loaded
+                  ->  thread_exit(seen)
+                  ;   set_frame(frame([], 'in-door', robot(0.0, 0.0, 0.0), goal(1.0, 0.0),
+                                      odometry(0.0, 0.0))),
+                      thread_exit(none)
+                  ),
+                  Id),
+    thread_join(Id, exited(Seen)),
+    place(P).
+test(cleared, fail) :-
+    table1_frame,
+    clear_frame,
+    frame_loaded.
 
 :- end_tests(frame).
 
