@@ -72,7 +72,28 @@ def discontinuity_indices(
 
 
 def _found(readings: LaserReadings, config: PerceptionConfig) -> list[tuple[int, int]]:
-    """``(near, far)`` of each discontinuity, in scan order."""
+    """``(near, far)`` of each discontinuity, in scan order: the test of :func:`_abrupt`, run
+    over every beam by :func:`tsrrlca.perception.discontinuity_kernels.discontinuity_pairs`."""
+    if len(readings) < 2:
+        return []
+    from tsrrlca.perception import discontinuity_kernels  # here: importing loads no numba
+
+    pairs = discontinuity_kernels.discontinuity_pairs(
+        readings.angles,
+        readings.ranges,
+        readings.points(),
+        float(readings.max_range),
+        config.discontinuity_min_depth,
+        math.radians(config.max_beam_gap_deg),
+        math.radians(config.discontinuity_incidence_deg),
+        3.0 * config.range_noise_std,
+        config.continuation_tolerance,
+    )
+    return [(near, far) for near, far in pairs.tolist()]
+
+
+def _found_in_python(readings: LaserReadings, config: PerceptionConfig) -> list[tuple[int, int]]:
+    """:func:`_found` in Python and numpy (the comparison of the compiled test)."""
     if len(readings) < 2:
         return []
     r = readings.ranges
