@@ -102,9 +102,33 @@ def find_corner_points(
 ) -> list[np.ndarray]:
     """``(2,)`` corner points (m, robot frame) of the detected walls, by the rules above.
 
-    The pairs of walls (a frame has a handful) are walked in plain Python; the beams near the
-    candidate points are read at once (:func:`seen_mask`).
+    The pairs of walls are walked in one compiled call
+    (:func:`tsrrlca.perception.corner_kernels.corner_points`); :func:`corner_points_in_python`
+    is the same search in Python.
     """
+    if len(segments) < 2:
+        return []
+    from tsrrlca.perception import corner_kernels  # here: importing loads no numba
+
+    found = corner_kernels.corner_points(
+        np.array([s.coords for s in segments]),
+        readings.angles,
+        readings.ranges,
+        math.sin(math.radians(config.corner_min_angle_deg)) - 1e-12,
+        config.corner_reach,
+        config.corner_seen_tolerance,
+        config.corner_merge_distance,
+    )
+    return list(found)
+
+
+def corner_points_in_python(
+    segments: tuple[WallSegment, ...],
+    readings: LaserReadings,
+    config: PerceptionConfig = DEFAULT_CONFIG,
+) -> list[np.ndarray]:
+    """:func:`find_corner_points` in Python: the pairs of walls walked in plain Python, the
+    beams near the candidate points read at once (:func:`seen_mask`)."""
     if len(segments) < 2:
         return []
     walls = [s.coords for s in segments]
