@@ -111,7 +111,7 @@ def _hough(
     irho_min = np.float32(min_rho) * irho
     numrho = int(np.rint((max_rho - min_rho + 1.0) / rho_step))
     width = numrho + 2
-    accum = np.zeros((numangle + 2) * width, dtype=np.int32)
+    accum = np.zeros((numangle + 2) * width + 1, dtype=np.int32)
     xs = np.empty(points.shape[0], dtype=np.float32)
     ys = np.empty(points.shape[0], dtype=np.float32)
     count = 0
@@ -120,20 +120,19 @@ def _hough(
             xs[count] = np.float32(points[i, 0])
             ys[count] = np.float32(points[i, 1])
             count += 1
-    # Angle by angle (OpenCV goes point by point; the counts are the same), each point's vote
-    # into one of four copies of the row so that neighbouring points, which vote for the same
-    # cell, do not wait on each other; the copies are then added.
-    lanes = np.zeros((4, width), dtype=np.int32)
+    # Angle by angle (OpenCV goes point by point; the counts are the same): the cells of all
+    # points first, then their votes. A vote beyond max_rho, which OpenCV writes outside its
+    # accumulator, goes to a spare cell past the end.
+    spare = accum.shape[0] - 1
+    voted = np.empty(count, dtype=np.uint64)
     for n in range(numangle):
         c, s = cosines[n], sines[n]
-        lanes[:] = 0
+        row = (n + 1) * width + 1
         for i in range(count):
-            r = int(np.rint(xs[i] * c + ys[i] * s - irho_min))
-            if -1 <= r <= numrho:  # beyond max_rho OpenCV writes outside its accumulator
-                lanes[i & 3, r + 1] += 1
-        row = (n + 1) * width
-        for j in range(width):
-            accum[row + j] = lanes[0, j] + lanes[1, j] + lanes[2, j] + lanes[3, j]
+            r = np.int64(np.rint(xs[i] * c + ys[i] * s - irho_min))
+            voted[i] = np.uint64(row + r) if -1 <= r <= numrho else np.uint64(spare)
+        for i in range(count):
+            accum[voted[i]] += 1
     found = []
     for n in range(numangle):  # OpenCV walks rho first; the order is undone by the sort
         row = (n + 1) * width + 1
@@ -257,18 +256,18 @@ def walk_candidates(
     """
     count_lines = lines.shape[0]
     beams = points.shape[0]
-    bands = np.zeros((count_lines, beams))
+    xs, ys = points[:, 0].copy(), points[:, 1].copy()
+    bands = np.empty((count_lines, beams), dtype=np.bool_)
     for k in range(count_lines):
         c, s, rho = cos_theta[k], sin_theta[k], lines[k, 1]
         for i in range(beams):
-            offset = c * points[i, 0] + s * points[i, 1]
-            if abs(offset - rho) <= band:
-                bands[k, i] = 1.0
-    counts = np.zeros(count_lines)
+            bands[k, i] = abs((c * xs[i] + s * ys[i]) - rho) <= band
+    # unclaimed points in each band (live is 0 or 1: whole numbers, in any order)
+    counts = np.zeros(count_lines, dtype=np.int64)
     for k in range(count_lines):
-        total = 0.0
+        total = 0
         for i in range(beams):
-            total += bands[k, i] * live[i]
+            total += bands[k, i] & (live[i] > 0.0)
         counts[k] = total
     seeds = np.zeros(beams)
     chosen = np.zeros(beams)
@@ -284,7 +283,7 @@ def walk_candidates(
         if k == count_lines:
             break
         for i in range(beams):
-            chosen[i] = bands[k, i] * live[i]
+            chosen[i] = live[i] if bands[k, i] else 0.0
         cx, cy, ux, uy, _ = _line_of(points, chosen)
         k += 1
         _mark_inliers(points, live, cx, cy, ux, uy, tol, seeds)
@@ -332,12 +331,11 @@ def walk_candidates(
                 if keep:
                     for j in range(first, last):
                         live[spans[j]] = 0.0
-            if k < count_lines:
-                for q in range(count_lines):
-                    total = 0.0
-                    for i in range(beams):
-                        total += bands[q, i] * live[i]
-                    counts[q] = total
+            for q in range(k, count_lines):  # the candidates still to be taken
+                total = 0
+                for i in range(beams):
+                    total += bands[q, i] & (live[i] > 0.0)
+                counts[q] = total
     out_bounds = np.zeros((len(bounds), 5), dtype=np.int64)
     for w in range(len(bounds)):
         for j in range(5):
@@ -406,7 +404,7 @@ def search(
             (rad), band, tolerance, min_length, gap, gap_always (m)``.
 
     Returns:
-        ``spans, fits, bounds, centroids, centred_fit, centred_span`` as
+        ``spans, lengths, bounds, centroids, centred_fit, centred_span`` as
         :func:`walk_candidates` and :func:`centred_points` give them, over every round.
     """
     candidates, low, rounds = int(params[0]), int(params[1]), int(params[2])
@@ -418,6 +416,7 @@ def search(
     spans = np.zeros(0, dtype=np.int64)
     fits = np.zeros(0, dtype=np.int64)
     bounds = np.zeros((0, 5), dtype=np.int64)
+    lengths = np.zeros(0)
     for _ in range(rounds):
         if np.count_nonzero(live) < low:
             break
@@ -439,7 +438,7 @@ def search(
         for k in range(angles.shape[0]):
             cos_theta[k] = trig64[0, angles[k]]
             sin_theta[k] = trig64[1, angles[k]]
-        new_spans, new_fits, new_bounds, _ = walk_candidates(
+        new_spans, new_fits, new_bounds, new_lengths = walk_candidates(
             points,
             live,
             lines,
@@ -459,7 +458,8 @@ def search(
         spans = np.concatenate((spans, new_spans))
         fits = np.concatenate((fits, new_fits))
         bounds = np.concatenate((bounds, new_bounds))
+        lengths = np.concatenate((lengths, new_lengths))
         if not np.any(new_bounds[:, 4]):
             break
     centroids, centred_fit, centred_span = centred_points(points, spans, fits, bounds)
-    return spans, fits, bounds, centroids, centred_fit, centred_span
+    return spans, lengths, bounds, centroids, centred_fit, centred_span

@@ -233,12 +233,13 @@ def _wall(x1: float, y1: float, x2: float, y2: float, indices: np.ndarray) -> Wa
     length = math.hypot(dx, dy)
     scale = max(length, 1e-12)
     ux, uy = dx / scale, dy / scale
+    start, end, direction = np.array([[x1, y1], [x2, y2], [ux, uy]])  # one array, three rows
     for name, value in (
-        ("start", np.array([x1, y1])),
-        ("end", np.array([x2, y2])),
+        ("start", start),
+        ("end", end),
         ("indices", indices),
         ("length", length),
-        ("direction", np.array([ux, uy])),
+        ("direction", direction),
         ("coords", (x1, y1, x2, y2, ux, uy)),
     ):
         object.__setattr__(wall, name, value)
@@ -293,32 +294,42 @@ def find_wall_segments(
 ) -> tuple[WallSegment, ...]:
     """The walls of ``readings``, by the steps of the module docstring, in no particular order.
 
-    Each Hough round is two compiled calls (:mod:`tsrrlca.perception.wall_kernels`): the
-    transform, then the greedy walk over its candidates, which decides the walls and their
-    points. Each wall's numbers are then computed here by :func:`fit_line`'s numpy arithmetic
-    on exactly those points, so they are those of :func:`search_walls`, the same search in
-    numpy, which is used for the frame should a wall's length computed here fall on the other
-    side of ``wall_min_length`` than the walk's.
+    The search is one compiled call (:func:`tsrrlca.perception.wall_kernels.search`): every
+    Hough round and the greedy walk over its candidates, which decides the walls and their
+    points. Each wall kept is then computed here by :func:`fit_line`'s numpy arithmetic on
+    exactly its points, so its numbers are those of :func:`search_walls`, the same search in
+    numpy. That search is used for the frame should a piece's length computed here fall on
+    the other side of ``wall_min_length`` than the walk's; a piece the walk dropped is looked
+    at again only when its length (as the walk computed it, equal to about 1e-15 m) is within
+    :data:`LENGTH_MARGIN` of the threshold.
     """
     from tsrrlca.perception import wall_kernels  # here: importing perception loads no numba
 
     points = readings.points()
     trig32, trig64 = _trig_tables(config)
-    spans, _, bounds, centroids, centred_fit, centred_span = wall_kernels.search(
+    spans, lengths, bounds, centroids, centred_fit, centred_span = wall_kernels.search(
         points, readings.echo, trig32, trig64, _search_params(config, float(readings.max_range))
     )
     found: list[WallSegment] = []
-    for (first, last, fit_first, fit_last, keep), (cx, cy) in zip(
-        bounds.tolist(), centroids.tolist(), strict=True
+    shortest = config.wall_min_length
+    for (first, last, fit_first, fit_last, keep), (cx, cy), length in zip(
+        bounds.tolist(), centroids.tolist(), lengths.tolist(), strict=True
     ):
+        if not keep and length < shortest - LENGTH_MARGIN:
+            continue
         wall = _exact_wall(
             centred_fit[fit_first:fit_last], centred_span[first:last], cx, cy, spans[first:last]
         )
-        if (wall.length >= config.wall_min_length) != bool(keep):
+        if (wall.length >= shortest) != bool(keep):
             return search_walls(readings, config)
         if keep:
             found.append(wall)
     return tuple(found)
+
+
+#: How near (m) to ``wall_min_length`` the walk's length of a dropped piece must be for the
+#: piece to be measured again with numpy's numbers (the two differ by about 1e-15 m).
+LENGTH_MARGIN = 1e-9
 
 
 @lru_cache(maxsize=8)
