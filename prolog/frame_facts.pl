@@ -78,15 +78,13 @@ set_frame(Frame) :-
     ;   domain_error(frame, Frame)
     ),
     must_be(list, Landmarks),
-    maplist(check_landmark, Landmarks),
     must_be(list, Walls),
-    maplist(check_wall_segment, Walls),
+    numbered_landmarks(Landmarks, 1, Numbered),     % each checked (check_landmark/1)
+    numbered_walls(Walls, 1, NumberedWalls),        % each checked (check_wall_segment/1)
     check_place(Place),
     check_robot(Robot),
     check_goal(Goal),
     check_odometry(Odometry),
-    numbered_landmarks(Landmarks, 1, Numbered),
-    numbered_walls(Walls, 1, NumberedWalls),
     Robot = robot(X, Y, Theta),
     Goal = goal(GX, GY),
     Odometry = odometry(Speed, TurnDeg),
@@ -139,40 +137,54 @@ check_kind(Kind) :-
     ;   domain_error(landmark_kind, Kind)
     ).
 
+%   Each check tests the common case first and leaves the precise error to must_be/2.
 check_place(Place) :-
-    must_be(atom, Place),
-    (   place_name(Place)
+    (   atom(Place),
+        place_name(Place)
     ->  true
-    ;   domain_error(place, Place)
+    ;   must_be(atom, Place),
+        domain_error(place, Place)
     ).
 
 check_robot(Robot) :-
-    (   Robot = robot(X, Y, Theta)
+    (   Robot = robot(X, Y, Theta),
+        number(X), number(Y), number(Theta)
+    ->  true
+    ;   Robot = robot(X, Y, Theta)
     ->  maplist(must_be(number), [X, Y, Theta])
     ;   domain_error(robot_pose, Robot)
     ).
 
 check_goal(Goal) :-
-    (   Goal = goal(X, Y)
+    (   Goal = goal(X, Y),
+        number(X), number(Y)
+    ->  true
+    ;   Goal = goal(X, Y)
     ->  maplist(must_be(number), [X, Y])
     ;   domain_error(goal, Goal)
     ).
 
 check_odometry(Odometry) :-
-    (   Odometry = odometry(Speed, TurnDeg)
+    (   Odometry = odometry(Speed, TurnDeg),
+        number(Speed), number(TurnDeg)
+    ->  true
+    ;   Odometry = odometry(Speed, TurnDeg)
     ->  maplist(must_be(number), [Speed, TurnDeg])
     ;   domain_error(odometry, Odometry)
     ).
 
 numbered_landmarks([], _, []).
-numbered_landmarks([landmark(Distance, AngleDeg, Attribute, Kind)|Landmarks], Index,
+numbered_landmarks([Landmark|Landmarks], Index,
                    [landmark(Kind, Index, Distance, AngleDeg, Attribute)|Numbered]) :-
+    check_landmark(Landmark),
+    Landmark = landmark(Distance, AngleDeg, Attribute, Kind),
     Next is Index + 1,
     numbered_landmarks(Landmarks, Next, Numbered).
 
 numbered_walls([], _, []).
-numbered_walls([wall_segment(X1, Y1, X2, Y2)|Walls], Index,
-               [wall_segment(Index, X1, Y1, X2, Y2)|Numbered]) :-
+numbered_walls([Wall|Walls], Index, [wall_segment(Index, X1, Y1, X2, Y2)|Numbered]) :-
+    check_wall_segment(Wall),
+    Wall = wall_segment(X1, Y1, X2, Y2),
     Next is Index + 1,
     numbered_walls(Walls, Next, Numbered).
 

@@ -65,7 +65,7 @@ py_frame(-(Landmarks0, Place, X, Y, Theta, GX, GY, Speed, TurnDeg, Walls0),
     is_list(Landmarks0),
     is_list(Walls0),
     !,
-    maplist(py_landmark, Landmarks0, Landmarks),
+    py_landmarks(Landmarks0, Landmarks),
     maplist(py_wall_segment, Walls0, Walls).
 py_frame(-(Landmarks0, Place, X, Y, Theta, GX, GY, Speed, TurnDeg),
          frame(Landmarks, Place, robot(X, Y, Theta), goal(GX, GY),
@@ -75,6 +75,11 @@ py_frame(-(Landmarks0, Place, X, Y, Theta, GX, GY, Speed, TurnDeg),
     maplist(py_landmark, Landmarks0, Landmarks).
 py_frame(PyFrame, _) :-
     domain_error(py_frame, PyFrame).
+
+py_landmarks([], []).
+py_landmarks([PyLandmark|PyLandmarks], [Landmark|Landmarks]) :-
+    py_landmark(PyLandmark, Landmark),
+    py_landmarks(PyLandmarks, Landmarks).
 
 py_landmark(-(Distance, AngleDeg, Attribute, Kind),
             landmark(Distance, AngleDeg, Attribute, Kind)) :-

@@ -361,14 +361,14 @@ def rstate_from_prolog(
     """An :class:`RState` from its Prolog shape, keyed on ``key_elements``."""
     place, doors, walls, corners, obstacles, goal_orientation, goal_distance, reached = shape
     return RState(
-        place=PLACES[place],
-        doors=tuple(_point_from_prolog(e) for e in doors),
-        walls=tuple(_wall_from_prolog(e) for e in walls),
-        corners=tuple(_point_from_prolog(e) for e in corners),
-        obstacles=tuple(_point_from_prolog(e) for e in obstacles),
-        goal_position=(ORIENTATIONS[goal_orientation], DISTANCES[goal_distance]),
-        goal_reached=_truth(reached),
-        key_elements=key_elements,
+        PLACES[place],
+        tuple([_point_from_prolog(e) for e in doors]),
+        tuple([_wall_from_prolog(e) for e in walls]),
+        tuple([_point_from_prolog(e) for e in corners]),
+        tuple([_point_from_prolog(e) for e in obstacles]),
+        (ORIENTATIONS[goal_orientation], DISTANCES[goal_distance]),
+        _truth(reached),
+        key_elements,
     )
 
 
