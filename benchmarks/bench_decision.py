@@ -4,7 +4,7 @@ A DB is cloned from navigation traces recorded on Map 1 (seed 2010); every frame
 is then decided again as a running robot decides it, and each part is timed separately:
 
 - r-state: perception of the frame's laser and sonars, then the r-state predicates in Prolog
-  (:func:`tsrrlca.pipeline.observe`, one janus call);
+  (the two steps of :func:`tsrrlca.pipeline.observe`, one janus call), timed apart;
 - DB look-up: the registers of the r-state from the trace DB (one janus call) and their
   :class:`~tsrrlca.control.lwr.RegisterSet` (the executor keeps it per r-state, so this is paid
   on the first visit only);
@@ -14,7 +14,12 @@ is then decided again as a running robot decides it, and each part is timed sepa
 
 Each row is the median (or the 95th percentile, or the largest) over the frames, each frame
 decided once: figures per decision, as the robot meets them, on a shared machine. The control
-period is 0.5 s.
+period is 0.5 s. One simulated scan of Map 1 (``bench_lwr.one_scan_seconds``) is timed in the
+same run, before and after the frames (the faster kept), and the decision and its parts are
+also given as ratios to it (the goal: a whole decision in at most 2 scans).
+
+``python benchmarks/bench_decision.py --profile`` prints a profile of the decisions instead
+(cProfile, the functions with the most time of their own, and the share of each layer).
 """
 
 from __future__ import annotations
@@ -28,7 +33,8 @@ import numpy as np
 from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
 from tsrrlca.learning.actions import demonstrated_order
 from tsrrlca.learning.cloning import clone_traces, frame_scan
-from tsrrlca.pipeline import observe
+from tsrrlca.perception import perceive
+from tsrrlca.pipeline import frame_facts
 from tsrrlca.relational.prolog import bridge
 from tsrrlca.relational.trace_db import TraceDB
 from tsrrlca.sim.mapfile import load_map, resolve_map_path
@@ -39,8 +45,12 @@ SEED = 2010
 CONTROL_PERIOD_MS = 500.0
 
 
-def run(quick: bool) -> list[dict]:
+def run(quick: bool, profiler=None) -> list[dict]:
+    """The rows; with a ``cProfile.Profile``, it profiles the frames' decisions only."""
+    from bench_lwr import one_scan_seconds  # beside this file
+
     traces_count = 2 if quick else 20
+    scan_seconds = one_scan_seconds(100 if quick else 400, 5)
     prolog = bridge()
     path = resolve_map_path("map1")
     with tempfile.TemporaryDirectory(prefix="bench-decision-") as tmp:
@@ -49,31 +59,45 @@ def run(quick: bool) -> list[dict]:
         clone_traces(out / "traces", out / "db", prolog)
         traces = read_traces(out / "traces")
         options = LWROptions()
-        parts: dict[str, list[float]] = {k: [] for k in ("rstate", "db", "lwr", "discrete")}
+        parts: dict[str, list[float]] = {
+            k: [] for k in ("perception", "rstate", "db", "lwr", "discrete")
+        }
         registers_seen: list[int] = []
         with TraceDB(out / "db", prolog) as db:
             policy = {key: demonstrated_order(db.ractions(key))[0] for key in db.rstate_keys()}
             for trace in traces:
                 for j in range(len(trace)):
                     scan = frame_scan(trace, j)
+                    if profiler is not None:
+                        profiler.enable()
                     t0 = time.perf_counter()
-                    obs = observe(prolog, scan, trace.goal_distance[j], trace.goal_bearing[j])
+                    percept = perceive(scan)  # pipeline.observe's two steps
+                    tp = time.perf_counter()
+                    facts = frame_facts(percept, trace.goal_distance[j], trace.goal_bearing[j])
+                    rstate, _ = prolog.rstate_raction(facts)
                     t1 = time.perf_counter()
-                    action = policy.get(obs.rstate.key)
+                    action = policy.get(rstate.key)
                     t2 = time.perf_counter()
                     if action is None:
+                        if profiler is not None:
+                            profiler.disable()
                         continue
-                    registers = RegisterSet.from_registers(db.registers(obs.rstate.key), options)
+                    registers = RegisterSet.from_registers(db.registers(rstate.key), options)
                     t3 = time.perf_counter()
-                    continuous_action(obs.rstate, action, registers, options)
+                    continuous_action(rstate, action, registers, options)
                     t4 = time.perf_counter()
+                    if profiler is not None:
+                        profiler.disable()
+                    parts["perception"].append(tp - t0)
                     parts["rstate"].append(t1 - t0)
                     parts["discrete"].append(t2 - t0)
                     parts["db"].append(t3 - t2)
                     parts["lwr"].append(t4 - t3)
                     registers_seen.append(len(registers))
         frames = len(parts["rstate"])
+    scan_seconds = min(scan_seconds, one_scan_seconds(100 if quick else 400, 5))
     ms = {k: np.array(v) * 1e3 for k, v in parts.items()}
+    scan_ms = scan_seconds * 1e3
     total = ms["rstate"] + ms["db"] + ms["lwr"]
     where = (
         f"{frames} frames of {traces_count} Map 1 navigation traces (seed {SEED}) against their "
@@ -119,9 +143,72 @@ def run(quick: bool) -> list[dict]:
             "ms",
             "r-state + the policy's look-up",
         ),
+        _row("one simulated scan (laser + sonars), Map 1", scan_ms, "ms", "same run, fastest"),
+        _row(
+            "continuous decision / one scan, medians",
+            float(np.median(total)) / scan_ms,
+            "x",
+            "goal: at most 2",
+        ),
     ]
+    for name, label in (
+        ("perception", "perception (landmarks + place)"),
+        ("rstate", "r-state (perception + Prolog)"),
+        ("db", "DB look-up + RegisterSet"),
+        ("lwr", "triangulation + LWR"),
+    ):
+        rows.append(
+            _row(f"{label} / one scan, median", float(np.median(ms[name])) / scan_ms, "x", "")
+        )
+    rows.append(
+        _row(
+            "Prolog r-state + r-action / one scan, median",
+            float(np.median(ms["rstate"] - ms["perception"])) / scan_ms,
+            "x",
+            "frame facts and the janus call",
+        )
+    )
     return rows
+
+
+def profile(quick: bool = True) -> None:
+    """cProfile of :func:`run`'s decisions (the frames only, not the DB's making; a first run
+    unprofiled): the functions with the most time of their own, and the share of each part of
+    the project."""
+    import cProfile
+    import pstats
+
+    run(quick)  # once unprofiled: numba's cache and the imports loaded
+    profiler = cProfile.Profile()
+    run(quick, profiler)
+    stats = pstats.Stats(profiler)
+    stats.sort_stats("tottime").print_stats(25)
+    layers: dict[str, float] = {}
+    for (path, _, function), (_, _, own, _, _) in stats.stats.items():  # type: ignore[attr-defined]
+        layer = next(
+            (f"tsrrlca.{name}" for name in LAYERS if f"tsrrlca/{name}/" in path),
+            "Prolog (janus calls)" if "janus" in function or "janus" in path else "other",
+        )
+        layers[layer] = layers.get(layer, 0.0) + own
+    total = sum(layers.values())
+    for layer, own in sorted(layers.items(), key=lambda item: -item[1]):
+        print(f"{layer:28s} {own * 1e3:8.1f} ms  {100.0 * own / total:5.1f}%")
+
+
+#: The project's packages a profile's functions are counted under (others are "other":
+#: numpy, the standard library, numba's dispatch).
+LAYERS = ("perception", "relational", "control", "sim", "learning", "traces")
 
 
 def _row(benchmark: str, value: float, unit: str, note: str) -> dict:
     return {"benchmark": benchmark, "value": round(value, 3), "unit": unit, "note": note}
+
+
+if __name__ == "__main__":
+    import sys
+
+    if "--profile" in sys.argv[1:]:
+        profile(quick="--full" not in sys.argv[1:])
+    else:
+        for row in run(quick=True):
+            print(f"{row['benchmark']}: {row['value']} {row['unit']} ({row['note']})")
