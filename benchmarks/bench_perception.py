@@ -10,6 +10,10 @@ read when the benchmark runs), and its note names that model (training map, seed
 the first digits of the file's SHA-256), so a row kept from an earlier run shows which model
 it measured.
 
+One simulated scan of Map 1 (laser + sonars, ``bench_lwr.one_scan_seconds``) is timed in the
+same run, before and after the frames, and a frame is also given as a ratio to it: on a loaded
+machine the ratio holds where the single figures do not.
+
 The rows "previous" time the detectors as they were before they were vectorized
 (``tsrrlca/perception/reference.py``) on the same frames in the same run, interleaved frame by
 frame, so the ratio holds on a loaded machine where the single figures do not. Real scans are
@@ -114,8 +118,12 @@ def run(quick: bool) -> list[dict]:
     def previous(scan: Scan) -> object:
         return classifier.classify_features(reference_geometry(scan).place_features())
 
+    from bench_lwr import one_scan_seconds  # beside this file
+
+    scan_ms = one_scan_seconds(100, repeats) * 1e3
     whole = frame_times(lambda s: perceive(s, classifier=classifier), scans, repeats) * 1e3
     only_landmarks = frame_times(landmarks, scans, repeats) * 1e3
+    scan_ms = min(scan_ms, one_scan_seconds(100, repeats) * 1e3)
     rows += [
         {
             "benchmark": "perception: perceive one frame (landmarks + place), median",
@@ -128,6 +136,13 @@ def run(quick: bool) -> list[dict]:
             "value": float(np.percentile(whole, 90)),
             "unit": "ms",
             "note": note,
+        },
+        {
+            "benchmark": "perception: perceive one frame / one simulated scan, medians",
+            "value": float(np.median(whole)) / scan_ms,
+            "unit": "ratio",
+            "note": f"one scan of Map 1 (laser + sonars) {scan_ms:.3f} ms, fastest block of "
+            "100, timed before and after the frames; goal 0.25 ms a frame",
         },
         {
             "benchmark": "perception: landmarks only (discontinuities, walls, corners, sonar), "
