@@ -14,6 +14,7 @@
           ]).
 :- use_module(library(error), [must_be/2]).
 :- use_module(library(settings), [setting/4, setting/2]).
+:- use_module(setting_cache, [cached_setting/2]).
 
 /** <module> The paper's discretization of angles, distances, lengths and odometry
 
@@ -128,7 +129,7 @@ wall_length(Metres, Length) :-
 
 go_description(Speed, Go) :-
     checked_number(Speed),
-    setting(go_nil_band, Band),
+    cached_setting(go_nil_band, Band),
     (   Speed > Band
     ->  Go = front
     ;   Speed < -Band
@@ -147,7 +148,7 @@ go_description(Speed, Go) :-
 
 turn_description(AngleDeg, Turn) :-
     checked_number(AngleDeg),
-    setting(turn_nil_band, Band),
+    cached_setting(turn_nil_band, Band),
     (   abs(AngleDeg) =< Band
     ->  Turn = nil
     ;   AngleDeg < 0

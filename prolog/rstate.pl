@@ -30,6 +30,7 @@
 :- use_module(library(apply), [maplist/3, foldl/4]).
 :- use_module(library(sort), [predsort/3]).
 :- use_module(library(settings), [setting/4, setting/2]).
+:- use_module(setting_cache, [cached_setting/2]).
 :- use_module(frame_facts,
               [ frame_loaded/0,
                 frame_landmark/5,
@@ -153,10 +154,10 @@ door(Right, Left) :-
 %   door_rules(-Rules): the settings of plausible_door/2, read once for a frame's doors:
 %   `door_rules(MinWidth, MaxWidth, JambReach, WallAngle)`.
 door_rules(door_rules(MinWidth, MaxWidth, Reach, MaxAngle)) :-
-    setting(door_min_width, MinWidth),
-    setting(door_max_width, MaxWidth),
-    setting(door_jamb_reach, Reach),
-    setting(door_wall_angle, MaxAngle).
+    cached_setting(door_min_width, MinWidth),
+    cached_setting(door_max_width, MaxWidth),
+    cached_setting(door_jamb_reach, Reach),
+    cached_setting(door_wall_angle, MaxAngle).
 
 %!  discontinuity_sweep(-Discontinuities) is det.
 %
@@ -406,7 +407,7 @@ goal_position([Orientation, Distance]) :-
 
 goal_reached(Reached) :-
     goal_polar(_, Metres),
-    setting(goal_reached_radius, Radius),
+    cached_setting(goal_reached_radius, Radius),
     (   Metres =< Radius
     ->  Reached = true
     ;   Reached = false
