@@ -54,12 +54,19 @@ def median_us(fn: Callable[[], object], calls: int, blocks: int) -> float:
 def interleaved_ratio(
     first: Callable[[], object], second: Callable[[], object], calls: int, pairs: int
 ) -> float:
-    """Median over ``pairs`` of (time of a block of ``first``) / (time of the block of
-    ``second`` run right after it): a ratio that other work on the machine moves less than
-    the ratio of two medians taken apart."""
-    ratios = [
-        block_seconds(first, calls, 1)[0] / block_seconds(second, calls, 1)[0] for _ in range(pairs)
-    ]
+    """Median over ``pairs`` of (CPU time of a block of ``first``) / (CPU time of the block
+    of ``second`` run right after it), both on this thread's clock (janus runs Prolog on the
+    calling thread): a ratio that other work on a shared machine, which takes the core away
+    from either block, moves less than the ratio of two medians of wall-clock blocks."""
+
+    def cpu_block(block: Callable[[], object]) -> float:
+        block()
+        started = time.thread_time()
+        for _ in range(calls):
+            block()
+        return time.thread_time() - started
+
+    ratios = [cpu_block(first) / cpu_block(second) for _ in range(pairs)]
     return statistics.median(ratios)
 
 
@@ -199,8 +206,8 @@ def run(quick: bool) -> list[dict]:
             "benchmark": "Prolog bridge / Python reference",
             "value": round(ratio, 2),
             "unit": "x",
-            "note": "median over pairs of blocks run back to back (the same load on both); "
-            f"the two medians above give {bridge_us / reference_us:.2f}",
+            "note": "median over pairs of blocks run back to back, thread CPU time (the same "
+            f"load on both); the two wall-clock medians above give {bridge_us / reference_us:.2f}",
         },
     ]
     for size in (1_000, 10_000) if quick else (1_000, 100_000):
