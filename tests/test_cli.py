@@ -207,7 +207,7 @@ def test_every_seed_is_refused_below_zero_when_parsing(command: str, capsys) -> 
 
 
 #: Packages that take a noticeable time to import; building the parser must not need them.
-HEAVY_PACKAGES = ("matplotlib", "cv2", "pymunk", "sklearn", "janus_swi")
+HEAVY_PACKAGES = ("matplotlib", "cv2", "pymunk", "sklearn", "janus_swi", "numba")
 
 
 def heavy_modules_loaded(setup: str) -> list[str]:
