@@ -159,6 +159,16 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         _v(CHOSEN, learned_rstates=True, follow_standstill=True),
         "doors-close-trail-steer with standing still among a following robot's r-actions",
     ),
+    "hold-turn": (
+        _v(
+            CHOSEN,
+            stuck=True,
+            learned_rstates=True,
+            hold_turn=3,
+            learn_from="doors-close-trail-steer",
+        ),
+        "learned-stuck keeping a turn on the spot for up to 3 steps against turning back",
+    ),
     "similar-close": (
         _v(PAPER, similar=True, key_elements=CLOSE_KEY),
         "the earlier variant: far goal, similar, walls within 1.5 m",

@@ -424,3 +424,80 @@ def test_a_run_that_spins_on_the_spot_asks_when_stuck(fresh_db, box_map) -> None
     assert len(fresh_db) == known + helped.taught_count  # every taught step is stored
     assert np.ptp(helped.poses[:, 0]) > 0.3  # the teacher drove it off the spot
     assert helped.summary()["stuck"] == helped.stuck_count
+
+
+class EveryState(QTable):
+    """A Q-table that holds every r-state: each counts as met while learning."""
+
+    def __contains__(self, state: object) -> bool:
+        return True
+
+
+@dataclasses.dataclass
+class ScriptedPolicy(Policy):
+    """A policy whose greedy r-actions are a script, one per decision, then its last one."""
+
+    script: list = dataclasses.field(default_factory=list)
+    calls: int = 0
+
+    def choose(self, state):
+        action = self.script[min(self.calls, len(self.script) - 1)]
+        self.calls += 1
+        return action
+
+
+LEFT_ON_THE_SPOT = next(a for a in ALL_RACTIONS if a.go == "nil" and a.turn == "left")
+RIGHT_ON_THE_SPOT = next(a for a in ALL_RACTIONS if a.go == "nil" and a.turn == "right")
+
+
+def test_held_turn_keeps_a_turn_on_the_spot_against_turning_back() -> None:
+    from tsrrlca.control.executor import held_turn, turn_on_the_spot
+
+    assert [turn_on_the_spot(a) for a in (LEFT_ON_THE_SPOT, RIGHT_ON_THE_SPOT)] == [1, -1]
+    assert all(turn_on_the_spot(a) == 0 for a in ALL_RACTIONS if a.go != "nil" or a.turn == "nil")
+    left = Decision(LEFT_ON_THE_SPOT, Source.POLICY, ("a",))
+    right = Decision(RIGHT_ON_THE_SPOT, Source.SIMILAR, ("b",), shared=3)
+    kept = held_turn(left, right)
+    assert kept == Decision(LEFT_ON_THE_SPOT, Source.HELD, ("b",), shared=3)
+    assert held_turn(None, right) is None
+    assert held_turn(left, left) is None  # the same way: nothing to keep
+    forward = next(a for a in ALL_RACTIONS if a.go == "front" and a.turn == "nil")
+    assert held_turn(left, Decision(forward, Source.POLICY, ("b",))) is None
+    assert held_turn(Decision(forward, Source.POLICY, ("a",)), right) is None
+    for obeyed in (Source.GUIDANCE, Source.TAUGHT):  # the teacher's word stands
+        assert held_turn(left, dataclasses.replace(right, source=obeyed)) is None
+
+
+@pytest.mark.parametrize("hold", [0, 3])
+def test_a_policy_that_turns_back_on_the_spot_keeps_turning_when_told(
+    fresh_db, box_map, hold: int
+) -> None:
+    # The policy turns left on the spot once, then asks to turn right at every step. Held
+    # for up to ``hold`` steps, the left turn goes on (90 degrees a step), then the policy's
+    # right turn is taken and, being the same way as the next ones, stands.
+    policy = ScriptedPolicy(
+        "tsrrlca", "navigate", EveryState(), script=[LEFT_ON_THE_SPOT, RIGHT_ON_THE_SPOT]
+    )
+    executor = PolicyExecutor(
+        box_map, policy, fresh_db, options=ExecutorOptions(learned=True, hold_turn=hold)
+    )
+    result = executor.run(NAVIGATE, np.random.default_rng(4), max_steps=7)
+    turns = np.degrees(result.commands[:, 1])
+    if hold == 0:
+        assert result.sources == ["learned"] * 7
+        assert turns.tolist() == [90.0] + [-90.0] * 6
+    else:
+        assert result.sources == [
+            "learned",
+            "held",
+            "held",
+            "held",
+            "learned",
+            "learned",
+            "learned",
+        ]
+        assert turns.tolist() == [90.0] * 4 + [-90.0] * 3
+    assert result.held_steps == result.summary()["held_steps"] == (3 if hold else 0)
+    assert np.ptp(result.poses[:, 0]) < 1e-6  # on the spot throughout
+    with pytest.raises(ValueError, match="hold_turn"):
+        ExecutorOptions(hold_turn=-1)

@@ -76,7 +76,7 @@ from tsrrlca.perception import PlaceClassifier
 from tsrrlca.pipeline import Observation, observe
 from tsrrlca.relational.prolog import PrologBridge
 from tsrrlca.relational.prolog import bridge as default_bridge
-from tsrrlca.relational.rstate import RActionKey, RState, RStateKey
+from tsrrlca.relational.rstate import Go, RActionKey, RState, RStateKey, Turn
 from tsrrlca.relational.similar import SimilarRState, most_similar
 from tsrrlca.relational.trace_db import TraceDB
 from tsrrlca.sim.geometry import Pose
@@ -108,6 +108,7 @@ class Source(StrEnum):
     GUIDANCE = "guidance"  # asked the teacher now
     SIMILAR = "similar"  # the r-action of the most similar known r-state
     LEARNED = "learned"  # an r-state met while learning, not in the DB: the policy's choice
+    HELD = "held"  # a turn on the spot kept from the last step instead of turning back
     UNKNOWN = "unknown"  # no teacher, no similar r-state: drawn at random
     DEMONSTRATOR = "demonstrator"  # the demonstrator drove (reference runs)
 
@@ -134,6 +135,10 @@ class ExecutorOptions:
         safety: the safety layer under the policy (:mod:`tsrrlca.traces.safety`): ``slow``
             the forward speed or ``steer`` around what the laser says the step would touch;
             ``off``: the command as the policy gives it.
+        hold_turn: a turn on the spot is kept for up to this many steps when the next
+            r-state's choice is a turn on the spot the other way (:func:`held_turn`: the
+            robot then turns on until it faces a way its policy drives), instead of turning
+            back and forth between two r-states; 0: every step's choice as it comes.
     """
 
     continuous: bool = False
@@ -147,10 +152,13 @@ class ExecutorOptions:
     goal_tolerance: float = 0.5
     stuck: StuckRule | None = None
     safety: Safety = Safety.OFF
+    hold_turn: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "recompute", Recompute(self.recompute))
         object.__setattr__(self, "safety", Safety(self.safety))
+        if not isinstance(self.hold_turn, int) or self.hold_turn < 0:
+            raise ValueError(f"hold_turn: expected an integer >= 0, got {self.hold_turn!r}")
         if not isinstance(self.min_shared, int) or self.min_shared < 0:
             raise ValueError(f"min_shared: expected an integer >= 0, got {self.min_shared!r}")
         if not (self.step_factor > 0.0 and self.step_extra >= 0):
@@ -301,6 +309,11 @@ class RunResult:
     def unknown_steps(self) -> int:
         return sum(1 for s in self.sources if s == Source.UNKNOWN)
 
+    @property
+    def held_steps(self) -> int:
+        """Steps that kept the last step's turn on the spot (:func:`held_turn`)."""
+        return sum(1 for s in self.sources if s == Source.HELD)
+
     def following(self) -> dict[str, Any] | None:
         """Following only: distance to the target (centres, m) and the share of poses within
         the demonstrator's band (0.5-2.0 m)."""
@@ -331,6 +344,7 @@ class RunResult:
             "similar_steps": self.similar_steps,
             "learned_steps": self.learned_steps,
             "unknown_steps": self.unknown_steps,
+            "held_steps": self.held_steps,
             "steps": self.steps,
             "step_limit": self.step_limit,
             "mode": self.mode,
@@ -396,6 +410,43 @@ def load_run_json(path: str | Path) -> dict[str, Any]:
     if not isinstance(data, dict) or data.get("format") != RUN_FORMAT:
         raise TsrrlcaError(f"{path}: field 'format': expected {RUN_FORMAT!r}")
     return data
+
+
+def turn_on_the_spot(action: RActionKey) -> int:
+    """+1 for an r-action that turns left on the spot (``go`` nil), -1 right, 0 any other."""
+    if action.go != Go.NIL.value or action.turn == Turn.NIL.value:
+        return 0
+    return 1 if Turn(action.turn).degrees > 0 else -1
+
+
+#: Decisions a held turn never replaces: what the teacher said, now or earlier in the run.
+_OBEYED = frozenset({Source.GUIDANCE, Source.TAUGHT})
+
+
+def held_turn(previous: Decision | None, decision: Decision) -> Decision | None:
+    """The last step's turn on the spot, kept (source :attr:`Source.HELD`), when ``decision``
+    would turn on the spot the other way right after it; None when ``decision`` stands.
+
+    Two neighbouring r-states whose greedy choices are ``(nil, left)`` and ``(nil, right)``
+    turn the robot back and forth on the spot for ever: each turn takes it into the other
+    r-state. Keeping the turn going (hysteresis on the r-action) carries it on through the
+    second r-state to a heading where its policy drives. The teacher's answers are never
+    replaced.
+
+    >>> left = Decision(RActionKey("nil", "left"), Source.POLICY, ())
+    >>> right = Decision(RActionKey("nil", "slight-right"), Source.POLICY, ("other",))
+    >>> held_turn(left, right)
+    Decision(action=RActionKey(go='nil', turn='left'), source=<Source.HELD: 'held'>, \
+key=('other',), shared=0)
+    >>> held_turn(left, left) is None
+    True
+    """
+    if previous is None or decision.source in _OBEYED:
+        return None
+    before, now = turn_on_the_spot(previous.action), turn_on_the_spot(decision.action)
+    if before == 0 or now != -before:
+        return None
+    return Decision(previous.action, Source.HELD, decision.key, decision.shared)
 
 
 def _key_json(key: RStateKey) -> dict[str, Any]:
@@ -620,6 +671,7 @@ class PolicyExecutor:
         rule = self.options.stuck if self.teacher is not None else None
         detector = None if rule is None else StuckDetector(rule, following=task.kind == "follow")
         takeover = 0  # steps the teacher still drives in a stuck stretch
+        held = 0  # steps in a row that kept the last turn on the spot
         if detector is not None:
             detector.update(self.distance_to_go(env, task), hit=False)  # where the run starts
         for step in range(limit):
@@ -663,6 +715,11 @@ class PolicyExecutor:
                 if event is not None:
                     log.guidance.append(event)
                     guidance_seconds = event.seconds
+                kept = held_turn(last[1] if last else None, decision)
+                if kept is not None and held < self.options.hold_turn:
+                    decision, held = kept, held + 1
+                else:
+                    held = 0
                 command = self.command(obs.rstate, decision)
                 last = (key, decision, command)
             if self.options.safety is not Safety.OFF:
@@ -700,6 +757,7 @@ class PolicyExecutor:
                 "recompute": self.options.recompute.value,
                 "stuck": None if rule is None else asdict(rule),
                 "safety": self.options.safety.value,
+                "hold_turn": self.options.hold_turn,
                 "lwr": {
                     "kernel": self.options.lwr.kernel.value,
                     "combination": self.options.lwr.combination.value,

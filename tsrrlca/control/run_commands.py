@@ -36,6 +36,7 @@ from tsrrlca.arguments import (
     add_similar_argument,
     add_stuck_argument,
     add_task_argument,
+    nonnegative_int,
     parse_goal,
     parse_start,
     positive_int,
@@ -89,6 +90,14 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_stuck_argument(parser)
     add_safety_argument(parser)
+    parser.add_argument(
+        "--hold-turn",
+        type=nonnegative_int,
+        default=0,
+        metavar="STEPS",
+        help="keep a turn on the spot for up to STEPS steps when the next r-state's choice turns "
+        "back the other way (default 0: off; docs/ablation.md)",
+    )
     parser.add_argument(
         "--recompute",
         choices=("step", "rstate"),
@@ -275,6 +284,7 @@ def executor_options(args: argparse.Namespace, continuous: bool) -> ExecutorOpti
         learned=args.learned,
         stuck=StuckRule() if args.stuck else None,
         safety=args.safety,
+        hold_turn=args.hold_turn,
     )
 
 
@@ -640,6 +650,7 @@ def transfer_settings(
         "learned": args.learned,
         "stuck": args.stuck,
         "safety": args.safety,
+        **({"hold_turn": args.hold_turn} if args.hold_turn else {}),  # older transfers resume
         "recompute": args.recompute,
         "max_steps": args.max_steps,
     }

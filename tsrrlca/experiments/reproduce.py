@@ -502,6 +502,7 @@ def experiment_job(
     stuck = StuckRule() if variant.get("stuck") else None
     safety = variant.get("safety", "off")
     learned_rstates = bool(variant.get("learned_rstates", True))
+    hold_turn = int(variant.get("hold_turn", 0))
     runs: dict[int, dict[str, Any]] = {index: {} for index in range(len(tasks))}
     with TraceDB(here / "db", prolog) as db:
         # No teacher at all: the continuous policy on every task with the learned DB alone,
@@ -512,7 +513,11 @@ def experiment_job(
             db,
             prolog=prolog,
             options=ExecutorOptions(
-                continuous=True, similar=similar, learned=learned_rstates, safety=safety
+                continuous=True,
+                similar=similar,
+                learned=learned_rstates,
+                safety=safety,
+                hold_turn=hold_turn,
             ),
             planner=demonstrator.planner(),
         )
@@ -536,6 +541,7 @@ def experiment_job(
                     learned=learned_rstates,
                     stuck=stuck,
                     safety=safety,
+                    hold_turn=hold_turn,
                 )
                 runs[index][mode] = executor.run(spec, fresh_generator(task_noise))
             runs[index]["demonstrator"] = demonstrator_run(
