@@ -212,6 +212,7 @@ def run_benchmark(
     tasks: int | None = None,
     workers: int = 2,
     draw: bool = True,
+    explain: bool = False,
     status: Any = None,
 ) -> dict[str, Any]:
     """Run the reproduction in ``run`` on ``buildings`` plans of each of ``plan_seeds`` into
@@ -223,6 +224,8 @@ def run_benchmark(
         tasks: tasks per building and kind (default: the reproduction's ``tasks_per_map``).
         workers: worker processes (1: in this process).
         draw: also write ``out/buildings.png``.
+        explain: run every failed run with no teacher again to record its r-states
+            (:func:`explain_alone`, in the summary's ``failures`` as ``replay``).
         status: ``status(done, total)`` after each building, kind and seed.
     """
     variant, size, own_seeds = read_setup(run)
@@ -262,6 +265,10 @@ def run_benchmark(
     ):
         rows += [{**row, "building": path.stem, "plan_seed": plan_seed} for row in group]
     summary = summarise(rows, out, seeds=seeds, kinds=kinds)
+    if explain:
+        for failure in summary["failures"]:
+            plan_seed = next(s for s, p in maps if p.stem == failure["building"])
+            failure["replay"] = explain_alone(out, failure, variant, size.tasks_per_map, plan_seed)
     summary.update(
         run=str(run),
         setup=variant,
@@ -426,6 +433,101 @@ def failure_record(row: Mapping[str, Any], out: Path, worlds: dict[str, Any]) ->
     }
 
 
+def rstate_text(key: Any) -> str:
+    """An r-state key on one line: place, doors, walls, corners, obstacles, goal (empty kinds
+    left out; the key's nominal values as the paper's predicates name them)."""
+    parts = [key.place]
+    for name in ("doors", "walls", "corners", "obstacles"):
+        values = getattr(key, name)
+        if values:
+            parts.append(f"{name} " + " ".join("/".join(v) for v in values))
+    parts.append("goal " + "/".join(key.goal_position))
+    return "; ".join(parts)
+
+
+def explain_alone(
+    out: Path, failure: Mapping[str, Any], variant: Mapping[str, Any], tasks: int, plan_seed: int
+) -> dict[str, Any] | None:
+    """The r-states of a failed run with no teacher, by running it again: the same task, the
+    same noise, the reproduction's learned DB as the run found it (a run with no teacher
+    stores nothing, so the DB it met is the learned one) and the executor's ``on_step``.
+
+    Returns:
+        ``replayed`` (the run again took the same r-actions, step for step), and over the
+        last :data:`LAST_STEPS` steps ``rstates``: one entry per r-state acted as, most steps
+        first: ``rstate`` (:func:`rstate_text`), ``steps``, ``ractions`` (r-action -> steps),
+        ``sources``, ``in_db``, ``in_qtable``; None for a run that is not a run with no
+        teacher.
+    """
+    import tempfile
+
+    from tsrrlca.control.executor import ExecutorOptions, PolicyExecutor, load_run_json
+    from tsrrlca.learning.policy import load_policy
+    from tsrrlca.relational.prolog import bridge
+    from tsrrlca.relational.trace_db import TraceDB, copy_db
+    from tsrrlca.seeding import fresh_generator
+    from tsrrlca.sim.mapfile import load_map
+    from tsrrlca.traces.demonstrator import Demonstrator
+
+    if failure["policy"] != "alone":
+        return None
+    path = out / "buildings" / f"{failure['building']}.yaml"
+    kind, seed, index = failure["task"], int(failure["seed"]), int(failure["index"])
+    saved = load_run_json(out / failure["run"])
+    world = load_map(path)
+    learned = rp.learning_dir(out, kind, "tsrrlca", seed)
+    policy = load_policy(learned / "policy.json")
+    spec = rp.experiment_tasks(str(path), kind, tasks, plan_seed)[index]
+    noise = np.random.SeedSequence(
+        seed, spawn_key=(rp.map_index(str(path)), rp.TASKS.index(kind))
+    ).spawn(tasks)[index]  # the experiment's noise of this task
+    decisions: list[Any] = []
+    with rp.keyed(variant["key_elements"]), tempfile.TemporaryDirectory() as tmp:
+        copy_db(learned / "db", Path(tmp) / "db")
+        prolog = bridge()
+        with TraceDB(Path(tmp) / "db", prolog) as db:
+            executor = PolicyExecutor(
+                world,
+                policy,
+                db,
+                prolog=prolog,
+                options=ExecutorOptions(
+                    continuous=True,
+                    similar=bool(variant["similar"]),
+                    learned=bool(variant.get("learned_rstates", True)),
+                    safety=variant.get("safety", "off"),
+                ),
+                planner=Demonstrator(world).planner(),
+            )
+            again = executor.run(
+                spec, fresh_generator(noise), on_step=lambda step, d: decisions.append(d)
+            )
+            in_db = {d.key: executor.known(d.key) for d in decisions}
+    replayed = [None if a is None else list(a) for a in again.discrete] == saved["steps"][
+        "discrete"
+    ]
+    cells: dict[Any, dict[str, Any]] = {}
+    for decision in decisions[-LAST_STEPS:]:
+        cell = cells.setdefault(
+            decision.key,
+            {
+                "rstate": rstate_text(decision.key),
+                "steps": 0,
+                "ractions": {},
+                "sources": {},
+                "in_db": in_db[decision.key],
+                "in_qtable": decision.key in policy.qtable,
+            },
+        )
+        cell["steps"] += 1
+        name = f"({decision.action[0]}, {decision.action[1]})"
+        cell["ractions"][name] = cell["ractions"].get(name, 0) + 1
+        source = str(decision.source)
+        cell["sources"][source] = cell["sources"].get(source, 0) + 1
+    rstates = sorted(cells.values(), key=lambda c: -c["steps"])
+    return {"replayed": replayed, "rstates": rstates}
+
+
 def table(summary: Mapping[str, Any]) -> str:
     """The summary as Markdown: per task kind and policy, then per building."""
     lines = [
@@ -452,6 +554,27 @@ def table(summary: Mapping[str, Any]) -> str:
         ]
         guidance = [f"{cells.get(k, {}).get('guidance', 0.0):.1f}" for k in kinds]
         lines.append(f"| {building} | " + " | ".join(counts + guidance) + " |")
+    return "\n".join(lines)
+
+
+def failures_text(summary: Mapping[str, Any]) -> str:
+    """One line per failed run of a learned policy: where it ended and what it did over its
+    last steps (with ``replay``, the r-states it acted as there)."""
+    lines = []
+    for f in summary["failures"]:
+        top = ", ".join(f"{a} x{n}" for a, n in list(f["last_ractions"].items())[:3])
+        line = (
+            f"- {f['building']} {f['task']} task {f['index']} seed {f['seed']} {f['policy']}: "
+            f"{f['steps']}/{f['step_limit']} steps, ended in {f['region']} ({f['place']}) "
+            f"{f['to_go_m']:.1f} m from the goal, {f['hits']} hits; last {LAST_STEPS} steps "
+            f"{f['last_path_m']:.1f} m driven, {f['last_net_m']:.1f} m net, {top}"
+        )
+        replay = f.get("replay")
+        if replay:
+            states = "; ".join(f"[{c['rstate']}] x{c['steps']}" for c in replay["rstates"][:2])
+            exact = "" if replay["replayed"] else " (replay differs)"
+            line += f"; r-states{exact}: {states}"
+        lines.append(line)
     return "\n".join(lines)
 
 
@@ -531,6 +654,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--kinds", nargs="+", default=list(rp.TASKS), help="task kinds")
     parser.add_argument("--tasks", type=int, help="tasks per building and kind (default: RUN's)")
     parser.add_argument("--workers", type=int, default=2, help="worker processes")
+    parser.add_argument(
+        "--explain",
+        action="store_true",
+        help="run the failed runs with no teacher again to record their r-states",
+    )
     parser.add_argument("-o", "--out", type=Path, required=True, help="output directory")
     args = parser.parse_args(argv)
     if args.buildings < 1 or (args.tasks is not None and args.tasks < 1):
@@ -542,16 +670,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         summary = run_benchmark(
             args.run, args.out, args.buildings, args.plan_seed, seeds=args.seeds,
-            kinds=args.kinds, tasks=args.tasks, workers=args.workers, status=status,
+            kinds=args.kinds, tasks=args.tasks, workers=args.workers, explain=args.explain,
+            status=status,
         )  # fmt: skip
     except TsrrlcaError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(file=sys.stderr)
     print(table(summary))
-    print(
-        f"\n{len(summary['failures'])} failed runs of the learned policies: {args.out}/summary.json"
-    )
+    failed = len(summary["failures"])
+    print(f"\n{failed} failed runs of the learned policies ({args.out / 'summary.json'}):")
+    print(failures_text(summary))
     return 0
 
 

@@ -158,3 +158,20 @@ def test_the_set_up_is_read_and_checked(reproduction, tmp_path) -> None:
     (broken / "settings.json").write_text(json.dumps(settings))
     with pytest.raises(TsrrlcaError, match=r"policy\.json: no such file"):
         ub.run_benchmark(broken, tmp_path / "out", 1, [PLAN_SEED], kinds=["navigate"])
+
+
+def test_a_run_with_no_teacher_runs_again_step_for_step(benchmark, reproduction) -> None:
+    out, summary = benchmark
+    row = next(r for r in summary["rows"] if r["policy"] == "alone")
+    variant, _, _ = ub.read_setup(reproduction)
+    replay = ub.explain_alone(out, row, variant, 1, PLAN_SEED)
+    assert replay["replayed"]
+    steps = json.loads((out / row["run"]).read_text())["steps"]
+    tail = steps["discrete"][-ub.LAST_STEPS :]
+    assert sum(c["steps"] for c in replay["rstates"]) == len(tail)
+    counted = {}
+    for cell in replay["rstates"]:
+        for action, n in cell["ractions"].items():
+            counted[action] = counted.get(action, 0) + n
+    assert counted == {f"({a}, {b})": tail.count([a, b]) for a, b in tail}
+    assert ub.explain_alone(out, {**row, "policy": "discrete"}, variant, 1, PLAN_SEED) is None
