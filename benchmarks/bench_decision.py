@@ -14,9 +14,9 @@ is then decided again as a running robot decides it, and each part is timed sepa
 
 Each row is the median (or the 95th percentile, or the largest) over the frames, each frame
 decided once: figures per decision, as the robot meets them, on a shared machine. The control
-period is 0.5 s. One simulated scan of Map 1 (``bench_lwr.one_scan_seconds``) is timed in the
-same run, before and after the frames (the faster kept), and the decision and its parts are
-also given as ratios to it (the goal: a whole decision in at most 2 scans).
+period is 0.5 s. One simulated scan of Map 1 is timed beside each frame's decision (under the
+same load, once each), and the decision and its parts are also given as ratios to the median
+scan (the goal: a whole decision in at most 2 scans).
 
 ``python benchmarks/bench_decision.py --profile`` prints a profile of the decisions instead
 (cProfile, the functions with the most time of their own, and the share of each layer).
@@ -38,6 +38,7 @@ from tsrrlca.pipeline import frame_facts
 from tsrrlca.relational.prolog import bridge
 from tsrrlca.relational.trace_db import TraceDB
 from tsrrlca.sim.mapfile import load_map, resolve_map_path
+from tsrrlca.sim.world import World
 from tsrrlca.traces.format import read_traces
 from tsrrlca.traces.recording import record_traces
 
@@ -47,10 +48,7 @@ CONTROL_PERIOD_MS = 500.0
 
 def run(quick: bool, profiler=None) -> list[dict]:
     """The rows; with a ``cProfile.Profile``, it profiles the frames' decisions only."""
-    from bench_lwr import one_scan_seconds  # beside this file
-
     traces_count = 2 if quick else 20
-    scan_seconds = one_scan_seconds(100 if quick else 400, 5)
     prolog = bridge()
     path = resolve_map_path("map1")
     with tempfile.TemporaryDirectory(prefix="bench-decision-") as tmp:
@@ -60,14 +58,19 @@ def run(quick: bool, profiler=None) -> list[dict]:
         traces = read_traces(out / "traces")
         options = LWROptions()
         parts: dict[str, list[float]] = {
-            k: [] for k in ("perception", "rstate", "db", "lwr", "discrete")
+            k: [] for k in ("scan", "perception", "rstate", "db", "lwr", "discrete")
         }
+        world = World(load_map(path), rng=np.random.default_rng(SEED))
+        world.reset(world.map.starts[sorted(world.map.starts)[0]])
         registers_seen: list[int] = []
         with TraceDB(out / "db", prolog) as db:
             policy = {key: demonstrated_order(db.ractions(key))[0] for key in db.rstate_keys()}
             for trace in traces:
                 for j in range(len(trace)):
                     scan = frame_scan(trace, j)
+                    started = time.perf_counter()
+                    world.scan()  # one simulated scan beside each decision, the same load
+                    parts["scan"].append(time.perf_counter() - started)
                     if profiler is not None:
                         profiler.enable()
                     t0 = time.perf_counter()
@@ -95,9 +98,8 @@ def run(quick: bool, profiler=None) -> list[dict]:
                     parts["lwr"].append(t4 - t3)
                     registers_seen.append(len(registers))
         frames = len(parts["rstate"])
-    scan_seconds = min(scan_seconds, one_scan_seconds(100 if quick else 400, 5))
     ms = {k: np.array(v) * 1e3 for k, v in parts.items()}
-    scan_ms = scan_seconds * 1e3
+    scan_ms = float(np.median(ms["scan"]))
     total = ms["rstate"] + ms["db"] + ms["lwr"]
     where = (
         f"{frames} frames of {traces_count} Map 1 navigation traces (seed {SEED}) against their "
@@ -143,7 +145,12 @@ def run(quick: bool, profiler=None) -> list[dict]:
             "ms",
             "r-state + the policy's look-up",
         ),
-        _row("one simulated scan (laser + sonars), Map 1", scan_ms, "ms", "same run, fastest"),
+        _row(
+            "one simulated scan (laser + sonars), Map 1, median",
+            scan_ms,
+            "ms",
+            "one World.scan beside each frame's decision, timed as the decisions",
+        ),
         _row(
             "continuous decision / one scan, medians",
             float(np.median(total)) / scan_ms,

@@ -10,9 +10,9 @@ read when the benchmark runs), and its note names that model (training map, seed
 the first digits of the file's SHA-256), so a row kept from an earlier run shows which model
 it measured.
 
-One simulated scan of Map 1 (laser + sonars, ``bench_lwr.one_scan_seconds``) is timed in the
-same run, before and after the frames, and a frame is also given as a ratio to it: on a loaded
-machine the ratio holds where the single figures do not.
+Each frame's scan (laser + sonars at its pose) is simulated again and timed in the same run and
+the same way (fastest of ``repeats`` per frame), and a frame is also given as a ratio to the
+median scan: on a loaded machine the ratio holds where the single figures do not.
 
 The rows "previous" time the detectors as they were before they were vectorized
 (``tsrrlca/perception/reference.py``) on the same frames in the same run, interleaved frame by
@@ -98,12 +98,13 @@ def run(quick: bool) -> list[dict]:
     model = model_note(classifier)
     rows: list[dict] = []
     scans: list[Scan] = []
+    sensing: list[tuple] = []  # (pose, segments, generator) of each frame, to time its scan
     for k, name in enumerate(MAPS):
         world = bundled_map(name)
         rng = np.random.default_rng(100 + k)
-        scans += [
-            read_scan(p, world.segments, rng=rng) for p in random_free_poses(world, frames, rng)
-        ]
+        poses = random_free_poses(world, frames, rng)
+        scans += [read_scan(p, world.segments, rng=rng) for p in poses]
+        sensing += [(p, world.segments, rng) for p in poses]
     note = (
         f"{len(scans)} noisy frames of {' and '.join(MAPS)}, fastest of {repeats} per frame; "
         f"{model}"
@@ -118,12 +119,13 @@ def run(quick: bool) -> list[dict]:
     def previous(scan: Scan) -> object:
         return classifier.classify_features(reference_geometry(scan).place_features())
 
-    from bench_lwr import one_scan_seconds  # beside this file
-
-    scan_ms = one_scan_seconds(100, repeats) * 1e3
     whole = frame_times(lambda s: perceive(s, classifier=classifier), scans, repeats) * 1e3
+    # each frame's scan simulated again, timed as the frames are (fastest of repeats)
+    scan_ms = (
+        float(np.median(frame_times(lambda f: read_scan(f[0], f[1], rng=f[2]), sensing, repeats)))
+        * 1e3
+    )
     only_landmarks = frame_times(landmarks, scans, repeats) * 1e3
-    scan_ms = min(scan_ms, one_scan_seconds(100, repeats) * 1e3)
     rows += [
         {
             "benchmark": "perception: perceive one frame (landmarks + place), median",
@@ -141,8 +143,8 @@ def run(quick: bool) -> list[dict]:
             "benchmark": "perception: perceive one frame / one simulated scan, medians",
             "value": float(np.median(whole)) / scan_ms,
             "unit": "ratio",
-            "note": f"one scan of Map 1 (laser + sonars) {scan_ms:.3f} ms, fastest block of "
-            "100, timed before and after the frames; goal 0.25 ms a frame",
+            "note": f"the frames' own scans simulated again (laser + sonars), {scan_ms:.3f} ms, "
+            f"fastest of {repeats} per frame as the frames; goal 0.25 ms a frame",
         },
         {
             "benchmark": "perception: landmarks only (discontinuities, walls, corners, sonar), "
