@@ -308,17 +308,56 @@ def continuous_action(
     same_raction = action_key if options.registers is Registers.SAME_RACTION else None
     selected = registers.mask(rstate.key if key is None else key, same_raction)
     distances = registers.table.distances(rstate, options.triangulation, selected)
-    weights = np.where(selected, kernel_weights(distances, options.kernel, options.bandwidth), 0.0)
-    speed, turn_deg = combine(
-        discrete, registers.values, weights, options.combination, options.prior_weight
-    )
+    if options.kernel is Kernel.GAUSSIAN and options.combination is Combination.PRIOR:
+        speed, turn_deg, weights, n_used = _gaussian_prior(
+            discrete, registers.values, distances, selected, options
+        )
+    else:
+        weights = np.where(
+            selected, kernel_weights(distances, options.kernel, options.bandwidth), 0.0
+        )
+        speed, turn_deg = combine(
+            discrete, registers.values, weights, options.combination, options.prior_weight
+        )
+        n_used = int(np.count_nonzero(weights))
     speed, turn_deg, clamped = clamp(float(speed), float(turn_deg), options.limits)
     return ContinuousAction(
         speed=speed,
         turn_rad=math.radians(turn_deg),
         weights=weights,
         distances=distances,
-        n_used=int(np.count_nonzero(weights)),
+        n_used=n_used,
         discrete=discrete,
         clamped=clamped,
+    )
+
+
+def _gaussian_prior(
+    discrete: tuple[float, float],
+    values: np.ndarray,
+    distances: np.ndarray,
+    selected: np.ndarray,
+    options: LWROptions,
+) -> tuple[float, float, np.ndarray, int]:
+    """:func:`kernel_weights` (Gaussian) and :func:`combine` (prior) with the same numbers,
+    the elementwise steps compiled (:mod:`tsrrlca.control.lwr_kernels`) around numpy's
+    ``exp``, sum and product. Returns ``speed, turn_deg`` (unclamped), the weights and how
+    many are above 0."""
+    from tsrrlca.control import lwr_kernels  # here: importing loads no numba
+
+    exponents, usable = lwr_kernels.gaussian_exponents(
+        distances, selected, float(options.bandwidth)
+    )
+    weights, n_used = lwr_kernels.taking_part(np.exp(exponents), usable)
+    prior = options.prior_weight
+    total = prior + float(weights.sum())
+    if total <= 0.0:
+        return float(discrete[0]), float(discrete[1]), weights, n_used
+    share_speed, share_turn = (weights / total @ values).tolist() if weights.size else (0.0, 0.0)
+    factor = prior / total
+    return (
+        factor * float(discrete[0]) + share_speed,
+        factor * float(discrete[1]) + share_turn,
+        weights,
+        n_used,
     )

@@ -689,14 +689,15 @@ class ElementTable:
         labels, values = _element_lists(rstate, self.kinds)
         robot: list[tuple[float, float]] = []
         cols: list[int] = []
+        columns = self.columns
         for (distance, bearing), slot in zip(values, element_slots(labels), strict=True):
-            column = self.columns.get(slot)
-            # usable as in _usable: finite numbers, not beyond MAX_ELEMENT_DISTANCE, >= 0
+            column = columns.get(slot)
+            # usable as in _usable: finite numbers (NaN fails both comparisons), not beyond
+            # MAX_ELEMENT_DISTANCE, >= 0
             if (
                 column is not None
-                and math.isfinite(distance)
-                and math.isfinite(bearing)
-                and distance <= MAX_ELEMENT_DISTANCE
+                and -math.inf < distance <= MAX_ELEMENT_DISTANCE
+                and -math.inf < bearing < math.inf
             ):
                 robot.append((max(float(distance), 0.0), float(bearing)))
                 cols.append(column)
