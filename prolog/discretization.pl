@@ -6,6 +6,7 @@
             turn_description/2,         % +AngleDeg, -Turn
             wrap_degrees/2,             % +AngleDeg0, -AngleDeg
             round_value/2,              % +Number, -Rounded
+            point_description/3,        % +AngleDeg, +Metres, -Description
             orientation_name/1,         % ?Orientation
             distance_name/1,            % ?Description
             wall_length_name/1,         % ?Length
@@ -94,6 +95,9 @@ sector(A, Orientation) :-
 
 distance_description(Metres, Description) :-
     checked_number(Metres),
+    distance_class(Metres, Description).
+
+distance_class(Metres, Description) :-
     (   Metres =< 0.3
     ->  Description = hit
     ;   Metres =< 1.5
@@ -201,6 +205,23 @@ wrap_degrees(AngleDeg0, AngleDeg) :-
 round_value(Number, Rounded) :-
     checked_number(Number),
     Rounded is round(Number*100)/100.0.
+
+%!  point_description(+AngleDeg, +Metres, -Description) is det.
+%
+%   Description is `[Orientation, Distance, AngleDegRounded, MetresRounded]` of a point at
+%   bearing AngleDeg, Metres away: orientation/2, distance_description/2 and round_value/2
+%   of both, in one step (an r-state describes some fifteen points a frame).
+%
+%   @error type_error(number, X) if AngleDeg or Metres is not a number.
+
+point_description(AngleDeg, Metres, [Orientation, Distance, AngleRounded, MetresRounded]) :-
+    checked_number(AngleDeg),
+    checked_number(Metres),
+    wrap_degrees(AngleDeg, Angle),
+    sector(Angle, Orientation),
+    distance_class(Metres, Distance),
+    AngleRounded is round(AngleDeg*100)/100.0,
+    MetresRounded is round(Metres*100)/100.0.
 
 %   checked_number(+X): X is a number; else the error of must_be(number, X).  The test
 %   comes first: the predicates here run tens of times per frame.

@@ -131,3 +131,28 @@ test(negative_half, R == -0.13) :- round_value(-0.125, R).
 test(no_negative_zero, R == 0.0) :- round_value(-0.001, R).
 
 :- end_tests(round_value).
+
+% point_description/3 is orientation/2, distance_description/2 and round_value/2 at once,
+% on the class boundaries, integers, angles to be wrapped and halfway roundings.
+:- begin_tests(point_description).
+
+test(as_its_parts, Differences == []) :-
+    Angles = [-540.0, -180.0, -157.5, -112.5, -67.5, -22.5, -0.0, 0, 0.125, 22.5, 67.5,
+              112.5, 157.5, 157.6, 180.0, 180, 359.99, 725.3],
+    Distances = [0, 0.0, 0.3, 0.300001, 1.5, 4.0, 4.005, 12],
+    findall(A-D-Got-Expected,
+            ( member(A, Angles),
+              member(D, Distances),
+              point_description(A, D, Got),
+              orientation(A, O),
+              distance_description(D, C),
+              round_value(A, AR),
+              round_value(D, DR),
+              Expected = [O, C, AR, DR],
+              Got \== Expected
+            ),
+            Differences).
+test(not_a_number, [error(type_error(number, far))]) :-
+    point_description(0.0, far, _).
+
+:- end_tests(point_description).

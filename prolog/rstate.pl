@@ -50,6 +50,7 @@
                 turn_description/2,
                 wrap_degrees/2,
                 round_value/2,
+                point_description/3,
                 orientation_name/1,
                 distance_name/1,
                 wall_length_name/1,
@@ -370,11 +371,6 @@ kind_elements([landmark(Kind0, _, Dist, Angle, _)|Landmarks], Kind, Elements) :-
     ),
     kind_elements(Landmarks, Kind, Elements1).
 
-point_description(Angle, Dist, [Orientation, Distance, AngleDeg, Metres]) :-
-    orientation(Angle, Orientation),
-    distance_description(Dist, Distance),
-    round_value(Angle, AngleDeg),
-    round_value(Dist, Metres).
 
 %!  goal_polar(-AngleDeg, -Distance) is semidet.
 %
