@@ -138,6 +138,8 @@ def _usable_max_range(value: object, fallback: float) -> float:
 def _clean(
     angles: object, ranges: object, max_range: object, fallback: float
 ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The rules of the module docstring in numpy (what :func:`_usable`'s compiled pass is
+    compared with): usable angles, ranges clamped to the max range, the max range."""
     a, r = _as_vector(angles), _as_vector(ranges)
     n = min(len(a), len(r))
     a, r = a[:n], r[:n]
@@ -150,16 +152,14 @@ def _clean(
 
 def laser_readings(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> LaserReadings:
     """The usable laser readings of ``scan``, by the rules of the module docstring."""
-    angles, ranges, top = _clean(
+    angles, ranges, top, ascending = _usable(
         scan.laser_angles,
         scan.laser_ranges,
         scan.laser_max_range,
         config.fallback_laser_max_range,
+        config.laser_range,
     )
-    if top > config.laser_range:
-        top = config.laser_range
-        ranges = np.minimum(ranges, top)
-    if not (angles[1:] >= angles[:-1]).all():  # a laser scans right to left: mostly sorted
+    if not ascending:  # a laser scans right to left: mostly sorted
         order = np.argsort(angles, kind="stable")
         angles, ranges = angles[order], ranges[order]
     return LaserReadings(angles=angles, ranges=ranges, max_range=top)
@@ -167,10 +167,27 @@ def laser_readings(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> Las
 
 def sonar_readings(scan: Scan, config: PerceptionConfig = DEFAULT_CONFIG) -> SonarReadings:
     """The usable sonar readings of ``scan``, by the rules of the module docstring."""
-    angles, ranges, top = _clean(
+    angles, ranges, top, _ = _usable(
         scan.sonar_angles,
         scan.sonar_ranges,
         scan.sonar_max_range,
         config.fallback_sonar_max_range,
+        math.inf,
     )
     return SonarReadings(angles=angles, ranges=ranges, max_range=top)
+
+
+def _usable(
+    angles: object, ranges: object, max_range: object, fallback: float, cap: float
+) -> tuple[np.ndarray, np.ndarray, float, bool]:
+    """:func:`_clean`, then the max range capped at ``cap`` (m) and the ranges with it, in one
+    compiled pass (:func:`tsrrlca.perception.readings_kernels.usable_readings`); and whether
+    the angles are ascending."""
+    from tsrrlca.perception import readings_kernels  # here: importing loads no numba
+
+    a, r = _as_vector(angles), _as_vector(ranges)
+    n = min(len(a), len(r))
+    top = _usable_max_range(max_range, fallback)
+    clamp = cap if top > cap else top
+    a, r, ascending = readings_kernels.usable_readings(a[:n], r[:n], top, clamp)
+    return a, r, clamp, ascending

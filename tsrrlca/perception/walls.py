@@ -234,15 +234,14 @@ def _wall(x1: float, y1: float, x2: float, y2: float, indices: np.ndarray) -> Wa
     scale = max(length, 1e-12)
     ux, uy = dx / scale, dy / scale
     start, end, direction = np.array([[x1, y1], [x2, y2], [ux, uy]])  # one array, three rows
-    for name, value in (
-        ("start", start),
-        ("end", end),
-        ("indices", indices),
-        ("length", length),
-        ("direction", direction),
-        ("coords", (x1, y1, x2, y2, ux, uy)),
-    ):
-        object.__setattr__(wall, name, value)
+    wall.__dict__.update(  # the frozen dataclass's fields, set once as __init__ would
+        start=start,
+        end=end,
+        indices=indices,
+        length=length,
+        direction=direction,
+        coords=(x1, y1, x2, y2, ux, uy),
+    )
     return wall
 
 
