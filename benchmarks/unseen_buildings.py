@@ -448,16 +448,19 @@ def rstate_text(key: Any) -> str:
 def explain_alone(
     out: Path, failure: Mapping[str, Any], variant: Mapping[str, Any], tasks: int, plan_seed: int
 ) -> dict[str, Any] | None:
-    """The r-states of a failed run with no teacher, by running it again: the same task, the
-    same noise, the reproduction's learned DB as the run found it (a run with no teacher
-    stores nothing, so the DB it met is the learned one) and the executor's ``on_step``.
+    """The r-states of a failed run with no teacher, by running it again with the executor's
+    ``on_step``: the building's tasks up to this one, in order, with one executor (as the
+    experiment ran them: the executor remembers the most similar r-state of each r-state key
+    it met, so a run depends on the runs before it), the same noise, and the reproduction's
+    learned DB as the runs found it (a run with no teacher stores nothing).
 
     Returns:
-        ``replayed`` (the run again took the same r-actions, step for step), and over the
-        last :data:`LAST_STEPS` steps ``rstates``: one entry per r-state acted as, most steps
-        first: ``rstate`` (:func:`rstate_text`), ``steps``, ``ractions`` (r-action -> steps),
-        ``sources``, ``in_db``, ``in_qtable``; None for a run that is not a run with no
-        teacher.
+        ``replayed`` (the run again took the same r-actions, step for step), ``success`` of
+        the run again, and over its last :data:`LAST_STEPS` steps ``rstates``: one entry per
+        r-state acted as (the robot's own, or the most similar known one it acted as), most
+        steps first: ``rstate`` (:func:`rstate_text`), ``steps``, ``ractions`` (r-action ->
+        steps), ``sources``, ``in_db``, ``in_qtable``; None for a run that is not a run with
+        no teacher.
     """
     import tempfile
 
@@ -477,10 +480,10 @@ def explain_alone(
     world = load_map(path)
     learned = rp.learning_dir(out, kind, "tsrrlca", seed)
     policy = load_policy(learned / "policy.json")
-    spec = rp.experiment_tasks(str(path), kind, tasks, plan_seed)[index]
-    noise = np.random.SeedSequence(
+    specs = rp.experiment_tasks(str(path), kind, tasks, plan_seed)[: index + 1]
+    noises = np.random.SeedSequence(
         seed, spawn_key=(rp.map_index(str(path)), rp.TASKS.index(kind))
-    ).spawn(tasks)[index]  # the experiment's noise of this task
+    ).spawn(tasks)  # the experiment's noise of each task
     decisions: list[Any] = []
     with rp.keyed(variant["key_elements"]), tempfile.TemporaryDirectory() as tmp:
         copy_db(learned / "db", Path(tmp) / "db")
@@ -499,9 +502,11 @@ def explain_alone(
                 ),
                 planner=Demonstrator(world).planner(),
             )
-            again = executor.run(
-                spec, fresh_generator(noise), on_step=lambda step, d: decisions.append(d)
-            )
+            for spec, noise in zip(specs, noises, strict=False):
+                decisions.clear()
+                again = executor.run(
+                    spec, fresh_generator(noise), on_step=lambda step, d: decisions.append(d)
+                )
             in_db = {d.key: executor.known(d.key) for d in decisions}
     replayed = [None if a is None else list(a) for a in again.discrete] == saved["steps"][
         "discrete"
@@ -525,7 +530,7 @@ def explain_alone(
         source = str(decision.source)
         cell["sources"][source] = cell["sources"].get(source, 0) + 1
     rstates = sorted(cells.values(), key=lambda c: -c["steps"])
-    return {"replayed": replayed, "rstates": rstates}
+    return {"replayed": replayed, "success": again.success, "rstates": rstates}
 
 
 def table(summary: Mapping[str, Any]) -> str:
