@@ -10,9 +10,10 @@ read when the benchmark runs), and its note names that model (training map, seed
 the first digits of the file's SHA-256), so a row kept from an earlier run shows which model
 it measured.
 
-Each frame's scan (laser + sonars at its pose) is simulated again and timed in the same run and
-the same way (fastest of ``repeats`` per frame), and a frame is also given as a ratio to the
-median scan: on a loaded machine the ratio holds where the single figures do not.
+Each frame's scan (laser + sonars at its pose) is simulated again right after the frame is
+perceived and timed the same way (fastest of ``repeats`` per frame), and a frame is also given
+as a ratio to the median scan: on a loaded machine the ratio holds where the single figures do
+not.
 
 The rows "previous" time the detectors as they were before they were vectorized
 (``tsrrlca/perception/reference.py``) on the same frames in the same run, interleaved frame by
@@ -119,12 +120,16 @@ def run(quick: bool) -> list[dict]:
     def previous(scan: Scan) -> object:
         return classifier.classify_features(reference_geometry(scan).place_features())
 
-    whole = frame_times(lambda s: perceive(s, classifier=classifier), scans, repeats) * 1e3
-    # each frame's scan simulated again, timed as the frames are (fastest of repeats)
-    scan_ms = (
-        float(np.median(frame_times(lambda f: read_scan(f[0], f[1], rng=f[2]), sensing, repeats)))
-        * 1e3
+    # each frame perceived, and its scan simulated again, one after the other (the same load)
+    frames_and_scans = [(scan, *where) for scan, where in zip(scans, sensing, strict=True)]
+    whole, rescan = paired_times(
+        lambda f: perceive(f[0], classifier=classifier),
+        lambda f: read_scan(f[1], f[2], rng=f[3]),
+        frames_and_scans,
+        repeats,
     )
+    whole *= 1e3
+    scan_ms = float(np.median(rescan)) * 1e3
     only_landmarks = frame_times(landmarks, scans, repeats) * 1e3
     rows += [
         {
@@ -143,8 +148,9 @@ def run(quick: bool) -> list[dict]:
             "benchmark": "perception: perceive one frame / one simulated scan, medians",
             "value": float(np.median(whole)) / scan_ms,
             "unit": "ratio",
-            "note": f"the frames' own scans simulated again (laser + sonars), {scan_ms:.3f} ms, "
-            f"fastest of {repeats} per frame as the frames; goal 0.25 ms a frame",
+            "note": f"each frame's scan simulated again (laser + sonars) right after the frame "
+            f"is perceived, {scan_ms:.3f} ms, fastest of {repeats} per frame as the frames; "
+            "goal 0.25 ms a frame",
         },
         {
             "benchmark": "perception: landmarks only (discontinuities, walls, corners, sonar), "
