@@ -25,15 +25,13 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Polygon
 from matplotlib.ticker import MaxNLocator
 
 from tsrrlca.experiments.metrics import QUALITY_MEASURES, describe, guidance_sequence
 from tsrrlca.learning.curves import RunCurves, plot_curves
-from tsrrlca.sim.draw import DOOR_COLOUR, OBSTACLE_COLOUR, PLACE_COLOURS, WALL_COLOUR
+from tsrrlca.sim.draw import draw_structure
 from tsrrlca.sim.maps import Map
 
 #: Colour, line style, width and legend name of each policy's path.
@@ -123,36 +121,7 @@ class TrajectoryPanel:
 
 def draw_plan(ax: Axes, world: Map) -> None:
     """A light plan of ``world`` under the paths: place regions, walls, doors, obstacles."""
-    for region in world.regions:
-        ax.add_patch(
-            Polygon(
-                region.polygon,
-                closed=True,
-                facecolor=PLACE_COLOURS[region.place],
-                edgecolor="none",
-                alpha=0.45,
-                zorder=1,
-            )
-        )
-    for obstacle in world.obstacles:
-        ax.add_patch(
-            Polygon(
-                obstacle.polygon,
-                closed=True,
-                facecolor=OBSTACLE_COLOUR,
-                edgecolor="#3b3026",
-                alpha=0.6,
-                linewidth=0.6,
-                zorder=2,
-            )
-        )
-    walls = np.asarray(world.walls, dtype=float).reshape(-1, 2, 2)
-    ax.add_collection(LineCollection(walls, colors=WALL_COLOUR, linewidths=1.8, zorder=3))
-    openings = np.array([d.jambs for d in world.doors]).reshape(-1, 2, 2)
-    if len(openings):
-        ax.add_collection(
-            LineCollection(openings, colors=DOOR_COLOUR, linewidths=1.0, linestyles="--", zorder=3)
-        )
+    draw_structure(ax, world, light=True)
     ax.set_xlim(-0.3, world.width + 0.3)
     ax.set_ylim(-0.3, world.height + 0.3)
 

@@ -43,20 +43,67 @@ SONAR_COLOUR = "#7b2fbf"
 ROBOT_COLOUR = "#2a9d8f"
 
 
-def draw_map(ax: Axes, world: Map, *, names: bool = True) -> None:
-    """Draw regions (coloured by place), walls, doors, obstacles, goals and starts on ``ax``."""
+def draw_structure(ax: Axes, world: Map, *, light: bool = False) -> None:
+    """The place regions, obstacles, walls and doors of ``world`` on ``ax``: as :func:`draw_map`
+    shows a map, or ``light`` (faded regions and obstacles, thinner lines) for a plan under
+    paths drawn over it."""
     for region in world.regions:
         ax.add_patch(
             Polygon(
                 region.polygon,
                 closed=True,
                 facecolor=PLACE_COLOURS[region.place],
-                edgecolor="white",
+                edgecolor="none" if light else "white",
                 linewidth=0.8,
+                alpha=0.45 if light else None,
                 zorder=1,
             )
         )
-        if names and region.place != Place.DOOR:
+    for obstacle in world.obstacles:
+        ax.add_patch(
+            Polygon(
+                obstacle.polygon,
+                closed=True,
+                facecolor=OBSTACLE_COLOUR,
+                edgecolor="#3b3026",
+                linewidth=0.6 if light else 0.8,
+                hatch=None if light else "///",
+                alpha=0.6 if light else None,
+                zorder=2 if light else 3,
+            )
+        )
+    lines = 3 if light else 4  # the walls' and doors' zorder
+    walls = np.asarray(world.walls, dtype=float).reshape(-1, 2, 2)
+    ax.add_collection(
+        LineCollection(
+            walls,
+            colors=WALL_COLOUR,
+            linewidths=1.8 if light else 2.2,
+            capstyle=None if light else "projecting",
+            zorder=lines,
+        )
+    )
+    openings = np.array([d.jambs for d in world.doors]).reshape(-1, 2, 2)
+    if len(openings):
+        ax.add_collection(
+            LineCollection(
+                openings,
+                colors=DOOR_COLOUR,
+                linewidths=1.0 if light else 1.2,
+                linestyles="--",
+                zorder=lines,
+            )
+        )
+        if not light:
+            jambs = openings.reshape(-1, 2)
+            ax.plot(jambs[:, 0], jambs[:, 1], "o", color=DOOR_COLOUR, markersize=2.5, zorder=5)
+
+
+def draw_map(ax: Axes, world: Map, *, names: bool = True) -> None:
+    """Draw regions (coloured by place), walls, doors, obstacles, goals and starts on ``ax``."""
+    draw_structure(ax, world)
+    for region in world.regions if names else ():
+        if region.place != Place.DOOR:
             x, y = _label_point(region.polygon, world)
             ax.text(
                 x,
@@ -69,29 +116,6 @@ def draw_map(ax: Axes, world: Map, *, names: bool = True) -> None:
                 style="italic",
                 zorder=5,
             )
-    for obstacle in world.obstacles:
-        ax.add_patch(
-            Polygon(
-                obstacle.polygon,
-                closed=True,
-                facecolor=OBSTACLE_COLOUR,
-                edgecolor="#3b3026",
-                linewidth=0.8,
-                hatch="///",
-                zorder=3,
-            )
-        )
-    walls = np.asarray(world.walls).reshape(-1, 2, 2)
-    ax.add_collection(
-        LineCollection(walls, colors=WALL_COLOUR, linewidths=2.2, capstyle="projecting", zorder=4)
-    )
-    openings = np.array([d.jambs for d in world.doors]).reshape(-1, 2, 2)
-    if len(openings):
-        ax.add_collection(
-            LineCollection(openings, colors=DOOR_COLOUR, linewidths=1.2, linestyles="--", zorder=4)
-        )
-        jambs = openings.reshape(-1, 2)
-        ax.plot(jambs[:, 0], jambs[:, 1], "o", color=DOOR_COLOUR, markersize=2.5, zorder=5)
     for name, (x, y) in world.goals.items():
         ax.plot(
             x,
