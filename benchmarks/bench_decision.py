@@ -45,6 +45,10 @@ from tsrrlca.traces.recording import record_traces
 SEED = 2010
 CONTROL_PERIOD_MS = 500.0
 
+#: The clock of every timing here: the thread's CPU time, so that the time the process waits
+#: for a core on a shared machine is not counted (the load still slows what runs).
+CLOCK = time.thread_time
+
 
 def run(quick: bool, profiler=None) -> list[dict]:
     """The rows; with a ``cProfile.Profile``, it profiles the frames' decisions only."""
@@ -68,27 +72,27 @@ def run(quick: bool, profiler=None) -> list[dict]:
             for trace in traces:
                 for j in range(len(trace)):
                     scan = frame_scan(trace, j)
-                    started = time.perf_counter()
+                    started = CLOCK()
                     world.scan()  # one simulated scan beside each decision, the same load
-                    parts["scan"].append(time.perf_counter() - started)
+                    parts["scan"].append(CLOCK() - started)
                     if profiler is not None:
                         profiler.enable()
-                    t0 = time.perf_counter()
+                    t0 = CLOCK()
                     percept = perceive(scan)  # pipeline.observe's two steps
-                    tp = time.perf_counter()
+                    tp = CLOCK()
                     facts = frame_facts(percept, trace.goal_distance[j], trace.goal_bearing[j])
                     rstate, _ = prolog.rstate_raction(facts)
-                    t1 = time.perf_counter()
+                    t1 = CLOCK()
                     action = policy.get(rstate.key)
-                    t2 = time.perf_counter()
+                    t2 = CLOCK()
                     if action is None:
                         if profiler is not None:
                             profiler.disable()
                         continue
                     registers = RegisterSet.from_registers(db.registers(rstate.key), options)
-                    t3 = time.perf_counter()
+                    t3 = CLOCK()
                     continuous_action(rstate, action, registers, options)
-                    t4 = time.perf_counter()
+                    t4 = CLOCK()
                     if profiler is not None:
                         profiler.disable()
                     parts["perception"].append(tp - t0)

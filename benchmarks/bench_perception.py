@@ -10,10 +10,10 @@ read when the benchmark runs), and its note names that model (training map, seed
 the first digits of the file's SHA-256), so a row kept from an earlier run shows which model
 it measured.
 
-Each frame's scan (laser + sonars at its pose) is simulated again right after the frame is
-perceived and timed the same way (fastest of ``repeats`` per frame), and a frame is also given
-as a ratio to the median scan: on a loaded machine the ratio holds where the single figures do
-not.
+Each frame's scan (laser + sonars at its pose) is simulated again and timed the same way
+(fastest of ``repeats`` per frame, in passes taking turns with the passes perceiving the
+frames), and a frame is also given as a ratio to the median scan: on a loaded machine the
+ratio holds better than the single figures.
 
 The rows "previous" time the detectors as they were before they were vectorized
 (``tsrrlca/perception/reference.py``) on the same frames in the same run, interleaved frame by
@@ -54,15 +54,19 @@ MAPS = ("map1", "map2")
 CHECK_MAPS = ("map1", "map2", "map3", "maps/validation/val1.yaml", "maps/validation/val2.yaml")
 REAL_SCANS = Path(__file__).resolve().parents[1] / "tests" / "data" / "real-scans.log"
 
+#: The clock of every timing here: the thread's CPU time, so that the time the process waits
+#: for a core on a shared machine is not counted (the load still slows what runs).
+CLOCK = time.thread_time
+
 
 def frame_times(work: Callable[[Scan], object], scans: list[Scan], repeats: int) -> np.ndarray:
     """``(F,)`` seconds per frame: the fastest of ``repeats`` runs of ``work`` on each scan."""
     best = np.full(len(scans), np.inf)
     for _ in range(repeats):
         for i, scan in enumerate(scans):
-            started = time.perf_counter()
+            started = CLOCK()
             work(scan)
-            best[i] = min(best[i], time.perf_counter() - started)
+            best[i] = min(best[i], CLOCK() - started)
     return best
 
 
@@ -74,13 +78,37 @@ def paired_times(
     best_new, best_old = np.full(len(scans), np.inf), np.full(len(scans), np.inf)
     for _ in range(repeats):
         for i, scan in enumerate(scans):
-            started = time.perf_counter()
+            started = CLOCK()
             new(scan)
-            middle = time.perf_counter()
+            middle = CLOCK()
             old(scan)
             best_new[i] = min(best_new[i], middle - started)
-            best_old[i] = min(best_old[i], time.perf_counter() - middle)
+            best_old[i] = min(best_old[i], CLOCK() - middle)
     return best_new, best_old
+
+
+def alternating_times(
+    work: Callable[[Scan], object],
+    scans: list[Scan],
+    other: Callable[[tuple], object],
+    items: list[tuple],
+    repeats: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(F,)`` seconds per frame of ``work`` and ``(I,)`` per item of ``other``, each the
+    fastest of ``repeats``: a pass of one over all its inputs, then a pass of the other, in
+    turn, so that both meet the machine's load over the same stretch of time and each runs
+    with its own data in the caches."""
+    best_work, best_other = np.full(len(scans), np.inf), np.full(len(items), np.inf)
+    for _ in range(repeats):
+        for i, scan in enumerate(scans):
+            started = CLOCK()
+            work(scan)
+            best_work[i] = min(best_work[i], CLOCK() - started)
+        for i, item in enumerate(items):
+            started = CLOCK()
+            other(item)
+            best_other[i] = min(best_other[i], CLOCK() - started)
+    return best_work, best_other
 
 
 def model_note(classifier: PlaceClassifier) -> str:
@@ -120,12 +148,12 @@ def run(quick: bool) -> list[dict]:
     def previous(scan: Scan) -> object:
         return classifier.classify_features(reference_geometry(scan).place_features())
 
-    # each frame perceived, and its scan simulated again, one after the other (the same load)
-    frames_and_scans = [(scan, *where) for scan, where in zip(scans, sensing, strict=True)]
-    whole, rescan = paired_times(
-        lambda f: perceive(f[0], classifier=classifier),
-        lambda f: read_scan(f[1], f[2], rng=f[3]),
-        frames_and_scans,
+    # passes perceiving every frame and passes simulating every frame's scan again, in turn
+    whole, rescan = alternating_times(
+        lambda s: perceive(s, classifier=classifier),
+        scans,
+        lambda f: read_scan(f[0], f[1], rng=f[2]),
+        sensing,
         repeats,
     )
     whole *= 1e3
@@ -148,8 +176,8 @@ def run(quick: bool) -> list[dict]:
             "benchmark": "perception: perceive one frame / one simulated scan, medians",
             "value": float(np.median(whole)) / scan_ms,
             "unit": "ratio",
-            "note": f"each frame's scan simulated again (laser + sonars) right after the frame "
-            f"is perceived, {scan_ms:.3f} ms, fastest of {repeats} per frame as the frames; "
+            "note": f"each frame's scan simulated again (laser + sonars), {scan_ms:.3f} ms, "
+            f"fastest of {repeats} per frame, in passes taking turns with the frames'; "
             "goal 0.25 ms a frame",
         },
         {
