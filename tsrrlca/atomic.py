@@ -1,6 +1,7 @@
 """Files written atomically: a crash or an interruption leaves the old file or the new one,
 never part of it (a temporary ``.part`` file in the same directory, flushed and synced, then
-renamed over the path; after a hard kill a stray ``.part`` file may stay beside it)."""
+renamed over the path; after a hard kill a stray ``.part`` file may stay beside it); and the
+JSON objects written so, read back with errors that name the file."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
+
+from tsrrlca.errors import TsrrlcaError
 
 
 def atomic_write(
@@ -46,6 +49,26 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
 def atomic_write_json(path: str | os.PathLike[str], data: Any, indent: int | None = 1) -> Path:
     """:func:`atomic_write_text` of ``data`` as JSON (NaN and infinities refused)."""
     return atomic_write_text(path, json.dumps(data, indent=indent, allow_nan=False) + "\n")
+
+
+def read_json_object(path: str | os.PathLike[str], what: str = "") -> dict[str, Any]:
+    """The JSON object in ``path``.
+
+    Raises:
+        TsrrlcaError: the file cannot be read (``what`` it should hold, e.g. "the results",
+            names it), is not JSON (the line) or holds another JSON value.
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        reading = f"cannot read {what}" if what else "cannot read"
+        raise TsrrlcaError(f"{path}: {reading} ({exc.strerror})") from None
+    except json.JSONDecodeError as exc:
+        raise TsrrlcaError(f"{path}: not JSON (line {exc.lineno}: {exc.msg})") from None
+    if not isinstance(data, dict):
+        raise TsrrlcaError(f"{path}: expected a JSON object")
+    return data
 
 
 def _fsync_dir(directory: Path) -> None:

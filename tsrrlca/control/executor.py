@@ -59,6 +59,7 @@ from typing import Any
 
 import numpy as np
 
+from tsrrlca.atomic import atomic_write_json
 from tsrrlca.control.guidance import GuidanceRequest, GuidanceStore, Teacher, guidance_trace
 from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
 from tsrrlca.control.metrics import RunMetrics, proximity_penalty, run_metrics, surface_clearance
@@ -71,7 +72,7 @@ from tsrrlca.learning.actions import (
     demonstrated_order,
 )
 from tsrrlca.learning.episodes import Rewards, Task, TaskWorld, step_limit
-from tsrrlca.learning.policy import Policy, atomic_write_json
+from tsrrlca.learning.policy import Policy
 from tsrrlca.perception import PlaceClassifier
 from tsrrlca.pipeline import Observation, observe
 from tsrrlca.relational.prolog import PrologBridge

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from tsrrlca.atomic import read_json_object
 from tsrrlca.errors import TsrrlcaError
 
 if TYPE_CHECKING:
@@ -231,14 +232,7 @@ def load_results(directory: str | Path) -> dict[str, Any]:
     """
     directory = Path(directory)
     path = directory / RESULTS_NAME
-    try:
-        results = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise TsrrlcaError(f"{path}: cannot read the results ({exc.strerror})") from None
-    except json.JSONDecodeError as exc:
-        raise TsrrlcaError(f"{path}: not JSON (line {exc.lineno}: {exc.msg})") from None
-    if not isinstance(results, dict):
-        raise TsrrlcaError(f"{path}: expected a JSON object")
+    results = read_json_object(path, "the results")
     manifest_path = directory / MANIFEST_NAME
     if manifest_path.is_file():
         try:
@@ -1126,7 +1120,7 @@ def write_report(out_dir: Path, results: dict) -> tuple[Path, Path]:
     from ``results`` (the contents of ``out_dir/results.json``, optionally with the manifest's
     command, revision, machine and wall time) and the files it names relative to ``out_dir``.
     Returns the two paths."""
-    from tsrrlca.learning.policy import atomic_write_text
+    from tsrrlca.atomic import atomic_write_text
 
     out_dir = Path(out_dir)
     blocks = build_report(out_dir, results)

@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from tsrrlca.atomic import read_json_object
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.machine import machine_info
 from tsrrlca.relational.rstate import KEY_ELEMENTS, check_key_elements
@@ -610,10 +611,7 @@ def check_settings(out: Path, settings: dict[str, Any]) -> None:
     """
     path = out / SETTINGS_NAME
     if path.is_file():
-        try:
-            saved = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
-            raise TsrrlcaError(f"{path}: not JSON (line {exc.lineno}: {exc.msg})") from None
+        saved = read_json_object(path)
         keys = settings.keys() | saved.keys()
         differ = sorted(k for k in keys if saved.get(k) != settings.get(k))
         if differ:

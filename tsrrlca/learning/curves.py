@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from tsrrlca.atomic import atomic_write_json, atomic_write_text
+from tsrrlca.atomic import atomic_write_json, atomic_write_text, read_json_object
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.policy import POLICY_NAME, Policy, save_policy
 
@@ -335,15 +335,7 @@ class RunDir:
         self.path.mkdir(parents=True, exist_ok=True)
 
     def read_json(self, path: Path) -> dict[str, Any]:
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise TsrrlcaError(f"{path}: cannot read ({exc.strerror})") from None
-        except json.JSONDecodeError as exc:
-            raise TsrrlcaError(f"{path}: not JSON (line {exc.lineno}: {exc.msg})") from None
-        if not isinstance(data, dict):
-            raise TsrrlcaError(f"{path}: expected a JSON object")
-        return data
+        return read_json_object(path)
 
     def write_json(self, path: Path, data: dict[str, Any]) -> None:
         atomic_write_json(path, data)

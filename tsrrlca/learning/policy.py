@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tsrrlca.atomic import atomic_write_json, atomic_write_text  # noqa: F401 (also importable here)
+from tsrrlca.atomic import atomic_write_json
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import raction_key
 from tsrrlca.learning.episodes import TASKS
