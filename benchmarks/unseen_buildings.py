@@ -640,8 +640,10 @@ def draw_buildings(
         Line2D([], [], color=c, linewidth=1.6, marker="x", label=f"failed: {policy}")
         for policy, c in FAILURE_COLOURS.items()
     ]
-    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    across = min(len(handles), 2 * columns)
+    below = math.ceil(len(handles) / across) * 0.3 / fig.get_figheight()  # the legend's share
+    fig.legend(handles=handles, loc="lower center", ncol=across, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, below, 1, 0.98))
     return atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=110))
 
 
