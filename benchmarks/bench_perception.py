@@ -21,6 +21,9 @@ frame, so the ratio holds on a loaded machine where the single figures do not. R
 the five of ``tests/data/real-scans.log`` (three buildings; 180, 181 and 360 beams); the 180- and
 360-beam rows are simulated frames at the same poses with the two lasers.
 
+``python benchmarks/bench_perception.py --parts`` prints where a frame's time goes: each
+detector, the Landmark objects, the place, as medians and as ratios to one scan of Map 1.
+
 ``python benchmarks/bench_perception.py --check`` compares the vectorized detectors with the
 previous ones over the 500 ``eval-perception`` poses of Maps 1-3 and of the validation maps
 (walls, corners, doors, place features and place must be identical; it prints the largest
@@ -336,8 +339,69 @@ def _angle(mark) -> float:
     return mark.angle_deg
 
 
+def parts(frames: int = 150, repeats: int = 7) -> None:
+    """Print the parts of one frame, each the median over ``frames`` noisy frames of each of
+    :data:`MAPS` of its fastest of ``repeats`` (thread CPU clock), in microseconds and as a
+    ratio to one simulated scan of Map 1 (laser + sonars) timed the same way in the same
+    run: where a frame's time goes."""
+    from tsrrlca.perception.corners import find_corner_points
+    from tsrrlca.perception.discontinuities import find_discontinuities
+    from tsrrlca.perception.doors import find_doors
+    from tsrrlca.perception.obstacles import find_obstacles
+    from tsrrlca.perception.readings import laser_readings, sonar_readings
+    from tsrrlca.perception.walls import find_wall_segments
+
+    classifier = default_classifier()
+    scans: list[Scan] = []
+    for k, name in enumerate(MAPS):
+        world = bundled_map(name)
+        rng = np.random.default_rng(100 + k)
+        scans += [
+            read_scan(p, world.segments, rng=rng) for p in random_free_poses(world, frames, rng)
+        ]
+    map1 = bundled_map(MAPS[0])
+    rng = np.random.default_rng(5)
+    poses = random_free_poses(map1, 50, rng)
+    frame = []
+    for scan in scans:
+        laser, sonar = laser_readings(scan), sonar_readings(scan)
+        frame.append((scan, laser, sonar, find_discontinuities(laser),
+                      find_wall_segments(laser), frame_geometry(scan)))  # fmt: skip
+    steps = {
+        "one simulated scan of Map 1": None,
+        "readings (laser and sonar cleaned)": lambda f: (
+            laser_readings(f[0]),
+            sonar_readings(f[0]),
+        ),
+        "discontinuities": lambda f: find_discontinuities(f[1]),
+        "walls": lambda f: find_wall_segments(f[1]),
+        "corners": lambda f: find_corner_points(f[4], f[1]),
+        "obstacles (sonar)": lambda f: find_obstacles(f[2]),
+        "doors": lambda f: find_doors(f[3], segments=f[4]),
+        "Landmark objects (Table 1 order)": lambda f: f[5].landmarks,
+        "place features": lambda f: f[5].place_features(),
+        "place features + classify": lambda f: classifier.classify_features(f[5].place_features()),
+        "perceive (the whole frame)": lambda f: perceive(f[0], classifier=classifier),
+    }
+    medians = {}
+    for name, step in steps.items():
+        if step is None:
+            times = frame_times(
+                lambda pose: read_scan(pose, map1.segments, rng=rng), poses, repeats
+            )
+        else:
+            times = frame_times(step, frame, repeats)
+        medians[name] = float(np.median(times))
+    unit = medians["one simulated scan of Map 1"]
+    for name, value in medians.items():
+        print(f"| {name} | {value * 1e6:.1f} | {value / unit:.2f} |")
+
+
 if __name__ == "__main__":
     if "--check" in sys.argv[1:]:
         sys.exit(check())
+    if "--parts" in sys.argv[1:]:
+        parts()
+        sys.exit(0)
     for row in run(quick=True):
         print(f"{row['benchmark']}: {row['value']:.3f} {row['unit']} ({row['note']})")
