@@ -2,8 +2,10 @@
 
 The steps, on the laser points that met something (max-range readings carry no surface):
 
-1. ``cv2.HoughLinesPointSet`` votes the points into a ``(rho, theta)`` accumulator
-   (``hough_rho_step`` m by ``hough_theta_step_deg``) and returns candidate lines by votes.
+1. A Hough transform (``cv2.HoughLinesPointSet``'s, compiled in
+   :mod:`tsrrlca.perception.wall_kernels`) votes the points into a ``(rho, theta)``
+   accumulator (``hough_rho_step`` m by ``hough_theta_step_deg``) and returns candidate lines
+   by votes.
 2. Candidates are taken greedily: the points not yet claimed by a wall that lie within
    ``hough_band`` of the candidate seed an orthogonal (total) least-squares line fit; the points
    within ``inlier_tolerance`` of the fitted line are its inliers, and the line is fitted again
@@ -13,8 +15,7 @@ The steps, on the laser points that met something (max-range readings carry no s
    an obstacle in front of it), or more than ``wall_split_gap_always`` apart in any case.
 4. Each piece with at least ``wall_min_points`` points is fitted once more (an unsplit line
    keeps its fit); a piece at least ``wall_min_length`` long is a wall, and its points are
-   claimed. Up to ``hough_rounds``
-   transforms run, each over the points still unclaimed.
+   claimed. Up to ``hough_rounds`` transforms run, each over the points still unclaimed.
 
 The wall landmark ``(DL, thetaL, A, w)``: ``A`` is the visible length, the extent of its points
 projected on the fitted line; ``DL`` and ``thetaL`` are the distance and bearing of the wall's
