@@ -224,7 +224,7 @@ def run_benchmark(
         tasks: tasks per building and kind (default: the reproduction's ``tasks_per_map``).
         workers: worker processes (1: in this process).
         draw: also write ``out/buildings.png``.
-        explain: run every failed run with no teacher again to record its r-states
+        explain: run the failed runs with no teacher again to record their r-states
             (:func:`explain_alone`, in the summary's ``failures`` as ``replay``).
         status: ``status(done, total)`` after each building, kind and seed.
     """
@@ -266,9 +266,16 @@ def run_benchmark(
         rows += [{**row, "building": path.stem, "plan_seed": plan_seed} for row in group]
     summary = summarise(rows, out, seeds=seeds, kinds=kinds)
     if explain:
+        alone: dict[tuple, list[dict[str, Any]]] = {}
         for failure in summary["failures"]:
-            plan_seed = next(s for s, p in maps if p.stem == failure["building"])
-            failure["replay"] = explain_alone(out, failure, variant, size.tasks_per_map, plan_seed)
+            if failure["policy"] == "alone":
+                cell = (failure["building"], failure["task"], failure["seed"])
+                alone.setdefault(cell, []).append(failure)
+        for (building, _, _), group in alone.items():
+            plan_seed = next(s for s, p in maps if p.stem == building)
+            replays = explain_alone(out, group, variant, size.tasks_per_map, plan_seed)
+            for failure, replay in zip(group, replays, strict=True):
+                failure["replay"] = replay
     summary.update(
         run=str(run),
         setup=variant,
@@ -446,21 +453,28 @@ def rstate_text(key: Any) -> str:
 
 
 def explain_alone(
-    out: Path, failure: Mapping[str, Any], variant: Mapping[str, Any], tasks: int, plan_seed: int
-) -> dict[str, Any] | None:
-    """The r-states of a failed run with no teacher, by running it again with the executor's
-    ``on_step``: the building's tasks up to this one, in order, with one executor (as the
-    experiment ran them: the executor remembers the most similar r-state of each r-state key
-    it met, so a run depends on the runs before it), the same noise, and the reproduction's
-    learned DB as the runs found it (a run with no teacher stores nothing).
+    out: Path,
+    failures: Sequence[Mapping[str, Any]],
+    variant: Mapping[str, Any],
+    tasks: int,
+    plan_seed: int,
+) -> list[dict[str, Any]]:
+    """The r-states of failed runs with no teacher of one building, task kind and seed, by
+    running them again with the executor's ``on_step``: the building's tasks in order up to
+    the last of them, with one executor (as the experiment ran them: the executor remembers
+    the most similar r-state of each r-state key it met, so a run depends on the runs before
+    it), the same noise, and the reproduction's learned DB as the runs found it (a run with no
+    teacher stores nothing).
 
     Returns:
-        ``replayed`` (the run again took the same r-actions, step for step), ``success`` of
-        the run again, and over its last :data:`LAST_STEPS` steps ``rstates``: one entry per
-        r-state acted as (the robot's own, or the most similar known one it acted as), most
-        steps first: ``rstate`` (:func:`rstate_text`), ``steps``, ``ractions`` (r-action ->
-        steps), ``sources``, ``in_db``, ``in_qtable``; None for a run that is not a run with
-        no teacher.
+        per failure, in order: ``replayed`` (the run again took the same r-actions, step for
+        step), ``success`` of the run again, and over its last :data:`LAST_STEPS` steps
+        ``rstates``: one entry per r-state acted as (the robot's own, or the most similar known
+        one it acted as), most steps first: ``rstate`` (:func:`rstate_text`), ``steps``,
+        ``ractions`` (r-action -> steps), ``sources``, ``in_db``, ``in_qtable``.
+
+    Raises:
+        ValueError: the failures are not runs with no teacher of one building, kind and seed.
     """
     import tempfile
 
@@ -472,19 +486,20 @@ def explain_alone(
     from tsrrlca.sim.mapfile import load_map
     from tsrrlca.traces.demonstrator import Demonstrator
 
-    if failure["policy"] != "alone":
-        return None
-    path = out / "buildings" / f"{failure['building']}.yaml"
-    kind, seed, index = failure["task"], int(failure["seed"]), int(failure["index"])
-    saved = load_run_json(out / failure["run"])
+    cells = {(f["policy"], f["building"], f["task"], int(f["seed"])) for f in failures}
+    if len(cells) != 1 or next(iter(cells))[0] != "alone":
+        raise ValueError(f"expected runs with no teacher of one building, kind and seed: {cells}")
+    _, building, kind, seed = next(iter(cells))
+    path = out / "buildings" / f"{building}.yaml"
     world = load_map(path)
     learned = rp.learning_dir(out, kind, "tsrrlca", seed)
     policy = load_policy(learned / "policy.json")
-    specs = rp.experiment_tasks(str(path), kind, tasks, plan_seed)[: index + 1]
+    wanted = {int(f["index"]) for f in failures}
+    specs = rp.experiment_tasks(str(path), kind, tasks, plan_seed)[: max(wanted) + 1]
     noises = np.random.SeedSequence(
         seed, spawn_key=(rp.map_index(str(path)), rp.TASKS.index(kind))
     ).spawn(tasks)  # the experiment's noise of each task
-    decisions: list[Any] = []
+    again: dict[int, tuple[Any, list[Any], dict[Any, bool]]] = {}
     with rp.keyed(variant["key_elements"]), tempfile.TemporaryDirectory() as tmp:
         copy_db(learned / "db", Path(tmp) / "db")
         prolog = bridge()
@@ -502,17 +517,34 @@ def explain_alone(
                 ),
                 planner=Demonstrator(world).planner(),
             )
-            for spec, noise in zip(specs, noises, strict=False):
-                decisions.clear()
-                again = executor.run(
-                    spec, fresh_generator(noise), on_step=lambda step, d: decisions.append(d)
-                )
-            in_db = {d.key: executor.known(d.key) for d in decisions}
-    replayed = [None if a is None else list(a) for a in again.discrete] == saved["steps"][
-        "discrete"
-    ]
+            for index, (spec, noise) in enumerate(zip(specs, noises, strict=False)):
+                decisions: list[Any] = []
+                result = executor.run(spec, fresh_generator(noise), on_step=_append(decisions))
+                if index in wanted:
+                    known = {d.key: executor.known(d.key) for d in decisions}
+                    again[index] = (result, decisions, known)
+    replays = []
+    for failure in failures:
+        result, decisions, known = again[int(failure["index"])]
+        saved = load_run_json(out / failure["run"])["steps"]["discrete"]
+        actions = [None if a is None else list(a) for a in result.discrete]
+        replays.append(
+            {
+                "replayed": actions == saved,
+                "success": bool(result.success),
+                "rstates": _rstate_cells(decisions[-LAST_STEPS:], known, policy),
+            }
+        )
+    return replays
+
+
+def _append(decisions: list[Any]) -> Any:
+    return lambda step, decision: decisions.append(decision)
+
+
+def _rstate_cells(decisions: Sequence[Any], known: Mapping[Any, bool], policy: Any) -> list:
     cells: dict[Any, dict[str, Any]] = {}
-    for decision in decisions[-LAST_STEPS:]:
+    for decision in decisions:
         cell = cells.setdefault(
             decision.key,
             {
@@ -520,7 +552,7 @@ def explain_alone(
                 "steps": 0,
                 "ractions": {},
                 "sources": {},
-                "in_db": in_db[decision.key],
+                "in_db": known[decision.key],
                 "in_qtable": decision.key in policy.qtable,
             },
         )
@@ -529,8 +561,7 @@ def explain_alone(
         cell["ractions"][name] = cell["ractions"].get(name, 0) + 1
         source = str(decision.source)
         cell["sources"][source] = cell["sources"].get(source, 0) + 1
-    rstates = sorted(cells.values(), key=lambda c: -c["steps"])
-    return {"replayed": replayed, "success": again.success, "rstates": rstates}
+    return sorted(cells.values(), key=lambda c: -c["steps"])
 
 
 def table(summary: Mapping[str, Any]) -> str:

@@ -1,9 +1,10 @@
 """``benchmarks/unseen_buildings.py``: a reproduction's policies on generated buildings.
 
 A tiny reproduction (two demonstrations on Map 1, 150 Q updates) runs on one small generated
-building (plan seed 156: 14.5 x 7.15 m), one navigation task; its summary is checked against
-the runs' own JSON read back here, the building against the plan generator, and a second call
-against the first (nothing is run again).
+building (the first plan of seed 156, 14.5 x 7.15 m when written), one navigation task; its
+summary is checked against the runs' own JSON read back here, the building against the plan
+generator, a second call against the first (nothing is run again), and a run with no teacher
+run again against its saved steps.
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def test_the_building_is_the_generators_plan(benchmark) -> None:
     assert summary["buildings"] == [f"plan{PLAN_SEED}-00"]
     world = load_map(out / "buildings" / f"plan{PLAN_SEED}-00.yaml")
     plan = generated_buildings(1, PLAN_SEED)[0]
-    assert (world.width, world.height) == (plan.width, plan.height) == (14.5, 7.15)
+    assert (world.width, world.height) == (plan.width, plan.height)
     np.testing.assert_array_equal(world.walls, plan.walls)
     np.testing.assert_array_equal([d.jambs for d in world.doors], [d.jambs for d in plan.doors])
     assert [(r.name, r.place) for r in world.regions] == [(r.name, r.place) for r in plan.regions]
@@ -164,14 +165,15 @@ def test_a_run_with_no_teacher_runs_again_step_for_step(benchmark, reproduction)
     out, summary = benchmark
     row = next(r for r in summary["rows"] if r["policy"] == "alone")
     variant, _, _ = ub.read_setup(reproduction)
-    replay = ub.explain_alone(out, row, variant, 1, PLAN_SEED)
-    assert replay["replayed"]
-    steps = json.loads((out / row["run"]).read_text())["steps"]
-    tail = steps["discrete"][-ub.LAST_STEPS :]
+    (replay,) = ub.explain_alone(out, [row], variant, 1, PLAN_SEED)
+    saved = json.loads((out / row["run"]).read_text())
+    assert replay["replayed"] and replay["success"] == saved["summary"]["success"]
+    tail = saved["steps"]["discrete"][-ub.LAST_STEPS :]
     assert sum(c["steps"] for c in replay["rstates"]) == len(tail)
     counted = {}
     for cell in replay["rstates"]:
         for action, n in cell["ractions"].items():
             counted[action] = counted.get(action, 0) + n
     assert counted == {f"({a}, {b})": tail.count([a, b]) for a, b in tail}
-    assert ub.explain_alone(out, {**row, "policy": "discrete"}, variant, 1, PLAN_SEED) is None
+    with pytest.raises(ValueError, match="expected runs with no teacher"):
+        ub.explain_alone(out, [{**row, "policy": "discrete"}], variant, 1, PLAN_SEED)
