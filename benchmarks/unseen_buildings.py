@@ -350,17 +350,32 @@ def summarise(
         if row["policy"] in ("discrete", "continuous"):
             cell["guidance"] = cell.get("guidance", 0.0) + row["guidance"] / len(seeds)
     worlds: dict[str, Any] = {}
+    reference = {
+        (r["building"], r["task"], r["index"], r["seed"]): r
+        for r in rows
+        if r["policy"] == "demonstrator"
+    }
     failures = [
-        failure_record(row, out, worlds)
+        failure_record(
+            row,
+            out,
+            worlds,
+            reference.get((row["building"], row["task"], row["index"], row["seed"])),
+        )
         for row in rows
         if row["policy"] in LEARNED_POLICIES and not row["success"]
     ]
+    endings: dict[str, dict[str, int]] = {}
+    for failure in failures:
+        cell = endings.setdefault(failure["policy"], {})
+        cell[failure["ending"]] = cell.get(failure["ending"], 0) + 1
     return {
         "seeds": list(seeds),
         "kinds": list(kinds),
         "policies": policies,
         "by_building": dict(sorted(by_building.items())),
         "failures": failures,
+        "endings": endings,
         "rows": [dict(r) for r in rows],
     }
 
@@ -374,7 +389,22 @@ def _mean(values: Iterable[Any]) -> float | None:
     return float(np.mean(v)) if v else None
 
 
-def failure_record(row: Mapping[str, Any], out: Path, worlds: dict[str, Any]) -> dict[str, Any]:
+#: How a failed run ended (:func:`failure_record`'s ``ending``).
+ENDINGS = {
+    "turning on the spot": "over its last steps it drove under 0.5 m, nine in ten of its "
+    "r-actions turns on the spot",
+    "out of time, moving": "it was still under way (2 m or more from where it was "
+    f"{LAST_STEPS} steps before) when the step limit came",
+    "other": "neither",
+}
+
+
+def failure_record(
+    row: Mapping[str, Any],
+    out: Path,
+    worlds: dict[str, Any],
+    reference: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
     """Where and how one failed run ended, from its saved JSON.
 
     Returns:
@@ -385,7 +415,9 @@ def failure_record(row: Mapping[str, Any], out: Path, worlds: dict[str, Any]) ->
         :data:`LAST_STEPS` steps, ``last_path_m`` (the path driven), ``last_net_m`` (start to
         end of that stretch), ``last_ractions`` (r-action -> steps, most first) and
         ``last_sources`` (where those steps' r-actions came from); ``guidance`` (request
-        reason -> count).
+        reason -> count); ``ending`` (a key of :data:`ENDINGS`); ``demonstrator_steps``,
+        the steps the demonstrator took on the same task (``reference``, its row; None
+        without).
     """
     from tsrrlca.control.executor import load_run_json
     from tsrrlca.control.metrics import path_length
@@ -418,6 +450,14 @@ def failure_record(row: Mapping[str, Any], out: Path, worlds: dict[str, Any]) ->
     for event in run.get("guidance", []):
         if event.get("raction") is not None and not event.get("continued", False):
             reasons[event["reason"]] = reasons.get(event["reason"], 0) + 1
+    turning = sum(n for a, n in ractions.items() if a.startswith("(nil,"))
+    last_path, last_net = path_length(tail), float(np.hypot(*(tail[-1] - tail[0])))
+    if last_path < 0.5 and turning >= 0.9 * sum(ractions.values()):
+        ending = "turning on the spot"
+    elif last_net >= 2.0:
+        ending = "out of time, moving"
+    else:
+        ending = "other"
     return {
         "building": building,
         "task": row["task"],
@@ -432,11 +472,13 @@ def failure_record(row: Mapping[str, Any], out: Path, worlds: dict[str, Any]) ->
         "place": None if region is None else region.place.value,
         "to_go_m": float(to_go),
         "hits": int(np.count_nonzero(steps["hit"])),
-        "last_path_m": path_length(tail),
-        "last_net_m": float(np.hypot(*(tail[-1] - tail[0]))),
+        "last_path_m": last_path,
+        "last_net_m": last_net,
         "last_ractions": dict(sorted(ractions.items(), key=lambda kv: -kv[1])),
         "last_sources": dict(sorted(sources.items(), key=lambda kv: -kv[1])),
         "guidance": reasons,
+        "ending": ending,
+        "demonstrator_steps": None if reference is None else int(reference["steps"]),
     }
 
 
@@ -603,7 +645,8 @@ def failures_text(summary: Mapping[str, Any]) -> str:
             f"- {f['building']} {f['task']} task {f['index']} seed {f['seed']} {f['policy']}: "
             f"{f['steps']}/{f['step_limit']} steps, ended in {f['region']} ({f['place']}) "
             f"{f['to_go_m']:.1f} m from the goal, {f['hits']} hits; last {LAST_STEPS} steps "
-            f"{f['last_path_m']:.1f} m driven, {f['last_net_m']:.1f} m net, {top}"
+            f"{f['last_path_m']:.1f} m driven, {f['last_net_m']:.1f} m net, {top}; "
+            f"{f['ending']}; the demonstrator took {f['demonstrator_steps']} steps"
         )
         replay = f.get("replay")
         if replay:

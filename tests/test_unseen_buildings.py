@@ -177,3 +177,40 @@ def test_a_run_with_no_teacher_runs_again_step_for_step(benchmark, reproduction)
     assert counted == {f"({a}, {b})": tail.count([a, b]) for a, b in tail}
     with pytest.raises(ValueError, match="expected runs with no teacher"):
         ub.explain_alone(out, [{**row, "policy": "discrete"}], variant, 1, PLAN_SEED)
+
+
+def test_a_failed_run_is_told_by_how_it_ended(benchmark, tmp_path) -> None:
+    # A saved run made to end turning left and right on one spot, and one made to end driving
+    # straight east at 0.25 m per step: the record says where and how each ended.
+    out, summary = benchmark
+    row = next(r for r in summary["rows"] if r["policy"] == "alone")
+    run = json.loads((out / row["run"]).read_text())
+    steps, last = run["steps"], ub.LAST_STEPS
+    n = len(steps["hit"])
+    assert n > last
+    x0, y0, _ = steps["pose"][-last - 1]
+    made = {**run, "steps": dict(steps)}
+    made["steps"]["pose"] = steps["pose"][: -last - 1] + [[x0, y0, 0.0]] * (last + 1)
+    made["steps"]["discrete"] = steps["discrete"][: n - last] + [
+        ["nil", "left"],
+        ["nil", "right"],
+    ] * (last // 2)
+    (tmp_path / "runs").mkdir()
+    (tmp_path / "runs" / "made.json").write_text(json.dumps(made))
+    worlds = {row["building"]: load_map(out / "buildings" / f"{row['building']}.yaml")}
+    made_row = {**row, "run": "runs/made.json"}
+    failure = ub.failure_record(made_row, tmp_path, worlds, {"steps": 77})
+    assert failure["ending"] == "turning on the spot"
+    assert failure["last_path_m"] == 0.0 and failure["last_net_m"] == 0.0
+    assert failure["last_ractions"] == {"(nil, left)": last // 2, "(nil, right)": last // 2}
+    assert failure["end"] == [x0, y0, 0.0] and failure["demonstrator_steps"] == 77
+    assert failure["region"] == worlds[row["building"]].region_at(x0, y0).name
+    east = [[x0 + 0.25 * k, y0, 0.0] for k in range(last + 1)]
+    made["steps"]["pose"] = steps["pose"][: -last - 1] + east
+    made["steps"]["discrete"] = steps["discrete"][: n - last] + [["front", "nil"]] * last
+    (tmp_path / "runs" / "made.json").write_text(json.dumps(made))
+    failure = ub.failure_record(made_row, tmp_path, worlds)
+    assert failure["ending"] == "out of time, moving"
+    assert failure["last_path_m"] == pytest.approx(0.25 * last)
+    assert failure["last_net_m"] == pytest.approx(0.25 * last)
+    assert failure["demonstrator_steps"] is None
