@@ -644,7 +644,8 @@ def failures_text(summary: Mapping[str, Any]) -> str:
         line = (
             f"- {f['building']} {f['task']} task {f['index']} seed {f['seed']} {f['policy']}: "
             f"{f['steps']}/{f['step_limit']} steps, ended in {f['region']} ({f['place']}) "
-            f"{f['to_go_m']:.1f} m from the goal, {f['hits']} hits; last {LAST_STEPS} steps "
+            f"{f['to_go_m']:.1f} m from the {'goal' if f['task'] == 'navigate' else 'target'}, "
+            f"{f['hits']} hits; last {LAST_STEPS} steps "
             f"{f['last_path_m']:.1f} m driven, {f['last_net_m']:.1f} m net, {top}; "
             f"{f['ending']}; the demonstrator took {f['demonstrator_steps']} steps"
         )
