@@ -13,8 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tsrrlca.sim.floorplans import (
-    CORRIDOR_WIDTH,
     DOOR_WIDTH,
+    WIDE_CORRIDORS,
+    PlanRanges,
     generate_floorplan,
     generated_buildings,
 )
@@ -47,28 +48,51 @@ def test_the_same_seed_gives_the_same_plans():
 
 
 def _corridor_width_at_centre(world, rect, along_x: bool) -> float:
-    """Free width across a corridor region's centre line, measured by rays from its middle."""
+    """Free width across a corridor region's centre line, measured by rays from its middle:
+    the nearest wall on each side over points 0.1 m apart along the line, added."""
     x0, y0, x1, y1 = rect
     across = (math.pi / 2, -math.pi / 2) if along_x else (0.0, math.pi)
-    best = None
-    # the widest of a few points along the centre line: a door or a cabinet only widens or
-    # narrows it at some of them
-    for t in np.linspace(0.2, 0.8, 7):
+    # each side's nearest hit over the points from 0.25 m of the region's ends (within the 0.3 m
+    # a jamb keeps from a wall's end): a door or an opening onto a hall only widens one side at
+    # some of them, a cabinet narrows it; points in or on a cabinet are left out
+    length = (x1 - x0) if along_x else (y1 - y0)
+    sides = None
+    for t in np.linspace(0.25 / length, 1.0 - 0.25 / length, max(7, int(length / 0.1))):
         point = (
             (x0 + t * (x1 - x0), (y0 + y1) / 2) if along_x else ((x0 + x1) / 2, y0 + t * (y1 - y0))
         )
-        if world.place_at(*point) != Place.CORRIDOR:
+        if world.place_at(*point) != Place.CORRIDOR or not world.is_free(*point, 0.05):
             continue
-        width = float(cast_rays(point, np.array(across), 8.0, world.segments).sum())
-        best = width if best is None else min(best, width)
-    assert best is not None
-    return best
+        hits = cast_rays(point, np.array(across), 8.0, world.segments)
+        sides = hits if sides is None else np.minimum(sides, hits)
+    assert sides is not None
+    return float(sides.sum())
 
 
 @settings(max_examples=12, deadline=None)
 @given(st.integers(0, 10_000))
 def test_plans_are_valid_maps_whose_regions_match_their_walls(seed):
-    document = generate_floorplan(np.random.default_rng(seed), "plan")
+    check_plan(seed, PlanRanges())
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.integers(0, 10_000))
+def test_wide_corridor_plans_are_valid_maps_whose_regions_match_their_walls(seed):
+    check_plan(seed, WIDE_CORRIDORS)
+
+
+def test_wide_corridor_plans_have_long_wide_corridors_with_furniture():
+    worlds = generated_buildings(6, seed=3, ranges=WIDE_CORRIDORS)
+    assert all(w.width >= WIDE_CORRIDORS.building_width[0] for w in worlds)
+    cabinets = [o for w in worlds for o in w.obstacles if "corridor" in o.name]
+    assert len(cabinets) >= 6  # several pieces along the corridors, not one now and then
+
+
+def check_plan(seed: int, ranges: PlanRanges) -> None:
+    """The plan of ``seed`` drawn from ``ranges`` loads as a map whose corridor regions are as
+    wide as the walls either side of them, whose doors lie between a room and another place,
+    and whose crossings are where corridors meet."""
+    document = generate_floorplan(np.random.default_rng(seed), "plan", ranges)
     world = build_map(document, source=f"plan of seed {seed}")  # every loader check passes
     corridors = [r for r in document["regions"] if r["label"] == "corridor"]
     assert corridors
@@ -76,10 +100,16 @@ def test_plans_are_valid_maps_whose_regions_match_their_walls(seed):
         x0, y0, x1, y1 = region["rect"]
         along_x = region["name"] not in ("corridor_north", "corridor_south")  # the cross one
         span = (y1 - y0) if along_x else (x1 - x0)
-        assert CORRIDOR_WIDTH[0] - 1e-9 <= span <= CORRIDOR_WIDTH[1] + 1e-9
-        # the walls either side of the corridor are its region's edges (a cabinet narrows it)
+        assert ranges.corridor_width[0] - 1e-9 <= span <= ranges.corridor_width[1] + 1e-9
+        if span > ((x1 - x0) if along_x else (y1 - y0)):
+            # an arm shorter than it is wide may have its cabinets against its ends, as a
+            # corridor of the other direction (floorplans' docstring): not measured here
+            continue
+        # the walls either side of the corridor are its region's edges (a cabinet narrows it;
+        # with more than one piece a corridor, one on each side)
         width = _corridor_width_at_centre(world, region["rect"], along_x)
-        assert span - 0.55 <= width <= span + 1e-6
+        narrowing = 0.55 if ranges.corridor_pieces == 1 else 1.05
+        assert span - narrowing <= width <= span + 1e-6
     for door in world.doors:
         assert DOOR_WIDTH[0] - 1e-9 <= door.width <= DOOR_WIDTH[1] + 1e-9
         centre = door.jambs.mean(axis=0)

@@ -32,8 +32,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "--place-model",
             choices=PLACE_MODELS,
             default="clusters",
-            help=f"{what}: the k-means clusters (default, as every r-state) or the random forest "
-            "over geometric features (docs/perception.md, Place)",
+            help=f"{what}: the k-means clusters (default, as every r-state), the random forest "
+            "over geometric features trained on Map 1 (forest), or the forest trained on Map 1 "
+            "and random floor plans with the channel features and the door predicate "
+            "(buildings; docs/perception.md, Place)",
         )
 
     perceive = subparsers.add_parser(
@@ -245,9 +247,22 @@ def _perceive_log(args: argparse.Namespace) -> int:
 
 
 def _train_place(args: argparse.Namespace) -> int:
-    from tsrrlca.perception.training import train_forest_classifier, train_place_classifier
+    from tsrrlca.perception.training import (
+        train_buildings_classifier,
+        train_forest_classifier,
+        train_place_classifier,
+    )
 
     world = _load_map(args.map)
+    if args.place_model == "buildings":
+        model = train_buildings_classifier(world, seed=args.seed)
+        model.save(args.output)
+        print(
+            f"trained a forest on {model.info['scans']} scans of {world.name}, stretched copies "
+            f"and {2 * model.info['floor_plans']} floor plans (seed {args.seed}): training "
+            f"accuracy {model.info['training_accuracy']:.3f}; wrote {args.output}"
+        )
+        return 0
     if args.place_model == "forest":
         forest = train_forest_classifier(world, seed=args.seed)
         forest.save(args.output)

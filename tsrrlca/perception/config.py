@@ -87,8 +87,10 @@ class PerceptionConfig:
     # --- place ----------------------------------------------------------------------------
     place_model: str = "clusters"
     """The place classifier :func:`tsrrlca.perception.percept.perceive` uses when it is given
-    none: ``"clusters"`` (the committed k-means model, the default every r-state is made with)
-    or ``"forest"`` (geometric features and a random forest, :mod:`place_forest`)."""
+    none: ``"clusters"`` (the committed k-means model, the default every r-state is made with),
+    ``"forest"`` (geometric features and a random forest, :mod:`place_forest`, trained on Map
+    1 and stretched copies of it) or ``"buildings"`` (a forest of the same kind with the channel
+    features, trained on Map 1 and floor plans drawn at random, with the door predicate)."""
 
     @property
     def hough_theta_step_rad(self) -> float:
@@ -102,4 +104,4 @@ DEFAULT_TRAINING_POSES = 3000
 DEFAULT_CLUSTERS = 128
 
 #: Names of the place models (``PerceptionConfig.place_model``, ``--place-model``).
-PLACE_MODELS = ("clusters", "forest")
+PLACE_MODELS = ("clusters", "forest", "buildings")

@@ -12,7 +12,7 @@ from tsrrlca.perception.discontinuities import find_discontinuities
 from tsrrlca.perception.doors import Doorway, find_doors
 from tsrrlca.perception.obstacles import find_obstacles
 from tsrrlca.perception.place import PlaceClassifier, default_classifier, place_features
-from tsrrlca.perception.place_forest import ForestClassifier, default_forest
+from tsrrlca.perception.place_forest import ForestClassifier, default_buildings, default_forest
 from tsrrlca.perception.readings import (
     LaserReadings,
     SonarReadings,
@@ -134,6 +134,8 @@ def place_classifier(name: str) -> PlaceClassifier | ForestClassifier:
         return default_classifier()
     if name == "forest":
         return default_forest()
+    if name == "buildings":
+        return default_buildings()
     raise ValueError(f"place_model: expected one of {PLACE_MODELS}, got {name!r}")
 
 

@@ -20,7 +20,10 @@ Features (:func:`geometric_features`, all lengths in metres, logarithms where a 
   statistics, the number and span of openings (runs of beams further than 2.5 m), the spread of
   the laser points;
 * the door detector's output (door evidence, the distance to a door line, the number of doors)
-  and the distance to a corridor mouth's convex corner.
+  and the distance to a corridor mouth's convex corner;
+* the channel: the two parallel walls either side of the robot, their distance, how long each
+  is seen, the share of the points on them, what lies between them and how far the direction
+  runs on (:mod:`tsrrlca.perception.place_channel`, laser only).
 
 The committed model uses 19 of them (:data:`tsrrlca.perception.training.FOREST_FEATURES`: the
 extents, widths, wall lines, point spread, openings, openness within 3 m, doors and mouth
@@ -48,6 +51,7 @@ from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
 from tsrrlca.perception.doors import Doorway
 from tsrrlca.perception.place import (
     LONG_LINE,
+    between_jambs,
     building_axis,
     check_model_header,
     corridor_width,
@@ -60,12 +64,16 @@ from tsrrlca.perception.place import (
     wall_lines,
     walled_pair,
 )
+from tsrrlca.perception.place_channel import CHANNEL_FEATURES, channel_features
 from tsrrlca.perception.readings import LaserReadings, SonarReadings
 from tsrrlca.perception.walls import WallSegment
 from tsrrlca.vocabulary import Landmark, Place
 
 #: The committed forest model, trained on Map 1 (and copies of it stretched along x and y).
 FOREST_MODEL_PATH = Path(str(resources.files("tsrrlca.perception") / "place_forest.json"))
+#: The committed ``buildings`` model: a forest trained on Map 1, its stretched copies and
+#: floor plans drawn at random (:func:`tsrrlca.perception.training.train_buildings_classifier`).
+BUILDINGS_MODEL_PATH = Path(str(resources.files("tsrrlca.perception") / "place_buildings.json"))
 FOREST_FORMAT = "tsrrlca-place-forest"
 FOREST_VERSION = 1
 
@@ -189,6 +197,7 @@ def geometric_features(
     mc = mouth_corner_distance(segments, readings, config)
     f["log_mouth_corner"] = _log(mc, 0.05, 5.0)
     f.update(width_profile(axis, pts, rmax))
+    f.update(channel_features(readings, segments))
     return f
 
 
@@ -256,6 +265,7 @@ GEOMETRIC_FEATURES = (
     "log_clearance", "door_evidence", "door_line", "doors", "log_mouth_corner",
     "long_ahead", "long_w_med", "long_w_min", "long_w_max", "long_w_n",
     "short_ahead", "short_w_med", "short_w_min", "short_w_max", "short_w_n",
+    *CHANNEL_FEATURES,
 )  # fmt: skip
 
 
@@ -272,6 +282,9 @@ class ForestClassifier:
         roots: ``(T,)`` the root node of each tree.
         places: ``(P,)`` the place of each column of ``value``.
         info: how the model was trained, for the record.
+        door_predicate: the place is ``in-door`` whenever the door predicate holds
+            (:func:`tsrrlca.perception.place.between_jambs`: the robot within 0.4 m of a seen
+            door's line, between its jambs), the forest's otherwise.
     """
 
     features: tuple[str, ...]
@@ -283,6 +296,7 @@ class ForestClassifier:
     roots: np.ndarray
     places: tuple[Place, ...]
     info: dict = field(default_factory=dict)
+    door_predicate: bool = False
 
     def vector(self, named: dict[str, float]) -> np.ndarray:
         """``(F,)`` the model's columns of one frame's named features."""
@@ -307,6 +321,10 @@ class ForestClassifier:
 
     def classify_geometry(self, geometry, config: PerceptionConfig = DEFAULT_CONFIG) -> Place:
         """The place of a frame's :class:`tsrrlca.perception.percept.Geometry`."""
+        if self.door_predicate and between_jambs(
+            geometry.segments, geometry.doors, geometry.discontinuities
+        ):
+            return Place.DOOR
         named = geometric_features(
             geometry.laser,
             geometry.sonar,
@@ -318,7 +336,13 @@ class ForestClassifier:
         return self.classify_features(self.vector(named))
 
     @classmethod
-    def from_sklearn(cls, forest, features: Sequence[str], info: dict | None = None):
+    def from_sklearn(
+        cls,
+        forest,
+        features: Sequence[str],
+        info: dict | None = None,
+        door_predicate: bool = False,
+    ):
         """The arrays of a fitted ``sklearn.ensemble.RandomForestClassifier``."""
         parts, roots, offset = [], [], 0
         for tree in forest.estimators_:
@@ -351,6 +375,7 @@ class ForestClassifier:
             np.array(roots, dtype=np.int32),
             places,
             dict(info or {}),
+            door_predicate,
         )
 
     def to_dict(self) -> dict:
@@ -367,6 +392,7 @@ class ForestClassifier:
             "right": self.right.tolist(),
             "leaf_value": [[round(v, 4) for v in row] for row in self.value[leaves].tolist()],
             "info": self.info,
+            **({"door_predicate": True} if self.door_predicate else {}),
         }
 
     def save(self, path: str | Path) -> None:
@@ -411,8 +437,22 @@ class ForestClassifier:
             raise TsrrlcaError(f"{source}: fields 'feature', 'left', 'right': bad node indices")
         value = np.zeros((m, len(places)))
         value[~inner] = leaf_value
+        door_predicate = data.get("door_predicate", False)
+        if not isinstance(door_predicate, bool):
+            raise TsrrlcaError(
+                f"{source}: field 'door_predicate': expected true or false, got {door_predicate!r}"
+            )
         return cls(
-            features, feature, threshold, left, right, value, roots, places, data.get("info", {})
+            features,
+            feature,
+            threshold,
+            left,
+            right,
+            value,
+            roots,
+            places,
+            data.get("info", {}),
+            door_predicate,
         )
 
     @classmethod
@@ -425,3 +465,9 @@ class ForestClassifier:
 def default_forest() -> ForestClassifier:
     """The committed forest model, read once per process."""
     return ForestClassifier.load(FOREST_MODEL_PATH)
+
+
+@cache
+def default_buildings() -> ForestClassifier:
+    """The committed ``buildings`` model, read once per process."""
+    return ForestClassifier.load(BUILDINGS_MODEL_PATH)

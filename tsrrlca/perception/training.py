@@ -23,6 +23,7 @@ from tsrrlca.perception.config import (
 )
 from tsrrlca.perception.percept import frame_geometry
 from tsrrlca.perception.place import FEATURE_NAMES, PlaceClassifier, fit_place_classifier
+from tsrrlca.perception.place_channel import CHANNEL_FEATURES
 from tsrrlca.perception.place_forest import ForestClassifier, geometric_features
 from tsrrlca.perception.sampling import random_free_poses
 from tsrrlca.sim.geometry import Pose, cast_rays
@@ -203,11 +204,12 @@ def _fit_forest(
     min_leaf: int,
     rng: np.random.Generator,
     info: dict[str, object],
+    door_predicate: bool = False,
 ) -> ForestClassifier:
     """A forest of ``trees`` trees (``min_leaf`` scans a leaf, its seed drawn from ``rng``)
     fitted to the sampled ``parts`` (feature rows in ``features``' columns, their places),
     its ``info`` the given one followed by the forest's settings, the number of scans and its
-    accuracy on them."""
+    accuracy on them (the forest's own places, before any door predicate)."""
     from sklearn.ensemble import RandomForestClassifier
 
     rows = np.vstack([p[0] for p in parts])
@@ -225,21 +227,30 @@ def _fit_forest(
         "scans": len(labels),
         "sampling": "uniform over the labelled free space, uniform headings",
     }
-    classifier = ForestClassifier.from_sklearn(forest, features, info)
+    classifier = ForestClassifier.from_sklearn(forest, features, info, door_predicate)
     predicted = [classifier.classify_features(f).value for f in rows]
     accuracy = sum(p == t for p, t in zip(predicted, labels, strict=True)) / len(labels)
     classifier.info["training_accuracy"] = round(accuracy, 4)
     return classifier
 
 
-#: The ``buildings`` model: the forest's columns, trained on Map 1 and random floor plans.
-BUILDINGS_FEATURES = FOREST_FEATURES
+#: The ``buildings`` model: the forest's columns and the channel's
+#: (:data:`tsrrlca.perception.place_channel.CHANNEL_FEATURES`), trained on Map 1, its stretched
+#: copies and floor plans drawn at random of two kinds.
+BUILDINGS_FEATURES = FOREST_FEATURES + CHANNEL_FEATURES
 BUILDINGS_COUNT = 40
-#: Seed of the floor plans (:func:`tsrrlca.sim.floorplans.generated_buildings`) and of the rest
-#: of the draws (poses, noise, the forest's) of the committed ``buildings`` model.
+#: Seeds of the floor plans (:func:`tsrrlca.sim.floorplans.generated_buildings`): offices
+#: (the default :class:`~tsrrlca.sim.floorplans.PlanRanges`) and wide corridors
+#: (:data:`~tsrrlca.sim.floorplans.WIDE_CORRIDORS`); the rest of the draws (poses, noise, the
+#: forest's) of the committed ``buildings`` model come from ``BUILDINGS_SEED``.
 BUILDINGS_PLAN_SEED = 7
+BUILDINGS_WIDE_SEED = 24
 BUILDINGS_SEED = 1
+BUILDINGS_POSES = 4000
+BUILDINGS_DRIVING_POSES = 3000
 BUILDINGS_POSES_PER_PLAN = 300
+#: Share of each wide-corridor plan's scans taken at driving poses (:func:`driving_poses`).
+BUILDINGS_WIDE_DRIVING = 0.3
 
 
 #: Driving poses keep this far (m) from walls; their heading is drawn among ``DRIVE_HEADINGS``
@@ -295,7 +306,10 @@ def train_buildings_classifier(
     world: Map,
     buildings: int = BUILDINGS_COUNT,
     plan_seed: int = BUILDINGS_PLAN_SEED,
-    poses: int = FOREST_POSES,
+    wide_seed: int = BUILDINGS_WIDE_SEED,
+    poses: int = BUILDINGS_POSES,
+    driving: int = BUILDINGS_DRIVING_POSES,
+    poses_per_copy: int = FOREST_POSES_PER_COPY,
     poses_per_plan: int = BUILDINGS_POSES_PER_PLAN,
     seed: int = BUILDINGS_SEED,
     trees: int = FOREST_TREES,
@@ -303,30 +317,54 @@ def train_buildings_classifier(
     features: tuple[str, ...] = BUILDINGS_FEATURES,
     config: PerceptionConfig = DEFAULT_CONFIG,
 ) -> ForestClassifier:
-    """The ``buildings`` model: a forest (as :func:`train_forest_classifier`'s) trained on
-    ``poses`` scans of ``world`` at random poses and ``poses`` at driving poses
-    (:func:`driving_poses`), and ``poses_per_plan`` scans of each of ``buildings`` random
-    floor plans of ``plan_seed`` (:mod:`tsrrlca.sim.floorplans`), every scan with and without its
-    sonars (:func:`sample_building_features`). The plans teach what a corridor, a room, a
-    crossing and a door look like in many buildings; no bundled test or validation map is used.
-    Draws other than the plans' come from ``seed``."""
-    from tsrrlca.sim.floorplans import generated_buildings
+    """The ``buildings`` model: a forest (as :func:`train_forest_classifier`'s, over
+    ``features``) with the door predicate (``in-door`` whenever the robot stands between a seen
+    door's jambs), trained on every scan with and without its sonars
+    (:func:`sample_building_features`) of
+
+    * ``poses`` scans of ``world`` at random poses and ``driving`` at driving poses
+      (:func:`driving_poses`);
+    * ``poses_per_copy`` scans of each stretched copy of ``world`` (as the forest's);
+    * ``poses_per_plan`` scans of each of ``buildings`` office floor plans of ``plan_seed`` and
+      of ``buildings`` wide-corridor plans of ``wide_seed``
+      (:data:`tsrrlca.sim.floorplans.WIDE_CORRIDORS`, ``BUILDINGS_WIDE_DRIVING`` of them at
+      driving poses).
+
+    The plans teach what a corridor, a room, a crossing and a door look like in many
+    buildings; no bundled test or validation map is used. Draws other than the plans' come
+    from ``seed``."""
+    from tsrrlca.sim.floorplans import WIDE_CORRIDORS, generated_buildings
 
     rng = np.random.default_rng(seed)
     parts = [
         sample_building_features(world, poses, rng, features, config),
-        sample_building_features(world, poses, rng, features, config, driving=True),
+        sample_building_features(world, driving, rng, features, config, driving=True),
     ]
+    for sx in FOREST_STRETCHES:
+        for sy in FOREST_STRETCHES:
+            if sx == 1.0 and sy == 1.0:
+                continue
+            copy = stretched_map(world, sx, sy)
+            parts.append(sample_building_features(copy, poses_per_copy, rng, features, config))
     for plan in generated_buildings(buildings, plan_seed):
         parts.append(sample_building_features(plan, poses_per_plan, rng, features, config))
+    driven = round(poses_per_plan * BUILDINGS_WIDE_DRIVING)
+    for plan in generated_buildings(buildings, wide_seed, WIDE_CORRIDORS):
+        parts.append(sample_building_features(plan, poses_per_plan - driven, rng, features, config))
+        parts.append(sample_building_features(plan, driven, rng, features, config, driving=True))
     info = {
         "map": world.name,
         "poses": poses,
+        "driving_poses": driving,
+        "poses_per_copy": poses_per_copy,
+        "stretches": list(FOREST_STRETCHES),
         "floor_plans": buildings,
         "plan_seed": plan_seed,
+        "wide_corridor_plans": buildings,
+        "wide_seed": wide_seed,
         "poses_per_plan": poses_per_plan,
+        "wide_driving_share": BUILDINGS_WIDE_DRIVING,
         "sonars": "every scan with and without its sonars",
-        "driving_poses": poses,
         "seed": seed,
     }
-    return _fit_forest(parts, features, trees, min_leaf, rng, info)
+    return _fit_forest(parts, features, trees, min_leaf, rng, info, door_predicate=True)

@@ -23,6 +23,13 @@ from the numpy ``Generator`` passed in; the same seed gives the same buildings. 
   and desks in halls, now and then a cabinet or a bench against a wide corridor's wall; all of it
   keeps the doors' approach clear.
 
+:class:`PlanRanges` holds the ranges and chances (its defaults are the figures above);
+:data:`WIDE_CORRIDORS` draws public buildings with corridors 2.2-4.5 m wide, halls with wide
+openings and furniture along the corridors. An arm of a corridor can be shorter than it is
+wide (a short block beside a T, or a wide corridor near the east wall); its cabinets are then
+put against its ends (one of them open onto the crossing), as a corridor of the other direction
+would have them: the pieces go by a corridor's shape, not its direction.
+
 Lengths are metres, rounded to 0.05 m; regions are rectangles; each door's in-door region is
 made from its jambs (``reach`` 0.4 m) by the map loader.
 """
@@ -56,6 +63,42 @@ FURNITURE_GAP = 0.8
 DOOR_CLEARANCE = 1.3
 #: Plans are kept to this grid (m).
 GRID = 0.05
+
+
+@dataclass(frozen=True)
+class PlanRanges:
+    """The ranges (m) and chances a plan is drawn from; the defaults are the module's constants
+    (offices along corridors 1.2-3.0 m wide), :data:`WIDE_CORRIDORS` another kind of building."""
+
+    building_width: tuple[float, float] = BUILDING_WIDTH
+    block_depth: tuple[float, float] = BLOCK_DEPTH
+    corridor_width: tuple[float, float] = CORRIDOR_WIDTH
+    room_width: tuple[float, float] = ROOM_WIDTH
+    opening_width: tuple[float, float] = OPENING_WIDTH
+    hall_width: tuple[float, float] = HALL_WIDTH
+    #: Chance that a block is one hall, and that a hall also has a wide opening.
+    hall_chance: float = 0.25
+    opening_chance: float = 0.5
+    #: Chance of a lobby hall at the main corridor's west end (in plans at least 18 m wide).
+    lobby_chance: float = 0.3
+    #: Tries at a cabinet or a bench against a corridor's walls (each kept with a chance).
+    corridor_pieces: int = 1
+
+
+#: Public buildings: long corridors 2.2-3.6 m wide, seen far ahead, with halls, wide openings
+#: and rooms of many sizes beside them (as the corridors of a university building).
+WIDE_CORRIDORS = PlanRanges(
+    building_width=(20.0, 45.0),
+    block_depth=(3.0, 10.0),
+    corridor_width=(2.2, 4.5),
+    room_width=(2.4, 9.0),
+    opening_width=(1.6, 4.0),
+    hall_width=(4.0, 12.0),
+    hall_chance=0.35,
+    opening_chance=0.7,
+    lobby_chance=0.4,
+    corridor_pieces=6,
+)
 
 
 def _snap(value: float) -> float:
@@ -103,12 +146,14 @@ def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
     return _snap(float(rng.uniform(*bounds)))
 
 
-def _cuts(rng: np.random.Generator, low: float, high: float, depth: float) -> list[float]:
+def _cuts(
+    rng: np.random.Generator, low: float, high: float, depth: float, ranges: PlanRanges
+) -> list[float]:
     """Positions that cut ``[low, high]`` into rooms ``ROOM_WIDTH`` wide and at least
     ``ROOM_ASPECT`` times their ``depth`` (m; a room is not a corridor's shape); none when the
     span is too short to cut."""
-    narrowest = max(ROOM_WIDTH[0], ROOM_ASPECT * depth)
-    widest = max(ROOM_WIDTH[1], narrowest + 1.0)
+    narrowest = max(ranges.room_width[0], ROOM_ASPECT * depth)
+    widest = max(ranges.room_width[1], narrowest + 1.0)
     cuts, start = [], low
     while high - start >= narrowest * 2:
         piece = _snap(float(rng.uniform(narrowest, widest)))
@@ -202,23 +247,29 @@ def _block(
     rect: list[float],
     corridor_side: str,
     opening_ok: bool,
+    ranges: PlanRanges,
 ) -> None:
     """Fill the block ``rect`` (bounded by a corridor on ``corridor_side``: ``"south"`` or
     ``"north"``) with rooms cut along the corridor, each with a door onto it, or with a hall."""
     x0, y0, x1, y1 = rect
     door_y = y0 if corridor_side == "south" else y1
     long_hall = x1 - x0 > 3.0 * (y1 - y0)  # a hall is not a corridor's shape either
-    if x1 - x0 >= HALL_WIDTH[0] and y1 - y0 >= 4.0 and not long_hall and rng.random() < 0.25:
+    if (
+        x1 - x0 >= ranges.hall_width[0]
+        and y1 - y0 >= 4.0
+        and not long_hall
+        and rng.random() < ranges.hall_chance
+    ):
         plan.regions.append((f"{name}_hall", "room", rect))
         spans = [(x0, x1)]
         doors = 1 + int(rng.random() < 0.5)
         if doors == 2 and x1 - x0 >= 6.0:
             middle = _snap((x0 + x1) / 2.0)
             spans = [(x0, middle), (middle, x1)]
-        opening = opening_ok and rng.random() < 0.5
+        opening = opening_ok and rng.random() < ranges.opening_chance
         for i, (a0, a1) in enumerate(spans):
             if opening and i == len(spans) - 1:
-                width = _uniform(rng, OPENING_WIDTH)
+                width = _uniform(rng, ranges.opening_width)
                 if a1 - a0 - 2 * JAMB_MARGIN >= width:
                     a = _snap(
                         a0 + JAMB_MARGIN + float(rng.uniform(0, a1 - a0 - 2 * JAMB_MARGIN - width))
@@ -230,7 +281,7 @@ def _block(
                 plan.door(f"{name}_hall_door_{i}", (span[0], door_y), (span[1], door_y))
         _furnish_room(plan, rng, f"{name}_hall", rect, hall=True)
         return
-    edges = [x0, *_cuts(rng, x0, x1, y1 - y0), x1]
+    edges = [x0, *_cuts(rng, x0, x1, y1 - y0, ranges), x1]
     for i, (a0, a1) in enumerate(itertools.pairwise(edges)):
         room = f"{name}_room_{i}"
         plan.regions.append((room, "room", [a0, y0, a1, y1]))
@@ -276,20 +327,25 @@ def _cut_walls(plan: _Plan) -> list[list[float]]:
     return [[round(v, 2) for v in w] for w in out]
 
 
-def generate_floorplan(rng: np.random.Generator, name: str = "plan") -> dict:
+def generate_floorplan(
+    rng: np.random.Generator, name: str = "plan", ranges: PlanRanges | None = None
+) -> dict:
     """A random building as a ``tsrrlca-map/1`` document (the module docstring says what it
-    holds); every draw from ``rng``. Load it with :func:`tsrrlca.sim.mapfile.build_map`."""
-    width = _uniform(rng, BUILDING_WIDTH)
-    cw = _uniform(rng, CORRIDOR_WIDTH)
-    cy = _uniform(rng, BLOCK_DEPTH)
+    holds) drawn from ``ranges`` (default :class:`PlanRanges`); every draw from ``rng``. Load it
+    with :func:`tsrrlca.sim.mapfile.build_map`."""
+    ranges = ranges or PlanRanges()
+    width = _uniform(rng, ranges.building_width)
+    cw = _uniform(rng, ranges.corridor_width)
+    cy = _uniform(rng, ranges.block_depth)
     cy1 = round(cy + cw, 2)
-    height = round(cy1 + _uniform(rng, BLOCK_DEPTH), 2)
+    height = round(cy1 + _uniform(rng, ranges.block_depth), 2)
     plan = _Plan(width, height)
-    hall_x = _uniform(rng, HALL_WIDTH) if rng.random() < 0.3 and width >= 18.0 else 0.0
+    lobby = rng.random() < ranges.lobby_chance and width >= 18.0
+    hall_x = _uniform(rng, ranges.hall_width) if lobby else 0.0
     cross = rng.choice(["X", "T-north", "T-south", "none"], p=[0.35, 0.2, 0.2, 0.25])
     vx = vx1 = None
     if cross != "none":
-        vw = _uniform(rng, CORRIDOR_WIDTH)
+        vw = _uniform(rng, ranges.corridor_width)
         low, high = hall_x + 3.0, width - 3.0 - vw
         if high > low:
             vx = _snap(float(rng.uniform(low, high)))
@@ -326,13 +382,14 @@ def generate_floorplan(rng: np.random.Generator, name: str = "plan") -> dict:
         for i, (x0, x1) in enumerate(spans):
             _block(
                 plan, rng, f"{side}_{i}", [x0, y0, x1, y1],
-                "north" if side == "south" else "south", opening_ok=True,
+                "north" if side == "south" else "south", opening_ok=True, ranges=ranges,
             )  # fmt: skip
     # the cross corridor's blocks beside a T are part of the blocks above; furniture in corridors
     for region, label, rect in list(plan.regions):
         if label == "corridor":
             along_x = (rect[2] - rect[0]) >= (rect[3] - rect[1])
-            _corridor_furniture(plan, rng, region, rect, along_x)
+            for k in range(ranges.corridor_pieces):
+                _corridor_furniture(plan, rng, region if k == 0 else f"{region}_{k}", rect, along_x)
     if hall_x:
         _furnish_room(plan, rng, "hall", [0.0, 0.0, hall_x, height], hall=True)
     outer = [[0.0, 0.0], [width, 0.0], [width, height], [0.0, height], [0.0, 0.0]]
@@ -351,11 +408,15 @@ def generate_floorplan(rng: np.random.Generator, name: str = "plan") -> dict:
     }
 
 
-def generated_buildings(count: int, seed: int) -> list[Map]:
-    """``count`` checked buildings from ``seed`` (``plan_000``, ``plan_001``, ...): each plan is
-    loaded as a map; the same seed gives the same buildings."""
+def generated_buildings(count: int, seed: int, ranges: PlanRanges | None = None) -> list[Map]:
+    """``count`` checked buildings from ``seed`` (``plan_000``, ``plan_001``, ...) drawn from
+    ``ranges`` (default :class:`PlanRanges`): each plan is loaded as a map; the same seed gives
+    the same buildings."""
     rng = np.random.default_rng(seed)
     return [
-        build_map(generate_floorplan(rng, f"plan_{i:03d}"), source=f"floor plan {i} of seed {seed}")
+        build_map(
+            generate_floorplan(rng, f"plan_{i:03d}", ranges),
+            source=f"floor plan {i} of seed {seed}",
+        )
         for i in range(count)
     ]
