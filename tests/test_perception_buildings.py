@@ -116,3 +116,22 @@ def test_buildings_model_has_no_hidden_state():
     first = [analyse(s, config=BUILDINGS).percept.place for s in scans]
     again = [analyse(s, config=BUILDINGS).percept.place for s in reversed(scans)]
     assert first == list(reversed(again))
+
+
+def test_only_the_wanted_features_give_the_same_values():
+    """A model's place computes only the features it needs; they are the values of the full
+    set (the width profile is left out for the forest and the buildings models)."""
+    from tsrrlca.perception.place_forest import PROFILE_FEATURES, default_forest, geometric_features
+
+    world = load_map(resolve_map_path("val2"))
+    rng = np.random.default_rng(5)
+    for x, y in ((3.0, 3.0), (10.0, 7.0), (15.0, 2.5)):
+        scan = read_scan(Pose(x, y, 0.7), world.segments, rng=rng)
+        g = analyse(scan).geometry
+        args = (g.laser, g.sonar, g.segments, g.doors, g.discontinuities)
+        full = geometric_features(*args)
+        assert set(full) == set(GEOMETRIC_FEATURES)
+        for model in (default_buildings(), default_forest()):
+            some = geometric_features(*args, wanted=model.features)
+            assert PROFILE_FEATURES.isdisjoint(some)
+            assert {n: some[n] for n in model.features} == {n: full[n] for n in model.features}

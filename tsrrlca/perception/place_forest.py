@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
@@ -95,11 +95,15 @@ def geometric_features(
     doors: Sequence[Doorway],
     discontinuities: Sequence[Landmark],
     config: PerceptionConfig = DEFAULT_CONFIG,
+    wanted: Collection[str] | None = None,
 ) -> dict[str, float]:
     """The features of one frame by name (:data:`GEOMETRIC_FEATURES`, module docstring).
 
     ``sonar`` None or empty: the free space behind the robot is unknown (an extent through the
-    robot doubles the front distance) and no width is closed by a sonar echo.
+    robot doubles the front distance) and no width is closed by a sonar echo. ``wanted``: the
+    names a caller needs; the width profile (:func:`width_profile`) and the channel
+    (:func:`~tsrrlca.perception.place_channel.channel_features`) are left out when none of
+    theirs is among them (every other value is the same either way).
     """
     f: dict[str, float] = {}
     has_sonar = sonar is not None and len(sonar.ranges) > 0
@@ -196,8 +200,10 @@ def geometric_features(
     f["doors"] = float(len(doors))
     mc = mouth_corner_distance(segments, readings, config)
     f["log_mouth_corner"] = _log(mc, 0.05, 5.0)
-    f.update(width_profile(axis, pts, rmax))
-    f.update(channel_features(readings, segments))
+    if wanted is None or not PROFILE_FEATURES.isdisjoint(wanted):
+        f.update(width_profile(axis, pts, rmax))
+    if wanted is None or not set(CHANNEL_FEATURES).isdisjoint(wanted):
+        f.update(channel_features(readings, segments))
     return f
 
 
@@ -254,6 +260,13 @@ def width_profile(axis: float, pts: np.ndarray, rmax: float) -> dict[str, float]
             out[f"{name}_w_n"] = 0.0
     return out
 
+
+#: The names :func:`width_profile` gives.
+PROFILE_FEATURES = frozenset(
+    f"{side}_{name}"
+    for side in ("long", "short")
+    for name in ("ahead", "w_med", "w_min", "w_max", "w_n")
+)
 
 #: Every feature :func:`geometric_features` gives, in its order.
 GEOMETRIC_FEATURES = (
@@ -332,6 +345,7 @@ class ForestClassifier:
             geometry.doors,
             geometry.discontinuities,
             config,
+            wanted=self.features,
         )
         return self.classify_features(self.vector(named))
 
