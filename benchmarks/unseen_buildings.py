@@ -609,8 +609,8 @@ def _rstate_cells(decisions: Sequence[Any], known: Mapping[Any, bool], policy: A
 def table(summary: Mapping[str, Any]) -> str:
     """The summary as Markdown: per task kind and policy, then per building."""
     lines = [
-        "| task | policy | success | guidance per building | stuck requests | hits per run "
-        "| steps never met | steps met only while learning |",
+        "| task | policy | success | guidance per building | stuck requests, all runs "
+        "| hits per run | steps never met | steps met only while learning |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for kind, per_policy in summary["policies"].items():
