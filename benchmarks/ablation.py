@@ -169,6 +169,17 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         ),
         "learned-stuck keeping a turn on the spot for up to 3 steps against turning back",
     ),
+    "all-registers": (
+        _v(
+            CHOSEN,
+            stuck=True,
+            learned_rstates=True,
+            lwr_registers="all",
+            learn_from="doors-close-trail-steer",
+        ),
+        "learned-stuck with the continuous action regressed over every register of the r-state "
+        "(the paper's reading), not only those with the chosen r-action",
+    ),
     "similar-close": (
         _v(PAPER, similar=True, key_elements=CLOSE_KEY),
         "the earlier variant: far goal, similar, walls within 1.5 m",

@@ -133,8 +133,21 @@ def test_the_default_is_the_projects_set_up_everywhere(quick) -> None:
         assert run["info"]["safety"] == "steer" and run["info"]["learned"] is True
     assert config["stuck"] is True and config["learned_rstates"] is True
     for row in default["experiments"]:
+        run = json.loads((quick / row["run"]).read_text())
         if row["policy"] in ("discrete", "continuous"):  # asking when stuck, with the teacher
-            assert json.loads((quick / row["run"]).read_text())["info"]["stuck"] is not None
+            assert run["info"]["stuck"] is not None
+        if row["policy"] in ("continuous", "alone"):  # regressing the chosen r-action's registers
+            assert run["info"]["lwr"]["registers"] == "same-raction"
+            assert run["info"]["hold_turn"] == 0
+
+
+def test_a_variant_names_the_registers_of_each_task() -> None:
+    from tsrrlca.experiments.reproduce import lwr_registers
+
+    assert [lwr_registers({}, t) for t in TASKS] == ["same-raction"] * 2
+    assert [lwr_registers({"lwr_registers": "all"}, t) for t in TASKS] == ["all"] * 2
+    per_task = {"lwr_registers": {"navigate": "all"}}
+    assert [lwr_registers(per_task, t) for t in ("navigate", "follow")] == ["all", "same-raction"]
 
 
 def test_stage_one_is_measured_again_on_the_set_ups_layer(quick) -> None:

@@ -99,6 +99,13 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
         "back the other way (default 0: off; docs/ablation.md)",
     )
     parser.add_argument(
+        "--lwr-registers",
+        choices=("same-raction", "all"),
+        default="same-raction",
+        help="continuous: regress over the r-state's registers with the chosen r-action "
+        "(default) or over all of them, as the paper reads",
+    )
+    parser.add_argument(
         "--recompute",
         choices=("step", "rstate"),
         default="step",
@@ -274,6 +281,7 @@ def make_teacher(name: str, demonstrator: Demonstrator, prolog: PrologBridge) ->
 
 def executor_options(args: argparse.Namespace, continuous: bool) -> ExecutorOptions:
     from tsrrlca.control.executor import ExecutorOptions
+    from tsrrlca.control.lwr import LWROptions
     from tsrrlca.control.stuck import StuckRule
 
     return ExecutorOptions(
@@ -285,6 +293,7 @@ def executor_options(args: argparse.Namespace, continuous: bool) -> ExecutorOpti
         stuck=StuckRule() if args.stuck else None,
         safety=args.safety,
         hold_turn=args.hold_turn,
+        lwr=LWROptions(registers=args.lwr_registers),
     )
 
 
@@ -651,6 +660,7 @@ def transfer_settings(
         "stuck": args.stuck,
         "safety": args.safety,
         **({"hold_turn": args.hold_turn} if args.hold_turn else {}),  # older transfers resume
+        **({"lwr_registers": args.lwr_registers} if args.lwr_registers != "same-raction" else {}),
         "recompute": args.recompute,
         "max_steps": args.max_steps,
     }

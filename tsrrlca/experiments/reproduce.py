@@ -446,6 +446,14 @@ def experiment_tasks(map_name: str, kind: str, count: int, seed: int) -> list[An
     return [candidates[i] for i in chosen]
 
 
+def lwr_registers(variant: dict[str, Any], task: str) -> str:
+    """The registers the continuous policy of ``task`` regresses over in ``variant``
+    (:class:`tsrrlca.control.lwr.Registers`): its ``lwr_registers``, one value for both tasks
+    or a value per task; by default those with the chosen r-action (``same-raction``)."""
+    chosen = variant.get("lwr_registers", "same-raction")
+    return chosen.get(task, "same-raction") if isinstance(chosen, dict) else chosen
+
+
 def experiment_dir(out: Path, map_name: str, task: str, seed: int) -> Path:
     return out / "experiments" / f"{map_label(map_name)}-{task}-s{seed}"
 
@@ -468,6 +476,7 @@ def experiment_job(
         save_run,
     )
     from tsrrlca.control.guidance import AutomaticTeacher
+    from tsrrlca.control.lwr import LWROptions
     from tsrrlca.control.stuck import StuckRule
     from tsrrlca.experiments.baseline import flat_run
     from tsrrlca.experiments.metrics import run_measures
@@ -504,6 +513,7 @@ def experiment_job(
     safety = variant.get("safety", "off")
     learned_rstates = bool(variant.get("learned_rstates", True))
     hold_turn = int(variant.get("hold_turn", 0))
+    lwr = LWROptions(registers=lwr_registers(variant, task))
     runs: dict[int, dict[str, Any]] = {index: {} for index in range(len(tasks))}
     with TraceDB(here / "db", prolog) as db:
         # No teacher at all: the continuous policy on every task with the learned DB alone,
@@ -519,6 +529,7 @@ def experiment_job(
                 learned=learned_rstates,
                 safety=safety,
                 hold_turn=hold_turn,
+                lwr=lwr,
             ),
             planner=demonstrator.planner(),
         )
@@ -543,6 +554,7 @@ def experiment_job(
                     stuck=stuck,
                     safety=safety,
                     hold_turn=hold_turn,
+                    lwr=lwr,
                 )
                 runs[index][mode] = executor.run(spec, fresh_generator(task_noise))
             runs[index]["demonstrator"] = demonstrator_run(
