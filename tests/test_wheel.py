@@ -76,6 +76,7 @@ def test_the_wheel_carries_the_modules_prolog_maps_and_place_models(wheel: Path)
         ),
         "tsrrlca/perception/place_model.json",
         "tsrrlca/perception/place_forest.json",
+        "tsrrlca/perception/place_buildings.json",
     }
     assert {n for n in names if n.startswith("tsrrlca/") and not n.endswith(".py")} == data
     assert len([n for n in data if n.endswith(".pl")]) >= 9 and len(data) >= 16
