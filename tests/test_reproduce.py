@@ -136,8 +136,9 @@ def test_the_default_is_the_projects_set_up_everywhere(quick) -> None:
         run = json.loads((quick / row["run"]).read_text())
         if row["policy"] in ("discrete", "continuous"):  # asking when stuck, with the teacher
             assert run["info"]["stuck"] is not None
-        if row["policy"] in ("continuous", "alone"):  # regressing the chosen r-action's registers
-            assert run["info"]["lwr"]["registers"] == "same-raction"
+        if row["policy"] in ("continuous", "alone"):  # navigation: all the r-state's registers
+            registers = "all" if row["task"] == "navigate" else "same-raction"
+            assert run["info"]["lwr"]["registers"] == registers
             assert run["info"]["hold_turn"] == 0
 
 

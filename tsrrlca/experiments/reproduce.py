@@ -128,7 +128,10 @@ SIZES = {
 #: (``stuck``: :mod:`tsrrlca.control.stuck`; first measured off, as it then made following
 #: worse, and on once a stretch in a known r-state kept the policy's choice). In an r-state the
 #: DB does not hold but the policy met while learning, the policy acts on its own values
-#: (``learned_rstates``).
+#: (``learned_rstates``). The continuous navigation policy regresses over every register of
+#: its r-state, as the paper says, the following policy over those with the chosen r-action
+#: only (``lwr_registers``: fewer requests for the teacher in both, but a following robot with
+#: no teacher lost more runs regressing over all of them).
 SETUPS: dict[str, dict[str, Any]] = {
     "paper": {
         "key_elements": list(KEY_ELEMENTS),
@@ -153,6 +156,7 @@ SETUPS: dict[str, dict[str, Any]] = {
         "step_reward": -1.0,
         "safety": "steer",
         "learned_rstates": True,
+        "lwr_registers": {"navigate": "all", "follow": "same-raction"},
     },
 }
 
