@@ -520,7 +520,7 @@ def explain_alone(
     """
     import tempfile
 
-    from tsrrlca.control.executor import ExecutorOptions, PolicyExecutor, load_run_json
+    from tsrrlca.control.executor import PolicyExecutor, load_run_json
     from tsrrlca.learning.policy import load_policy
     from tsrrlca.relational.prolog import bridge
     from tsrrlca.relational.trace_db import TraceDB, copy_db
@@ -551,12 +551,7 @@ def explain_alone(
                 policy,
                 db,
                 prolog=prolog,
-                options=ExecutorOptions(
-                    continuous=True,
-                    similar=bool(variant["similar"]),
-                    learned=bool(variant.get("learned_rstates", True)),
-                    safety=variant.get("safety", "off"),
-                ),
+                options=rp.experiment_options(variant, kind, continuous=True),
                 planner=Demonstrator(world).planner(),
             )
             for index, (spec, noise) in enumerate(zip(specs, noises, strict=False)):

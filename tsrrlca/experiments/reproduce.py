@@ -33,7 +33,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -42,6 +42,9 @@ from tsrrlca.errors import TsrrlcaError
 from tsrrlca.machine import machine_info
 from tsrrlca.relational.rstate import KEY_ELEMENTS, check_key_elements
 from tsrrlca.relational.trace_db import copy_db
+
+if TYPE_CHECKING:
+    from tsrrlca.control.executor import ExecutorOptions
 
 TASKS = ("navigate", "follow")
 MAPS = ("map1", "map2", "map3")
@@ -458,6 +461,27 @@ def lwr_registers(variant: dict[str, Any], task: str) -> str:
     return chosen.get(task, "same-raction") if isinstance(chosen, dict) else chosen
 
 
+def experiment_options(
+    variant: dict[str, Any], task: str, *, continuous: bool, teacher: bool = False
+) -> ExecutorOptions:
+    """How the experiments run ``task``'s TS-RRLCA policy in ``variant``: discrete or
+    ``continuous``, with a ``teacher`` on call (then also asked when stuck, if the variant
+    says so) or alone."""
+    from tsrrlca.control.executor import ExecutorOptions
+    from tsrrlca.control.lwr import LWROptions
+    from tsrrlca.control.stuck import StuckRule
+
+    return ExecutorOptions(
+        continuous=continuous,
+        similar=bool(variant["similar"]),
+        learned=bool(variant.get("learned_rstates", True)),
+        stuck=StuckRule() if teacher and variant.get("stuck") else None,
+        safety=variant.get("safety", "off"),
+        hold_turn=int(variant.get("hold_turn", 0)),
+        lwr=LWROptions(registers=lwr_registers(variant, task)),
+    )
+
+
 def experiment_dir(out: Path, map_name: str, task: str, seed: int) -> Path:
     return out / "experiments" / f"{map_label(map_name)}-{task}-s{seed}"
 
@@ -480,8 +504,6 @@ def experiment_job(
         save_run,
     )
     from tsrrlca.control.guidance import AutomaticTeacher
-    from tsrrlca.control.lwr import LWROptions
-    from tsrrlca.control.stuck import StuckRule
     from tsrrlca.experiments.baseline import flat_run
     from tsrrlca.experiments.metrics import run_measures
     from tsrrlca.learning.flat_bc import FlatPolicy
@@ -512,12 +534,7 @@ def experiment_job(
     noise = np.random.SeedSequence(seed, spawn_key=(map_index(map_name), TASKS.index(task)))
     rows: list[dict[str, Any]] = []
     noises = noise.spawn(len(tasks))
-    similar = bool(variant["similar"])
-    stuck = StuckRule() if variant.get("stuck") else None
     safety = variant.get("safety", "off")
-    learned_rstates = bool(variant.get("learned_rstates", True))
-    hold_turn = int(variant.get("hold_turn", 0))
-    lwr = LWROptions(registers=lwr_registers(variant, task))
     runs: dict[int, dict[str, Any]] = {index: {} for index in range(len(tasks))}
     with TraceDB(here / "db", prolog) as db:
         # No teacher at all: the continuous policy on every task with the learned DB alone,
@@ -527,14 +544,7 @@ def experiment_job(
             policy,
             db,
             prolog=prolog,
-            options=ExecutorOptions(
-                continuous=True,
-                similar=similar,
-                learned=learned_rstates,
-                safety=safety,
-                hold_turn=hold_turn,
-                lwr=lwr,
-            ),
+            options=experiment_options(variant, task, continuous=True),
             planner=demonstrator.planner(),
         )
         for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
@@ -551,14 +561,8 @@ def experiment_job(
         )
         for index, (spec, task_noise) in enumerate(zip(tasks, noises, strict=True)):
             for mode in ("discrete", "continuous"):
-                executor.options = ExecutorOptions(
-                    continuous=mode == "continuous",
-                    similar=similar,
-                    learned=learned_rstates,
-                    stuck=stuck,
-                    safety=safety,
-                    hold_turn=hold_turn,
-                    lwr=lwr,
+                executor.options = experiment_options(
+                    variant, task, continuous=mode == "continuous", teacher=True
                 )
                 runs[index][mode] = executor.run(spec, fresh_generator(task_noise))
             runs[index]["demonstrator"] = demonstrator_run(
