@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from real_scans import EXCERPT, TRUTH, as_labelled
 
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.perception.config import PerceptionConfig
@@ -28,7 +28,6 @@ from tsrrlca.sim.mapfile import load_map, resolve_map_path
 from tsrrlca.sim.sensors import read_scan
 from tsrrlca.vocabulary import Place
 
-EXCERPT = Path(__file__).parent / "data" / "real-scans.log"
 BUILDINGS = PerceptionConfig(place_model="buildings")
 
 
@@ -86,26 +85,12 @@ def test_buildings_accuracy_on_the_bundled_and_validation_maps(name):
     assert result.place_accuracy >= BUILDINGS_FLOORS[name]
 
 
-#: The hand-labelled places of tests/test_perception_real.py.
-REAL_PLACES = {
-    0: Place.CORRIDOR,
-    1: Place.CORRIDOR,
-    2: Place.CORRIDOR,
-    3: Place.ROOM,
-    4: Place.ROOM,
-}
-
-
-@pytest.mark.parametrize("index", sorted(REAL_PLACES))
+@pytest.mark.parametrize("index", sorted(TRUTH))
 def test_buildings_on_the_real_scans(index):
     if index == 1:
         pytest.xfail("ACES's central corridor before the rotunda: called a room (a known miss)")
     scan = read_carmen_log(EXCERPT)[index].scan
-    place = analyse(scan, config=BUILDINGS).percept.place
-    if REAL_PLACES[index] == Place.CORRIDOR:
-        assert place in (Place.CORRIDOR, Place.INTERSECTION)
-    else:
-        assert place == REAL_PLACES[index]
+    assert as_labelled(analyse(scan, config=BUILDINGS).percept.place, index)
 
 
 def test_buildings_model_has_no_hidden_state():

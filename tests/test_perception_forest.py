@@ -5,10 +5,10 @@ validation maps, and the hand-labelled real scans. The default place model stays
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
+from real_scans import EXCERPT, TRUTH, as_labelled
 from sklearn.ensemble import RandomForestClassifier
 
 from tsrrlca.cli import main
@@ -27,8 +27,6 @@ from tsrrlca.perception.training import FOREST_FEATURES, stretched_map
 from tsrrlca.sim.mapfile import load_map, resolve_map_path
 from tsrrlca.sim.sensors import read_scan
 from tsrrlca.vocabulary import Place
-
-EXCERPT = Path(__file__).parent / "data" / "real-scans.log"
 
 
 def test_the_default_place_model_is_still_the_clusters():
@@ -112,26 +110,14 @@ def test_forest_accuracy_on_the_bundled_and_validation_maps(name):
     assert result.place_accuracy >= FOREST_FLOORS[name]
 
 
-#: The hand-labelled places of tests/test_perception_real.py.
-REAL_PLACES = {
-    0: Place.CORRIDOR,
-    1: Place.CORRIDOR,
-    2: Place.CORRIDOR,
-    3: Place.ROOM,
-    4: Place.ROOM,
-}
-
-
-@pytest.mark.parametrize("index", sorted(REAL_PLACES))
+@pytest.mark.parametrize("index", sorted(TRUTH))
 def test_forest_on_the_real_scans(index):
     if index == 4:
         pytest.xfail("Freiburg's 9 m hall: the forest calls it an intersection (a known miss)")
     scan = read_carmen_log(EXCERPT)[index].scan
-    place = analyse(scan, config=PerceptionConfig(place_model="forest")).percept.place
-    if REAL_PLACES[index] == Place.CORRIDOR:
-        assert place in (Place.CORRIDOR, Place.INTERSECTION)
-    else:
-        assert place == REAL_PLACES[index]
+    assert as_labelled(
+        analyse(scan, config=PerceptionConfig(place_model="forest")).percept.place, index
+    )
 
 
 def test_eval_perception_with_the_forest(capsys):

@@ -12,37 +12,16 @@ the figures over the whole logs); they pin down that any laser is read, and read
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from real_scans import EXCERPT, TRUTH, as_labelled
 
 from tsrrlca.cli import main
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.perception.logs import laser_scan, read_carmen_log
 from tsrrlca.perception.percept import analyse
 from tsrrlca.perception.readings import laser_readings, sonar_readings
-from tsrrlca.vocabulary import Place
-
-EXCERPT = Path(__file__).parent / "data" / "real-scans.log"
-
-#: scan -> (place, walls as (x1, y1, x2, y2) m in the robot frame, doors (None: not labelled)).
-TRUTH = {
-    # ACES, the north corridor: 2 m wide, a recess in the right wall 3.2-4.2 m ahead
-    0: (
-        Place.CORRIDOR,
-        [(0.0, -1.0, 3.2, -1.15), (4.2, -1.2, 7.4, -1.3), (0.1, 0.85, 6.4, 0.5)],
-        [],
-    ),
-    # ACES, the central corridor 2 m before the rotunda: walls on both sides for 1.7 m
-    1: (Place.CORRIDOR, [(0.0, -0.84, 1.7, -0.82), (0.0, 1.44, 1.75, 1.46)], []),
-    # Orebro, the west corridor seen at 40 degrees: both walls, 2.3 m apart
-    2: (Place.CORRIDOR, [(0.6, -1.0, 2.0, 0.2), (0.8, 2.2, 4.9, 5.5)], None),
-    # Orebro, an office full of furniture: chair and table legs 3-5 m ahead, no door
-    3: (Place.ROOM, [], []),
-    # Freiburg 101, the hall: walls 9 m apart
-    4: (Place.ROOM, [(0.0, -5.0, 7.9, -0.45), (0.3, 4.4, 3.7, 7.0)], []),
-}
 
 
 @pytest.fixture(scope="module")
@@ -72,12 +51,9 @@ def test_the_excerpt_reads_any_beam_count(scans):
 
 @pytest.mark.parametrize("index", sorted(TRUTH))
 def test_place_and_walls_as_labelled(scans, index):
-    place, walls, _ = TRUTH[index]
+    _, walls, _ = TRUTH[index]
     analysis = analyse(scans[index].scan)
-    if place == Place.CORRIDOR:
-        assert analysis.percept.place in (Place.CORRIDOR, Place.INTERSECTION)
-    else:
-        assert analysis.percept.place == place
+    assert as_labelled(analysis.percept.place, index)
     for wall in walls:
         direction = math.degrees(math.atan2(wall[3] - wall[1], wall[2] - wall[0])) % 180.0
         found = [

@@ -716,7 +716,11 @@ class PolicyExecutor:
                 if event is not None:
                     log.guidance.append(event)
                     guidance_seconds = event.seconds
-                kept = held_turn(last[1] if last else None, decision)
+                kept = (
+                    held_turn(last[1] if last else None, decision)
+                    if self.options.hold_turn
+                    else None
+                )
                 if kept is not None and held < self.options.hold_turn:
                     decision, held = kept, held + 1
                 else:
