@@ -47,7 +47,8 @@ def evaluate_run(
     """The greedy policy of learning run ``run`` on its held-out tasks (see the module
     docstring); a JSON-ready dict with the evaluation and per-task results. ``min_updates``
     (default: the run's own) bootstraps the greedy choice on the demonstrated r-action;
-    ``safety`` (default: the run's own) is the layer the policy's r-actions go through.
+    ``safety`` (default: the layer of the run's own held-out evaluations) is the layer the
+    policy's r-actions go through.
 
     The Prolog settings are as they were when it returns (it keys itself on the policy's
     r-state key while it runs).
@@ -113,7 +114,9 @@ def evaluate_run(
     noise, draws = np.random.default_rng(config["eval_seed"]).spawn(2)
     demonstrator = Demonstrator(building)
     relation = GoalRelation.parse(str(config.get("goal_relation", "far")), "run config")
-    layer = str(config.get("safety", "off")) if safety is None else safety
+    if safety is None:  # the layer of the run's own evaluations
+        safety = config.get("eval_safety") or config.get("safety", "off")
+    layer = str(safety)
     if layer not in ("off", "slow", "steer"):
         raise TsrrlcaError(f"--safety: expected off, slow or steer, got {layer!r}")
     env = RelationalEnv(
