@@ -95,7 +95,9 @@ def test_a_variant_keys_every_stage_and_keeps_to_its_directory(quick, tmp_path):
         if r["mode"] != "demonstrator" and "similar_steps" in r["summary"]
     )
     assert similar > 0
-    with pytest.raises(TsrrlcaError, match=r"other settings \(goal_relation, key_elements"):
+    with pytest.raises(
+        TsrrlcaError, match=r"other settings \(evaluate_on_layer, goal_relation, key_elements"
+    ):
         reproduce(out, ReproduceConfig(size="quick", workers=1))
     with pytest.raises(TsrrlcaError, match="--key-elements"):
         ReproduceConfig(key_elements=("doors", "chairs"))
@@ -151,20 +153,31 @@ def test_a_variant_names_the_registers_of_each_task() -> None:
     assert [lwr_registers(per_task, t) for t in ("navigate", "follow")] == ["all", "same-raction"]
 
 
-def test_stage_one_is_measured_again_on_the_set_ups_layer(quick) -> None:
+def test_stage_one_is_evaluated_on_the_layer_the_policies_run_on(quick) -> None:
+    """The project's set-up learns with no safety layer and runs its policies on ``steer``:
+    its curves evaluate the greedy policy on ``steer`` (the last point is the final policy
+    through it, evaluated again here), and each run's final policy is measured once more as
+    it learned, with no layer."""
     from tsrrlca.learning.run_evaluation import evaluate_run
 
     learning = json.loads((quick / "results.json").read_text())["learning"]
-    assert "final_success_on_layer" not in learning["navigate"]["rl"]  # the grid: no layer
+    assert "final_success_as_learned" not in learning["navigate"]["rl"]  # the grid: no layer
     for task in TASKS:
         for method in ("tsrrlca", "rrl"):
             entry = learning[task][method]
-            assert len(entry["final_success_on_layer"]) == len(entry["runs"])
-    run = quick / learning["follow"]["tsrrlca"]["runs"][0]
+            assert "final_success_on_layer" not in entry  # the curve is on the layer
+            assert len(entry["final_success_as_learned"]) == len(entry["runs"])
+    entry = learning["follow"]["tsrrlca"]
+    run = quick / entry["runs"][0]
+    config = json.loads((run / "manifest.json").read_text())["config"]
+    assert (config["safety"], config["eval_safety"]) == ("off", "steer")
+    on_layer = evaluate_run(str(run), unknown="similar", safety="steer")
+    assert on_layer["success"] == entry["final_success"][0]
+    assert evaluate_run(str(run), unknown="similar")["success"] == on_layer["success"]
     saved = json.loads((run / "on_layer.json").read_text())
-    assert saved == {"safety": "steer", "unknown": "similar", "success": saved["success"]}
-    again = evaluate_run(str(run), unknown="similar", safety="steer")
-    assert again["success"] == learning["follow"]["tsrrlca"]["final_success_on_layer"][0]
+    assert saved == {"safety": "off", "unknown": "similar", "success": saved["success"]}
+    as_learned = evaluate_run(str(run), unknown="similar", safety="off")
+    assert as_learned["success"] == entry["final_success_as_learned"][0]
 
 
 def test_the_claims_are_computed_without_the_report_module(tmp_path, monkeypatch) -> None:

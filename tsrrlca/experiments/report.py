@@ -212,6 +212,22 @@ def fmt_seconds(seconds: float) -> str:
     return " ".join([*parts, f"{s} s"])
 
 
+#: A learning run's final policy measured again through the layer its curve did not use
+#: (:func:`tsrrlca.experiments.reproduce.other_layer_success`), by results.json field.
+OTHER_LAYER = {
+    "final_success_on_layer": "on the set-up's safety layer",
+    "final_success_as_learned": "as learned, with no safety layer",
+}
+
+
+def _other_layer(entry: dict[str, Any]) -> str:
+    """The learning table's cell for the final policy through the other layer, per seed."""
+    for measure, where in OTHER_LAYER.items():
+        if entry.get(measure):
+            return f"{', '.join(f'{v:.2f}' for v in entry[measure])} ({where})"
+    return "-"
+
+
 def _pct(value: float | None) -> str:
     return "—" if value is None else f"{value:.1%}"
 
@@ -448,14 +464,15 @@ def _setups_section(ctx: _Context, paper: Mapping[str, Any]) -> list[Block]:
                 ", ".join(_pct(v) for v in them.get("final_success", [])),
             ]
         )
-        if ours.get("final_success_on_layer"):
-            on_layer.append(
-                [
-                    f"{TASK_NAMES.get(task, task)}, on the set-up's safety layer",
-                    ", ".join(_pct(v) for v in ours["final_success_on_layer"]),
-                    "-",
-                ]
-            )
+        for measure, where in OTHER_LAYER.items():
+            if ours.get(measure):
+                on_layer.append(
+                    [
+                        f"{TASK_NAMES.get(task, task)}, {where}",
+                        ", ".join(_pct(v) for v in ours[measure]),
+                        "-",
+                    ]
+                )
     blocks.append(
         Table(
             ["stage 1, final greedy success on held-out Map 1 tasks", "tsrrlca", "paper's set-up"],
@@ -580,10 +597,12 @@ def _learning_section(ctx: _Context) -> list[Block]:
             "tasks, every checkpoint of each run; the line is the mean over seeds, the band "
             "spans the lowest to the highest seed. The paper shows accumulated Q every 1,000 "
             "iterations and states that TS-RRLCA needs very few iterations compared with RRL, "
-            "and far fewer than RL. The curves run the greedy policy as it learned, with no "
-            "safety layer; where the set-up runs its policies on one, the table also gives "
-            "each run's final policy on the same tasks and noise through it (`tsrrlca "
-            "evaluate RUN --safety LAYER`)."
+            "and far fewer than RL. The curves run the greedy policy through the safety layer "
+            "the set-up's held-out evaluations use: the one its experiments run the policies "
+            "on where the set-up says so (the project's set-up: `steer`; learning itself runs "
+            "without it), else the learning's own. Where the learning's and the experiments' "
+            "layers differ, the table also gives each run's final policy on the same tasks and "
+            "noise through the other one (`tsrrlca evaluate RUN --safety LAYER`)."
         )
     )
     table: list[list[str]] = []
@@ -617,7 +636,7 @@ def _learning_section(ctx: _Context) -> list[Block]:
                     ", ".join("never" if v is None else f"{v:,}" for v in reached)
                     + (f" (median {'never' if np.isinf(median) else f'{median:,.0f}'})"),
                     fmt_stats(describe(finals), ".2f"),
-                    ", ".join(f"{v:.2f}" for v in entry.get("final_success_on_layer") or []) or "-",
+                    _other_layer(entry),
                     fmt_stats(describe(pairs), ".0f"),
                 ]
             )
@@ -643,7 +662,7 @@ def _learning_section(ctx: _Context) -> list[Block]:
                 "iterations run",
                 "iterations to 90% greedy success",
                 "final greedy success",
-                "the same on the safety layer (per seed)",
+                "the same through the other layer (per seed)",
                 "Q-table pairs at the end",
             ],
             table,

@@ -124,7 +124,9 @@ SIZES = {
 #: pair has been updated 1,000 times, and learning adds a reward of 4 per metre gained towards
 #: the end of the task and a cost of 1 per step. Following relates to the latest point of the
 #: target's trail in sight (``trail``), and the policies run on a steering safety layer
-#: (``safety``: :mod:`tsrrlca.traces.safety`; learning runs without it, ``learn_safety``).
+#: (``safety``: :mod:`tsrrlca.traces.safety`; learning runs without it, ``learn_safety``, and
+#: its held-out evaluations run the greedy policy on the layer, ``evaluate_on_layer``, as the
+#: policy will run: the curves and stage 1's verdicts are the policy as it is used).
 #: The r-state key keeps the doors within 1.5 m only (``doors@close``), with the walls and
 #: obstacles at hit distance: far doors split r-states without deciding the step.
 #: With a teacher on call, the experiments also ask it when a run makes no progress
@@ -160,6 +162,7 @@ SETUPS: dict[str, dict[str, Any]] = {
         "safety": "steer",
         "learned_rstates": True,
         "lwr_registers": {"navigate": "all", "follow": "same-raction"},
+        "evaluate_on_layer": True,
     },
 }
 
@@ -388,6 +391,7 @@ def learn_job(
                 unknown=variant.get("learn_unknown", "teacher") if relational else "teacher",
                 min_updates=variant.get("min_updates", 0) if relational else 0,
                 safety=variant.get("learn_safety", "off"),
+                eval_safety=curve_layer(variant),
                 standstill=task == "follow" and bool(variant.get("follow_standstill", False)),
                 **schedule,
             )
@@ -401,24 +405,43 @@ def learn_job(
         "iterations": size.iterations[method],
         "iterations_to_90": iterations_to(rows, 0.9),
         "final_success": final_success(rows),
-        "final_success_on_layer": success_on_layer(run, method, variant),
+        **other_layer_success(run, method, variant),
     }
 
 
-#: The held-out evaluation of a run's final policy on the set-up's safety layer.
+#: The held-out evaluation of a run's final policy on the layer its curve did not use.
 ON_LAYER_NAME = "on_layer.json"
 
 
-def success_on_layer(run: Path, method: str, variant: dict[str, Any]) -> float | None:
+def curve_layer(variant: dict[str, Any]) -> str | None:
+    """The safety layer the relational learners' held-out evaluations (the curves) run the
+    greedy policy through: the experiments' layer where the set-up evaluates on it
+    (``evaluate_on_layer``), else None (the learning's own)."""
+    return variant.get("safety", "off") if variant.get("evaluate_on_layer") else None
+
+
+def other_layer_success(run: Path, method: str, variant: dict[str, Any]) -> dict[str, float]:
     """The final greedy policy's success on the run's held-out tasks (the same tasks and
-    noise as its curve) executed through the safety layer the set-up runs its policies on
-    (``tsrrlca evaluate RUN --safety LAYER``); None for the grid learner and for a set-up
-    without a layer. Kept in ``RUN/on_layer.json`` once measured."""
+    noise as its curve) through the other safety layer, where the set-up's learning and its
+    experiments use different ones: ``final_success_on_layer``, through the layer the
+    experiments run the policies on, when the curve evaluated the policy as it learned; or
+    ``final_success_as_learned``, through the learning's layer, when the curve evaluated it on
+    the experiments' layer (:func:`curve_layer`). Nothing for the grid learner, or where both
+    layers are the same."""
+    learned = variant.get("learn_safety", "off")
+    running = variant.get("safety", "off")
+    if method == "rl" or running == learned:
+        return {}
+    if curve_layer(variant) == running:
+        return {"final_success_as_learned": layer_success(run, method, variant, learned)}
+    return {"final_success_on_layer": layer_success(run, method, variant, running)}
+
+
+def layer_success(run: Path, method: str, variant: dict[str, Any], layer: str) -> float:
+    """The final greedy policy of ``run`` on its held-out tasks through ``layer``
+    (``tsrrlca evaluate RUN --safety LAYER``), kept in ``RUN/on_layer.json`` once measured."""
     from tsrrlca.learning.run_evaluation import evaluate_run
 
-    layer = variant.get("safety", "off")
-    if method == "rl" or layer == "off" or layer == variant.get("learn_safety", "off"):
-        return None
     saved = run / ON_LAYER_NAME
     if saved.exists():
         record = json.loads(saved.read_text())
@@ -745,8 +768,9 @@ def assemble_results(
         entry = learning.setdefault(run["task"], {}).setdefault(
             run["method"], {"runs": [], "iterations_to_90": [], "final_success": []}
         )
-        if run.get("final_success_on_layer") is not None:
-            entry.setdefault("final_success_on_layer", []).append(run["final_success_on_layer"])
+        for other in ("final_success_on_layer", "final_success_as_learned"):
+            if run.get(other) is not None:
+                entry.setdefault(other, []).append(run[other])
         entry["runs"].append(run["run"])
         entry["iterations_to_90"].append(run["iterations_to_90"])
         entry["final_success"].append(run["final_success"])

@@ -75,7 +75,7 @@ _SAVED_ORDER = (
     "method task iterations seed map alpha gamma epsilon q_init goal_reward"
     " hit_reward step_reward min_updates safety progress_reward goal_tolerance"
     " unknown standstill episode_factor checkpoint_every eval_every eval_tasks"
-    " eval_seed eval_unknown goal_relation"
+    " eval_seed eval_unknown goal_relation eval_safety"
 )
 
 
@@ -104,6 +104,9 @@ class RQConfig(LearnerConfig):
     goal_relation: str = "far"
     """navigation: the goal the r-state relates to: far (the task's goal, the paper) or route
     (the next sub-goal in sight on the route planned on the map); a DB cloned with the same"""
+    eval_safety: str | None = None
+    """the safety layer the held-out evaluations execute the greedy policy through, when it is
+    not the learning's (``safety``): the layer the policy will run on; None: ``safety``"""
 
     SAVED_ORDER: ClassVar[tuple[str, ...]] = tuple(_SAVED_ORDER.split())
     EARLIER: ClassVar[dict[str, Any]] = {
@@ -112,6 +115,7 @@ class RQConfig(LearnerConfig):
         "progress_reward": 0.0,
         "min_updates": 0,
         "safety": "off",
+        "eval_safety": None,
     }
 
     def __post_init__(self) -> None:
@@ -133,9 +137,15 @@ class RQConfig(LearnerConfig):
                 f"to match in), got {self.eval_unknown!r} with --method {self.method}"
             )
         GoalRelation.parse(self.goal_relation)
-        if self.safety not in ("off", "slow", "steer"):
-            raise ValueError(f"safety: expected off, slow or steer, got {self.safety!r}")
+        for name, layer in (("safety", self.safety), ("eval_safety", self.eval_safety)):
+            if layer not in ("off", "slow", "steer") and (name == "safety" or layer is not None):
+                raise ValueError(f"{name}: expected off, slow or steer, got {layer!r}")
         super().__post_init__()
+
+    @property
+    def evaluation_safety(self) -> str:
+        """The layer of the held-out evaluations: ``eval_safety``, else ``safety``."""
+        return self.safety if self.eval_safety is None else self.eval_safety
 
     def saved_settings(self, saved: dict[str, Any]) -> dict[str, Any]:
         settings = super().saved_settings(saved)
@@ -307,7 +317,7 @@ def learn(
                 prolog,
                 rewards=config.rewards(),
                 goal_view=goal_view,
-                safety=config.safety,
+                safety=config.evaluation_safety,
             )
             unknown = (
                 similar_handler(eval_env, qtable, prolog, min_updates=config.min_updates)
