@@ -48,6 +48,51 @@ def test_following_fires_when_the_robot_falls_behind() -> None:
     assert fired.index(True) == 12
 
 
+def test_following_fires_when_the_robot_stands_in_the_targets_way() -> None:
+    """The target waits for a robot in its way: the distance stays, the robot does not move."""
+    rule = StuckRule(window=12, max_loss=1.0, min_motion=0.25)
+    detector = StuckDetector(rule, following=True)
+    # turning on the spot in a door, 1.0 m from the waiting target
+    fired = [detector.update(1.0, False, (4.0 + 0.01 * (k % 2), 2.0)) for k in range(30)]
+    assert fired.index(True) == 12  # the 13th position closes the first full window
+    assert sum(fired) == 2  # a new window after firing: steps 12 and 25
+    # creeping after the target at 0.03 m a step moves 0.36 m per window: not stuck
+    detector.reset()
+    assert not any(detector.update(1.0, False, (0.03 * k, 0.0)) for k in range(40))
+    # navigation does not apply the motion rule (its progress rule covers standing still)
+    navigating = StuckDetector(StuckRule(window=12, min_progress=0.0), following=False)
+    assert not any(navigating.update(9.0, False, (1.0, 1.0)) for _ in range(40))
+
+
+def test_a_following_detector_given_no_positions_keeps_the_distance_rule_only() -> None:
+    detector = StuckDetector(StuckRule(window=12), following=True)
+    assert not any(detector.update(1.2, hit=False) for _ in range(40))
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_the_following_demonstrator_never_looks_stuck(seed) -> None:
+    """The demonstrator's following runs on Map 1 (which end standing behind the target at
+    its last waypoint) never make the detector fire, motion rule included."""
+    from tsrrlca.control.executor import demonstrator_run
+    from tsrrlca.learning.episodes import draw_task
+    from tsrrlca.traces.recording import TaskSampler
+
+    building = bundled_map("map1")
+    demonstrator = Demonstrator(building)
+    sampler = TaskSampler(building, demonstrator.planner())
+    task = draw_task(sampler, "follow", np.random.default_rng(seed))
+    run = demonstrator_run(building, task, np.random.default_rng(seed), demonstrator=demonstrator)
+    assert run.success
+    detector = StuckDetector(following=True)
+    moving = run.poses[: len(run.target)]
+    verdicts = [
+        detector.update(float(np.hypot(*(t - p[:2]))), False, (p[0], p[1]))
+        for p, t in zip(moving, run.target, strict=True)
+    ]
+    assert len(verdicts) > 2 * detector.rule.window
+    assert not any(verdicts)
+
+
 @pytest.mark.parametrize(
     ("start", "goal"),
     [((2.5, 2.6, 90.0), (13.0, 6.0)), ((14.2, 4.5, 180.0), (3.3, 7.0))],
@@ -76,3 +121,5 @@ def test_bad_rules_are_refused() -> None:
         StuckRule(window=1)
     with pytest.raises(ValueError, match="min_progress"):
         StuckRule(min_progress=-1.0)
+    with pytest.raises(ValueError, match="min_motion"):
+        StuckRule(min_motion=-0.1)

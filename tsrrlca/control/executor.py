@@ -674,7 +674,8 @@ class PolicyExecutor:
         takeover = 0  # steps the teacher still drives in a stuck stretch
         held = 0  # steps in a row that kept the last turn on the spot
         if detector is not None:
-            detector.update(self.distance_to_go(env, task), hit=False)  # where the run starts
+            start = env.world.pose
+            detector.update(self.distance_to_go(env, task), False, (start.x, start.y))
         for step in range(limit):
             started = time.perf_counter()
             scan = env.world.scan()
@@ -743,7 +744,8 @@ class PolicyExecutor:
                 break
             if detector is not None and not takeover:
                 assert rule is not None
-                if detector.update(self.distance_to_go(env, task), result.hit):
+                pose = env.world.pose
+                if detector.update(self.distance_to_go(env, task), result.hit, (pose.x, pose.y)):
                     takeover = rule.stretch
         return log.result(
             self.map,
