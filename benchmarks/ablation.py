@@ -202,9 +202,8 @@ def prepare(work: Path, name: str, variant: dict[str, Any]) -> Path:
         for part in ("db", "learning"):
             if not (out / part).exists():
                 (out / part).symlink_to((work / source / part).resolve())
-    rp.use_key(variant["key_elements"])
     if not all((out / "db" / task / "trace_db.journal").exists() for task in rp.TASKS):
-        rp.clone_stage(out, variant["goal_relation"])
+        rp.clone_stage(out, variant["goal_relation"], rp.keyed_bridge(variant["key_elements"]))
     rp.baseline_stage(out, variant.get("goal_relation", "far"))
     return out
 

@@ -116,11 +116,10 @@ def learning_rows(work: Path, task: str, iterations: int, seeds: int) -> list[di
 
 
 LEARN_SCRIPT = """
-import dataclasses, json, shutil
+import json, shutil
 from pathlib import Path
 from tsrrlca.relational.prolog import bridge
-prolog = bridge()
-prolog.configure(dataclasses.replace(prolog.settings(), key_elements={kinds}))
+prolog = bridge().keyed({kinds})
 from tsrrlca.learning.cloning import clone_traces
 from tsrrlca.learning.rq_learning import RQConfig, learn
 from tsrrlca.learning.evaluate_commands import evaluate_run
@@ -131,7 +130,7 @@ if not done or json.loads(manifest.read_text())["config"]["iterations"] != {iter
     shutil.rmtree(db, ignore_errors=True); shutil.rmtree(run, ignore_errors=True)
     clone_traces({traces!r}, db, prolog)
     learn(RQConfig(method="tsrrlca", task={task!r}, iterations={iterations}, seed={seed},
-                   eval_tasks=6), run, db)
+                   eval_tasks=6), run, db, bridge=prolog)
 out = {{}}
 for unknown in ("random", "similar", "teacher"):
     r = evaluate_run(str(run), unknown)

@@ -257,8 +257,7 @@ def run_benchmark(
         if status is not None:
             status(progress[0], len(jobs))
 
-    with rp.keyed(variant["key_elements"]):  # in-process jobs key this process
-        groups = rp.run_jobs(jobs, workers, None, on_done)
+    groups = rp.run_jobs(jobs, workers, None, on_done)  # each job keys on the variant's key
     rows = []
     for (plan_seed, path), group in zip(
         [(s, p) for s, p in maps for _ in kinds for _ in seeds], groups, strict=True
@@ -522,7 +521,6 @@ def explain_alone(
 
     from tsrrlca.control.executor import PolicyExecutor, load_run_json
     from tsrrlca.learning.policy import load_policy
-    from tsrrlca.relational.prolog import bridge
     from tsrrlca.relational.trace_db import TraceDB, copy_db
     from tsrrlca.seeding import fresh_generator
     from tsrrlca.sim.mapfile import load_map
@@ -542,9 +540,9 @@ def explain_alone(
         seed, spawn_key=(rp.map_index(str(path)), rp.TASKS.index(kind))
     ).spawn(tasks)  # the experiment's noise of each task
     again: dict[int, tuple[Any, list[Any], dict[Any, bool]]] = {}
-    with rp.keyed(variant["key_elements"]), tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp:
         copy_db(learned / "db", Path(tmp) / "db")
-        prolog = bridge()
+        prolog = rp.keyed_bridge(variant["key_elements"])
         with TraceDB(Path(tmp) / "db", prolog) as db:
             executor = PolicyExecutor(
                 world,

@@ -178,19 +178,14 @@ def test_query_gives_every_answer() -> None:
 
 def test_key_elements_take_kind_at_distance() -> None:
     """``walls@close`` keys on the walls within 1.5 m; Python's key is Prolog's."""
-    prolog = bridge()
-    default = prolog.settings()
     near_wall = Landmark(1.2, 0.0, 1.0, "w")
     far_wall = Landmark(3.0, 45.0, 1.0, "w")
     facts = FrameFacts((near_wall, far_wall), Place.ROOM, Pose(0.0, 0.0, 0.0), (5.0, 0.0))
-    prolog.configure(dataclasses.replace(default, key_elements=("doors", "walls@close")))
-    try:
-        assert prolog.settings().key_elements == ("doors", "walls@close")
-        rstate = prolog.rstate(facts)
-        assert rstate.key.walls == (("front", "close", "small"),)
-        assert prolog.rstate_key(rstate) == rstate.key
-    finally:
-        prolog.configure(default)
+    prolog = bridge().keyed(("doors", "walls@close"))
+    assert prolog.settings().key_elements == ("doors", "walls@close")
+    rstate = prolog.rstate(facts)
+    assert rstate.key.walls == (("front", "close", "small"),)
+    assert prolog.rstate_key(rstate) == rstate.key
     assert bridge().rstate(facts).key.walls == ()
 
 
@@ -211,8 +206,9 @@ def test_bad_key_element_specs_are_refused(spec: str, tmp_path: Path) -> None:
 
 
 def test_the_key_is_a_value_prolog_keeps_its_own_default() -> None:
-    """A key passed to the bridge keys that call only; configuring the bridge's key leaves
-    Prolog's setting (an interactive session's default) as it was."""
+    """A key passed to the bridge keys that call only; a bridge keyed otherwise shares the
+    engine and leaves the process's bridge and Prolog's setting (an interactive session's
+    default) as they were; configuring a bridge never changes its key."""
     prolog = bridge()
     wall = Landmark(0.2, 0.0, 1.0, "w")  # a wall the robot touches: in the default key
     facts = FrameFacts((wall,), Place.ROOM, Pose(0.0, 0.0, 0.0), (5.0, 0.0))
@@ -221,10 +217,16 @@ def test_the_key_is_a_value_prolog_keeps_its_own_default() -> None:
     assert prolog.rstate(facts).key.walls == (("front", "hit", "small"),)
     assert prolog.rstate_key(doors_only) == prolog.rstate(facts).key  # the bridge's key
     assert prolog.rstate_key(doors_only, ("doors",)) == doors_only.key
-    default = prolog.settings()
-    prolog.configure(dataclasses.replace(default, key_elements=("doors",)))
-    try:
-        assert prolog.rstate(facts).key == doors_only.key
-        assert tuple(prolog.call("py_default_key_elements")) == KEY_ELEMENTS
-    finally:
-        prolog.configure(default)
+    keyed = prolog.keyed(["doors"])
+    assert keyed.key_elements == ("doors",) and keyed is not prolog
+    assert keyed.rstate(facts).key == doors_only.key
+    assert keyed.rstate(facts, KEY_ELEMENTS).key == prolog.rstate(facts).key
+    assert prolog.keyed(KEY_ELEMENTS) is prolog
+    assert prolog.key_elements == KEY_ELEMENTS == tuple(prolog.call("py_default_key_elements"))
+    refused = f"keys on {','.join(KEY_ELEMENTS)}, the settings on doors;"
+    with pytest.raises(ValueError, match=refused):
+        prolog.configure(dataclasses.replace(prolog.settings(), key_elements=("doors",)))
+    with pytest.raises(AttributeError):
+        prolog.key_elements = ("doors",)  # type: ignore[misc]
+    with pytest.raises(ValueError, match="got 'chairs'"):
+        prolog.keyed(("doors", "chairs"))

@@ -8,7 +8,6 @@ degrees to the right is -92 degrees (counter-clockwise positive), still ``right`
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import re
@@ -210,18 +209,12 @@ def test_key_of_table_2() -> None:
 
 
 def test_key_with_every_element_kind() -> None:
-    prolog = bridge()
-    default = prolog.settings()
-    every = dataclasses.replace(default, key_elements=ELEMENT_KINDS)
-    prolog.configure(every)
-    try:
-        rstate = prolog.rstate(table_1_frame())
-        assert rstate.key == rstate.description
-        assert prolog.rstate_key(rstate) == rstate.description
-        assert len(rstate.key.obstacles) == 4
-    finally:
-        prolog.configure(default)
-    assert prolog.rstate(table_1_frame()).key.walls == ()
+    prolog = bridge().keyed(ELEMENT_KINDS)
+    rstate = prolog.rstate(table_1_frame())
+    assert rstate.key == rstate.description
+    assert prolog.rstate_key(rstate) == rstate.description
+    assert len(rstate.key.obstacles) == 4
+    assert bridge().rstate(table_1_frame()).key.walls == ()
 
 
 def test_landmark_order_does_not_change_the_key() -> None:

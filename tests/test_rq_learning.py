@@ -195,15 +195,9 @@ def test_tsrrlca_needs_a_db(tmp_path: Path) -> None:
 
 def test_a_db_cloned_with_other_settings_is_refused(tiny_db: Path, tmp_path: Path) -> None:
     """Walls in the key as well: every r-state that saw a wall now has another key."""
-    prolog = bridge()
-    settings = prolog.settings()
-    kinds = ("doors", "walls") if settings.key_elements != ("doors", "walls") else ("doors",)
-    prolog.configure(replace(settings, key_elements=kinds))
-    try:
-        with pytest.raises(TsrrlcaError, match="r-state keys"):
-            learn(RQConfig(**SHORT), tmp_path / "run", tiny_db)
-    finally:
-        prolog.configure(settings)
+    prolog = bridge().keyed(("doors", "walls"))
+    with pytest.raises(TsrrlcaError, match="r-state keys"):
+        learn(RQConfig(**SHORT), tmp_path / "run", tiny_db, bridge=prolog)
 
 
 @pytest.mark.parametrize(

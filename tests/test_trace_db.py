@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import inspect
 import json
 import signal
@@ -241,17 +240,11 @@ def test_a_db_keeps_the_key_it_was_built_with(db_dir: Path) -> None:
     with TraceDB(db_dir) as db:
         db.record([(frame(0), "nav01", 0)])
     assert json.loads((db_dir / "key_elements.json").read_text()) == list(KEY_ELEMENTS)
-    prolog = bridge()
-    default = prolog.settings()
-    prolog.configure(dataclasses.replace(default, key_elements=("doors", "walls")))
-    try:
-        with pytest.raises(
-            DatabaseError,
-            match=r"made of \[doors,'walls@hit','obstacles@hit'\].*key on \[doors,walls\]",
-        ):
-            TraceDB(db_dir)
-    finally:
-        prolog.configure(default)
+    with pytest.raises(
+        DatabaseError,
+        match=r"made of \[doors,'walls@hit','obstacles@hit'\].*key on \[doors,walls\]",
+    ):
+        TraceDB(db_dir, bridge().keyed(("doors", "walls")))
     with TraceDB(db_dir) as db:  # the refused open released the DB
         assert len(db) == 1
 
@@ -268,39 +261,31 @@ def test_a_db_of_the_older_version_is_keyed_by_its_json_file(db_dir: Path) -> No
         stale.unlink()
     with TraceDB(db_dir) as db:
         assert len(db) == 1
-    prolog = bridge()
-    default = prolog.settings()
-    prolog.configure(dataclasses.replace(default, key_elements=("doors", "walls")))
-    try:
-        with pytest.raises(DatabaseError, match=r"key on \[doors,walls\]"):
-            TraceDB(db_dir)
-    finally:
-        prolog.configure(default)
+    with pytest.raises(DatabaseError, match=r"key on \[doors,walls\]"):
+        TraceDB(db_dir, key_elements=("doors", "walls"))
 
 
 def test_a_command_can_key_itself_as_a_db_was_built(db_dir: Path) -> None:
-    from tsrrlca.relational.trace_db import adopt_key_elements
+    from tsrrlca.relational.trace_db import keyed_as_db
 
     prolog = bridge()
-    default = prolog.settings()
     near = ("doors@close", "walls@hit", "obstacles@hit")
-    try:
-        prolog.configure(dataclasses.replace(default, key_elements=near))
-        with TraceDB(db_dir) as db:
-            db.record([(frame(0), "nav01", 0)])
-        prolog.configure(default)
-        assert adopt_key_elements(db_dir, prolog) is True
-        assert prolog.key_elements == near
-        assert adopt_key_elements(db_dir, prolog) is False  # already keyed so
-        with TraceDB(db_dir) as db:  # no longer refused
-            assert len(db) == 1
-        journal = db_dir / "trace_db.journal"
-        journal.write_text(journal.read_text().replace("key_elements([", "key_elements([chairs,"))
-        with pytest.raises(DatabaseError, match=r"recorded key is not usable"):
-            adopt_key_elements(db_dir, prolog)
-    finally:
-        prolog.configure(default)
-    assert adopt_key_elements(db_dir.parent / "nowhere", prolog) is False
+    assert near != KEY_ELEMENTS
+    with TraceDB(db_dir, key_elements=near) as db:
+        db.record([(frame(0), "nav01", 0)])
+    with pytest.raises(DatabaseError, match="made of"):
+        TraceDB(db_dir, prolog)
+    keyed = keyed_as_db(db_dir, prolog)
+    assert keyed.key_elements == near
+    assert prolog.key_elements == KEY_ELEMENTS  # the process's bridge keeps its own key
+    with TraceDB(db_dir, keyed) as db:  # no longer refused
+        assert len(db) == 1
+        assert keyed.rstate(frame(0)).key_elements == near
+    assert keyed_as_db(db_dir.parent / "nowhere", keyed) is keyed
+    journal = db_dir / "trace_db.journal"
+    journal.write_text(journal.read_text().replace("key_elements([", "key_elements([chairs,"))
+    with pytest.raises(DatabaseError, match=r"recorded key is not usable"):
+        keyed_as_db(db_dir, prolog)
 
 
 def test_a_db_opened_with_its_own_key_whatever_the_bridge_keys_on(db_dir: Path) -> None:

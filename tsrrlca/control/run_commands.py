@@ -322,13 +322,11 @@ def run_modes(
     sharing the DB at ``db_path`` (opened here); ``demonstrator`` plans on the map.
     ``on_result`` is called after each run with it and the DB, still open."""
     from tsrrlca.control.executor import PolicyExecutor, demonstrator_run
-    from tsrrlca.relational.prolog import bridge
-    from tsrrlca.relational.trace_db import TraceDB, adopt_key_elements
+    from tsrrlca.relational.trace_db import TraceDB, keyed_as_db
     from tsrrlca.seeding import fresh_generator
 
     map = demonstrator.map
-    prolog = bridge()
-    adopt_key_elements(db_path, prolog)  # a reproduction's DB may key otherwise
+    prolog = keyed_as_db(db_path)  # a reproduction's DB may key otherwise than the default
     results = []
     with TraceDB(db_path, prolog) as db:
         teacher = make_teacher(args.teacher, demonstrator, prolog)
@@ -549,8 +547,7 @@ def _transfer(args: argparse.Namespace) -> int:
     from tsrrlca.atomic import atomic_write_json
     from tsrrlca.control.guidance import guidance_trace
     from tsrrlca.control.transfer_dir import SUMMARY_NAME, TransferDir
-    from tsrrlca.relational.prolog import bridge
-    from tsrrlca.relational.trace_db import adopt_key_elements
+    from tsrrlca.relational.trace_db import keyed_as_db
     from tsrrlca.sim.mapfile import resolve_map_path
     from tsrrlca.traces.demonstrator import Demonstrator
     from tsrrlca.traces.recording import TaskSampler
@@ -570,8 +567,8 @@ def _transfer(args: argparse.Namespace) -> int:
         guidance_trace(args.teacher, args.task, map.name),
     )
     directory.open(getattr(args, "argv", ["tsrrlca", *sys.argv[1:]]), resume=args.resume)
-    adopt_key_elements(db_path)  # a reproduction's DB may key otherwise than the default
-    directory.prepare_db(db_path, bridge())
+    # a reproduction's DB may key otherwise than the default
+    directory.prepare_db(db_path, keyed_as_db(db_path))
     if args.resume:
         note = f"transfer {out}: {directory.finished()} of {len(directory.plan)} runs finished"
         if directory.removed:

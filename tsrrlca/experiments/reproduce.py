@@ -22,13 +22,12 @@ Ray cluster (``--ray ADDRESS``, the optional extra ``tsrrlca[ray]``).
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import shutil
 import time
 import zlib
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, replace
 from multiprocessing import get_context
@@ -45,6 +44,7 @@ from tsrrlca.relational.trace_db import copy_db
 
 if TYPE_CHECKING:
     from tsrrlca.control.executor import ExecutorOptions
+    from tsrrlca.relational.prolog import PrologBridge
 
 TASKS = ("navigate", "follow")
 MAPS = ("map1", "map2", "map3")
@@ -302,14 +302,17 @@ def record_stage(out: Path, size: Size, seed: int) -> dict[str, Any]:
     return summaries
 
 
-def clone_stage(out: Path, goal_relation: str = "far") -> dict[str, Any]:
-    """Stage 2: Algorithm 1 for each task's traces."""
+def clone_stage(
+    out: Path, goal_relation: str = "far", prolog: PrologBridge | None = None
+) -> dict[str, Any]:
+    """Stage 2: Algorithm 1 for each task's traces, keyed as ``prolog`` keys (default: the
+    process's bridge)."""
     from tsrrlca.learning.cloning import clone_traces
 
     bc = {}
     for task in TASKS:
         summary = clone_traces(
-            out / "traces" / task, out / "db" / task, goal_relation=goal_relation
+            out / "traces" / task, out / "db" / task, prolog, goal_relation=goal_relation
         )
         bc[task] = {
             "frames": summary.frames,
@@ -326,29 +329,12 @@ def learning_dir(out: Path, task: str, method: str, seed: int) -> Path:
     return out / "learning" / f"{task}-{method}-s{seed}"
 
 
-def use_key(key_elements: Sequence[str]) -> None:
-    """Key the process's r-states on ``key_elements`` (each job does, in its own process)."""
+def keyed_bridge(key_elements: Sequence[str]) -> PrologBridge:
+    """The process's Prolog bridge keyed on ``key_elements``: the r-state key of a set-up,
+    a value each stage and job is handed (the process's bridge keeps its own)."""
     from tsrrlca.relational.prolog import bridge
 
-    prolog = bridge()
-    settings = prolog.settings()
-    if settings.key_elements != tuple(key_elements):
-        prolog.configure(replace(settings, key_elements=tuple(key_elements)))
-
-
-@contextlib.contextmanager
-def keyed(key_elements: Sequence[str]) -> Iterator[None]:
-    """Key this process's r-states on ``key_elements`` for a block, then restore the settings."""
-    from tsrrlca.relational.prolog import bridge
-
-    prolog = bridge()
-    before = prolog.settings()
-    use_key(key_elements)
-    try:
-        yield
-    finally:
-        if prolog.settings() != before:
-            prolog.configure(before)
+    return bridge().keyed(key_elements)
 
 
 def learn_job(
@@ -359,7 +345,7 @@ def learn_job(
     from tsrrlca.learning.rl_grid import RLConfig, learn_grid
     from tsrrlca.learning.rq_learning import RQConfig, learn
 
-    use_key(variant["key_elements"])
+    prolog = keyed_bridge(variant["key_elements"])
     root = Path(out)
     run = learning_dir(root, task, method, seed)
     schedule = {
@@ -395,7 +381,7 @@ def learn_job(
                 standstill=task == "follow" and bool(variant.get("follow_standstill", False)),
                 **schedule,
             )
-            learn(config, run, root / "db" / task)
+            learn(config, run, root / "db" / task, bridge=prolog)
     rows = read_curves(run / "curves.csv")
     return {
         "task": task,
@@ -531,13 +517,11 @@ def experiment_job(
     from tsrrlca.experiments.metrics import run_measures
     from tsrrlca.learning.flat_bc import FlatPolicy
     from tsrrlca.learning.policy import load_policy
-    from tsrrlca.relational.prolog import bridge
     from tsrrlca.relational.trace_db import TraceDB
     from tsrrlca.seeding import fresh_generator
     from tsrrlca.sim.mapfile import bundled_map
     from tsrrlca.traces.demonstrator import Demonstrator
 
-    use_key(variant["key_elements"])
     root = Path(out)
     here = experiment_dir(root, map_name, task, seed)
     done = here / "runs.json"
@@ -552,7 +536,7 @@ def experiment_job(
     policy = load_policy(learned / "policy.json")
     flat = FlatPolicy.load(root / "baseline" / f"{task}.npz")
     demonstrator = Demonstrator(world)
-    prolog = bridge()
+    prolog = keyed_bridge(variant["key_elements"])
     tasks = experiment_tasks(map_name, task, size.tasks_per_map, task_seed)
     noise = np.random.SeedSequence(seed, spawn_key=(map_index(map_name), TASKS.index(task)))
     rows: list[dict[str, Any]] = []
@@ -680,66 +664,66 @@ def reproduce(
     out.mkdir(parents=True, exist_ok=True)
     variant = config.method()
     check_settings(out, {"size": asdict(size), "seed": config.seed, **variant})
-    with keyed(variant["key_elements"]):  # the process's key, restored at the end
-        report = status or (lambda stage, done, total: None)
-        started = time.perf_counter()
-        timings: dict[str, float] = {}
+    prolog = keyed_bridge(variant["key_elements"])  # the set-up's key, handed to the stages
+    report = status or (lambda stage, done, total: None)
+    started = time.perf_counter()
+    timings: dict[str, float] = {}
 
-        def timed(stage: str, work: Callable[[], Any]) -> Any:
-            t0 = time.perf_counter()
-            report(stage, 0, 1)
-            value = work()
-            timings[stage] = time.perf_counter() - t0
-            report(stage, 1, 1)
-            return value
-
-        recording = timed("record demonstrations", lambda: record_stage(out, size, config.seed))
-        bc = timed("behavioural cloning", lambda: clone_stage(out, variant["goal_relation"]))
-        timed("flat baseline", lambda: baseline_stage(out, variant["goal_relation"]))
-
-        learn_jobs: list[Job] = [
-            (learn_job, (str(out), task, method, seed, size, variant))
-            for seed in seeds
-            for task, method in LEARNED
-        ]
+    def timed(stage: str, work: Callable[[], Any]) -> Any:
         t0 = time.perf_counter()
-        learned = run_jobs(
-            learn_jobs, config.workers, ray_address,
-            _counter("learning", len(learn_jobs), report),
-        )  # fmt: skip
-        timings["learning"] = time.perf_counter() - t0
+        report(stage, 0, 1)
+        value = work()
+        timings[stage] = time.perf_counter() - t0
+        report(stage, 1, 1)
+        return value
 
-        experiment_jobs: list[Job] = [
-            (experiment_job, (str(out), map_name, task, seed, size, config.seed, variant))
-            for seed in seeds
-            for map_name in MAPS
-            for task in TASKS
-        ]
-        t0 = time.perf_counter()
-        groups = run_jobs(
-            experiment_jobs, config.workers, ray_address,
-            _counter("experiments", len(experiment_jobs), report),
-        )  # fmt: skip
-        timings["experiments"] = time.perf_counter() - t0
-        experiments = [row for group in groups for row in group]
+    recording = timed("record demonstrations", lambda: record_stage(out, size, config.seed))
+    bc = timed("behavioural cloning", lambda: clone_stage(out, variant["goal_relation"], prolog))
+    timed("flat baseline", lambda: baseline_stage(out, variant["goal_relation"]))
 
-        results = assemble_results(out, config, size, seeds, bc, learned, experiments)
-        _write_json(out / "results.json", results)
-        manifest = {
-            "command": list(command or []),
-            "revision": _revision(),
-            "machine": machine_info(),
-            "wall_time_s": time.perf_counter() - started,
-            "stage_seconds": timings,
-            "recording": recording,
-            "ray": ray_address,
-            "workers": config.workers,
-        }
-        _write_json(out / "manifest.json", manifest)
-        from tsrrlca.experiments.report import write_report
+    learn_jobs: list[Job] = [
+        (learn_job, (str(out), task, method, seed, size, variant))
+        for seed in seeds
+        for task, method in LEARNED
+    ]
+    t0 = time.perf_counter()
+    learned = run_jobs(
+        learn_jobs, config.workers, ray_address,
+        _counter("learning", len(learn_jobs), report),
+    )  # fmt: skip
+    timings["learning"] = time.perf_counter() - t0
 
-        written = timed("report", lambda: write_report(out, {**results, **manifest}))
-        return Reproduction(results, manifest, written)
+    experiment_jobs: list[Job] = [
+        (experiment_job, (str(out), map_name, task, seed, size, config.seed, variant))
+        for seed in seeds
+        for map_name in MAPS
+        for task in TASKS
+    ]
+    t0 = time.perf_counter()
+    groups = run_jobs(
+        experiment_jobs, config.workers, ray_address,
+        _counter("experiments", len(experiment_jobs), report),
+    )  # fmt: skip
+    timings["experiments"] = time.perf_counter() - t0
+    experiments = [row for group in groups for row in group]
+
+    results = assemble_results(out, config, size, seeds, bc, learned, experiments)
+    _write_json(out / "results.json", results)
+    manifest = {
+        "command": list(command or []),
+        "revision": _revision(),
+        "machine": machine_info(),
+        "wall_time_s": time.perf_counter() - started,
+        "stage_seconds": timings,
+        "recording": recording,
+        "ray": ray_address,
+        "workers": config.workers,
+    }
+    _write_json(out / "manifest.json", manifest)
+    from tsrrlca.experiments.report import write_report
+
+    written = timed("report", lambda: write_report(out, {**results, **manifest}))
+    return Reproduction(results, manifest, written)
 
 
 def _counter(stage: str, total: int, report: Callable[[str, int, int], None]):

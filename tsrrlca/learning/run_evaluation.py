@@ -11,9 +11,7 @@ evaluate`` (:mod:`tsrrlca.learning.evaluate_commands`) is its command line.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterator
-from contextlib import contextmanager
-from dataclasses import replace
+from collections.abc import Hashable
 from typing import Any
 
 from tsrrlca.errors import TsrrlcaError
@@ -22,21 +20,6 @@ from tsrrlca.errors import TsrrlcaError
 UNKNOWN_CHOICES = ("random", "similar", "teacher")
 
 
-@contextmanager
-def prolog_settings_kept() -> Iterator[None]:
-    """The Prolog settings as they were before, once the block (or decorated function) ends."""
-    from tsrrlca.relational.prolog import bridge
-
-    prolog = bridge()
-    before = prolog.settings()
-    try:
-        yield
-    finally:
-        if prolog.settings() != before:
-            prolog.configure(before)
-
-
-@prolog_settings_kept()
 def evaluate_run(
     run: str,
     unknown: str = "random",
@@ -50,11 +33,10 @@ def evaluate_run(
     ``safety`` (default: the layer of the run's own held-out evaluations) is the layer the
     policy's r-actions go through.
 
-    The Prolog settings are as they were when it returns (it keys itself on the policy's
-    r-state key while it runs).
+    Its r-states are keyed on the policy's r-state key (the one it was learned with).
 
     Raises:
-        TsrrlcaError: not a relational run, or one learned with another r-state key.
+        TsrrlcaError: not a relational run, or one whose recorded r-state key is none.
     """
     import numpy as np
 
@@ -69,7 +51,7 @@ def evaluate_run(
     )
     from tsrrlca.learning.policy import load_policy
     from tsrrlca.relational.prolog import bridge
-    from tsrrlca.relational.rstate import RActionKey, check_key_elements
+    from tsrrlca.relational.rstate import RActionKey
     from tsrrlca.relational.trace_db import TraceDB
     from tsrrlca.sim.mapfile import load_map, resolve_map_path
     from tsrrlca.traces.demonstrator import Demonstrator
@@ -93,12 +75,9 @@ def evaluate_run(
     learned_key = tuple(
         policy.representation.get("relational_settings", {}).get("key_elements", ())
     )
-    if learned_key and learned_key != prolog.key_elements:
-        # the policy was learned with another key (a reproduction's set-up): key on it
+    if learned_key:  # a reproduction's set-up may have learned it with another key
         try:
-            prolog.configure(
-                replace(prolog.settings(), key_elements=check_key_elements(learned_key))
-            )
+            prolog = prolog.keyed(learned_key)
         except ValueError as exc:
             raise TsrrlcaError(
                 f"{files.path}: field 'representation.relational_settings.key_elements': {exc}"

@@ -21,6 +21,7 @@ always travel as data (janus' input dict or call arguments), never inside query 
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 import os
@@ -197,12 +198,32 @@ class PrologBridge:
         if not files:
             raise PrologError(f"{self.prolog_dir}: no Prolog files (*.pl) to load")
         self.load_files(files)
-        #: The r-state key (the element predicates that make it) of the r-states this bridge
-        #: computes and of the trace DBs opened through it, unless a call is given its own. A
-        #: Python value, passed to each Prolog predicate that needs a key: Prolog's setting
-        #: ``rstate:key_elements`` is only its default (an interactive session's key) and is
-        #: never changed from Python.
-        self.key_elements: tuple[str, ...] = tuple(self.call("py_default_key_elements"))
+        self._key_elements: tuple[str, ...] = tuple(self.call("py_default_key_elements"))
+
+    @property
+    def key_elements(self) -> tuple[str, ...]:
+        """The r-state key (the element predicates that make it) of the r-states this bridge
+        computes and of the trace DBs opened through it, unless a call is given its own.
+
+        A value fixed when the bridge is made: :func:`bridge`'s is Prolog's default
+        (``rstate:key_elements``, an interactive session's key), and :meth:`keyed` gives a
+        bridge with another. Nothing changes it afterwards, so code handed a bridge knows
+        the key its r-states have."""
+        return self._key_elements
+
+    def keyed(self, key_elements: Sequence[str]) -> PrologBridge:
+        """This bridge with its r-states keyed on ``key_elements``: the same Prolog engine
+        and settings, another key (this bridge itself when the key is its own).
+
+        Raises:
+            ValueError: an entry of ``key_elements`` is not a key-element specification.
+        """
+        kinds = check_key_elements(tuple(key_elements))
+        if kinds == self._key_elements:
+            return self
+        other = copy.copy(self)
+        other._key_elements = kinds
+        return other
 
     # ------------------------------------------------------------------ calling Prolog
 
@@ -295,21 +316,30 @@ class PrologBridge:
         return RelationalSettings(**dict(self.call("py_settings")), key_elements=self.key_elements)
 
     def configure(self, settings: RelationalSettings) -> None:
-        """Make the Prolog predicates use the numeric ``settings`` and this bridge key on
-        ``settings.key_elements`` (:attr:`key_elements`; Prolog's own default key is left as
-        it is)."""
+        """Make the Prolog predicates use the numeric ``settings`` (the thresholds and dead
+        bands; the key is not a setting of the engine: :meth:`keyed`).
+
+        Raises:
+            ValueError: ``settings.key_elements`` is not this bridge's key.
+        """
+        if settings.key_elements != self._key_elements:
+            raise ValueError(
+                f"key_elements: this bridge keys on {','.join(self._key_elements)}, the "
+                f"settings on {','.join(settings.key_elements)}; take bridge().keyed(...) "
+                "for a bridge with another key"
+            )
         pairs = [
             (f.name, float(getattr(settings, f.name)))
             for f in dataclasses.fields(settings)
             if f.name != "key_elements"
         ]
         self.query_once("tsrrlca_bridge:py_set_settings(Settings)", {"Settings": pairs})
-        self.key_elements = settings.key_elements
 
 
 @functools.cache
 def bridge() -> PrologBridge:
-    """The process's Prolog bridge, created (and ``prolog/`` loaded) on first use."""
+    """The process's Prolog bridge, created (and ``prolog/`` loaded) on first use, keyed on
+    Prolog's default key (:meth:`PrologBridge.keyed` for another)."""
     return PrologBridge()
 
 

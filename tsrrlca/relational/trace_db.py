@@ -84,11 +84,12 @@ def copy_db(source: str | Path, target: str | Path) -> None:
             shutil.copyfile(item, target / item.name)
 
 
-def adopt_key_elements(path: str | Path, prolog: PrologBridge | None = None) -> bool:
-    """Key this process's r-state predicates as the DB in directory ``path`` was built (the
-    key its journal records, or the ``key_elements.json`` of a DB of an older version), for
-    a command that runs a learned policy on a DB made by another process (a reproduction's
-    set-up keys otherwise than the predicates' default); True when the setting changed.
+def keyed_as_db(path: str | Path, prolog: PrologBridge | None = None) -> PrologBridge:
+    """``prolog`` (default: the process's bridge) keyed as the DB in directory ``path`` was
+    built: on the key its journal records, or the ``key_elements.json`` of a DB of an older
+    version; ``prolog`` itself where ``path`` holds no DB yet. For a command that runs a
+    learned policy on a DB made by another process (a reproduction's set-up keys otherwise
+    than the predicates' default).
 
     Raises:
         DatabaseError: the recorded key is not a list of key-element specifications (named).
@@ -102,15 +103,12 @@ def adopt_key_elements(path: str | Path, prolog: PrologBridge | None = None) -> 
     if not answer["truth"]:
         if (Path(path) / KEY_NAME).is_file():
             raise DatabaseError(f"{Path(path) / KEY_NAME}: expected a JSON list of key elements")
-        return False
+        return prolog
     try:
         kinds = check_key_elements([str(k) for k in answer["Kinds"]])
     except ValueError as exc:
         raise DatabaseError(f"{path}: the DB's recorded key is not usable ({exc})") from None
-    if kinds == tuple(prolog.key_elements):
-        return False
-    prolog.configure(replace(prolog.settings(), key_elements=kinds))
-    return True
+    return prolog.keyed(kinds)
 
 
 class TraceDB:

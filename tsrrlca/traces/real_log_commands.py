@@ -286,16 +286,14 @@ def agreement_choices(args: argparse.Namespace, traces: list[Any]) -> list[tuple
     """Each policy of ``--policy`` with its choices over the frames of ``traces``."""
     from tsrrlca.control.agreement import observe_traces, policy_choices
     from tsrrlca.control.run_commands import open_policy_and_db
-    from tsrrlca.relational.prolog import bridge
-    from tsrrlca.relational.trace_db import TraceDB, adopt_key_elements
+    from tsrrlca.relational.trace_db import TraceDB, keyed_as_db
 
-    prolog = bridge()
     observed: dict[tuple[str, ...], list] = {}
     out = []
     for run in args.policy:
         policy, db_path = open_policy_and_db(run, args.db, "navigate")
-        adopt_key_elements(db_path, prolog)  # a reproduction's DB may key otherwise
-        key = tuple(prolog.key_elements)
+        prolog = keyed_as_db(db_path)  # a reproduction's DB may key otherwise
+        key = prolog.key_elements
         if key not in observed:
             observed[key] = observe_traces(traces, prolog)
         with TraceDB(db_path, prolog) as db:
@@ -340,9 +338,8 @@ def trace_pair_counts(
     """Frames, distinct r-states and distinct r-state/r-action pairs of each trace of ``paths``
     (by file name) and of all together (``"all"``: the union), each trace cloned into a
     temporary DB of its own (a DB holds one sensor set-up, and drives of real robots differ)
-    with the r-state key of ``key_elements`` (default: the predicates' own; put back after)
-    and the goal relation ``goal_relation`` (a real drive's goal is its own under any)."""
-    import dataclasses
+    with the r-state key of ``key_elements`` (default: the predicates' own) and the goal
+    relation ``goal_relation`` (a real drive's goal is its own under any)."""
     import tempfile
 
     from tsrrlca.learning.cloning import clone_traces, load_traces
@@ -350,31 +347,25 @@ def trace_pair_counts(
     from tsrrlca.relational.trace_db import TraceDB
 
     traces = load_traces(paths)
-    prolog = bridge()
-    before = prolog.settings()
-    if key_elements is not None:
-        prolog.configure(dataclasses.replace(before, key_elements=tuple(key_elements)))
+    prolog = bridge() if key_elements is None else bridge().keyed(key_elements)
     per: dict[str, dict[str, set]] = {}
     union: dict[str, set] = {"frames": set(), "rstates": set(), "pairs": set()}
-    try:
-        for n, trace in enumerate(traces):
-            name = trace.source.stem if trace.source is not None else f"trace {n}"
-            seen: dict[str, set] = {"frames": set(), "rstates": set(), "pairs": set()}
-            with (
-                tempfile.TemporaryDirectory(prefix="tsrrlca-count-") as tmp,
-                TraceDB(Path(tmp) / "db", prolog) as db,
-            ):
-                clone_traces([trace], db, prolog, goal_relation=goal_relation)
-                for key in db.rstate_keys():
-                    for register in db.registers(key):
-                        seen["frames"].add((n, register.frame))
-                        seen["rstates"].add(key)
-                        seen["pairs"].add((key, register.raction.key))
-            per[name] = seen
-            for part, values in seen.items():
-                union[part] |= values
-    finally:
-        prolog.configure(before)
+    for n, trace in enumerate(traces):
+        name = trace.source.stem if trace.source is not None else f"trace {n}"
+        seen: dict[str, set] = {"frames": set(), "rstates": set(), "pairs": set()}
+        with (
+            tempfile.TemporaryDirectory(prefix="tsrrlca-count-") as tmp,
+            TraceDB(Path(tmp) / "db", prolog) as db,
+        ):
+            clone_traces([trace], db, prolog, goal_relation=goal_relation)
+            for key in db.rstate_keys():
+                for register in db.registers(key):
+                    seen["frames"].add((n, register.frame))
+                    seen["rstates"].add(key)
+                    seen["pairs"].add((key, register.raction.key))
+        per[name] = seen
+        for part, values in seen.items():
+            union[part] |= values
     per["all"] = union
     return {name: {k: len(v) for k, v in sets.items()} for name, sets in per.items()}
 
