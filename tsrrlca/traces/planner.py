@@ -25,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import heapq
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -197,8 +198,7 @@ class OccupancyGrid:
     def clearance_of(self, xy: np.ndarray) -> np.ndarray:
         """:meth:`clearance_at` of points given as ``(2, P)`` rows of x and y (m): the same
         numbers, in fewer array operations (each on both rows at once)."""
-        if self._corners is None:
-            self._corners = self._corner_table()
+        corners = self.corner_table()
         n = xy.shape[1]
         if self._bounds is None or self._bounds[0].shape[1] != n:
             top_right = np.empty((2, n))
@@ -213,18 +213,20 @@ class OccupancyGrid:
         cell = np.minimum(np.floor(f).astype(np.intp), last)
         t = f - cell
         u = 1.0 - t
-        g = self._corners.take(cell[1] * self.cols + cell[0], axis=1)  # (4, P)
+        g = corners.take(cell[1] * self.cols + cell[0], axis=1)  # (4, P)
         top = g[0] * u[0] + g[1] * t[0]
         bottom = g[2] * u[0] + g[3] * t[0]
         return top * u[1] + bottom * t[1]
 
-    def _corner_table(self) -> np.ndarray:
+    def corner_table(self) -> np.ndarray:
         """``(4, rows * cols)`` the clearance at the centres ``(r, c)``, ``(r, c + 1)``,
         ``(r + 1, c)``, ``(r + 1, c + 1)`` of each cell ``(r, c)`` (edge-padded), for
-        :meth:`clearance_of`."""
-        g = np.pad(self.clearance, ((0, 1), (0, 1)), mode="edge")
-        table = np.stack([g[:-1, :-1], g[:-1, 1:], g[1:, :-1], g[1:, 1:]])
-        return table.reshape(4, self.rows * self.cols)
+        :meth:`clearance_of` (made once, on the first call)."""
+        if self._corners is None:
+            g = np.pad(self.clearance, ((0, 1), (0, 1)), mode="edge")
+            table = np.stack([g[:-1, :-1], g[:-1, 1:], g[1:, :-1], g[1:, 1:]])
+            self._corners = np.ascontiguousarray(table.reshape(4, self.rows * self.cols))
+        return self._corners
 
     def connected(self, a: np.ndarray, b: np.ndarray) -> bool:
         """True if the free cells nearest to ``a`` and ``b`` are in one connected component."""
@@ -524,13 +526,49 @@ def smooth_path(
     if len(original) <= 2:
         return resample_path(original, config.spacing)
     if grid is None:
-        floor = config.smooth_clearance
-
-        def clearance(xy: np.ndarray) -> np.ndarray:
-            return map_clearance(map_, xy.T)
+        smoothed = elastic_smoothing(
+            original,
+            lambda xy: map_clearance(map_, xy.T),
+            config.smooth_clearance,
+            iterations,
+            data_weight,
+            smooth_weight,
+        )
     else:
-        floor = config.smooth_clearance + grid.config.resolution / math.sqrt(2.0)
-        clearance = grid.clearance_of
+        from tsrrlca.traces import planner_kernels  # here: importing the planner loads no numba
+
+        smoothed = planner_kernels.smooth_on_grid(
+            np.ascontiguousarray(original.T),
+            grid.corner_table(),
+            grid.rows,
+            grid.cols,
+            float(grid.config.resolution),
+            grid_smoothing_floor(config, grid),
+            int(iterations),
+            float(data_weight),
+            float(smooth_weight),
+        ).T
+    return resample_path(smoothed, config.spacing)
+
+
+def grid_smoothing_floor(config: PlannerConfig, grid: OccupancyGrid) -> float:
+    """The clearance floor (m) of :func:`smooth_path` on ``grid``: ``config.smooth_clearance``
+    raised by the bilinear interpolation's error bound."""
+    return config.smooth_clearance + grid.config.resolution / math.sqrt(2.0)
+
+
+def elastic_smoothing(
+    original: np.ndarray,
+    clearance: Callable[[np.ndarray], np.ndarray],
+    floor: float,
+    iterations: int,
+    data_weight: float,
+    smooth_weight: float,
+) -> np.ndarray:
+    """The loop of :func:`smooth_path` in numpy: ``original`` ``(K, 2)`` smoothed (the ends
+    fixed), ``clearance`` of ``(2, P)`` rows of x and y. Returns ``(K, 2)``. On a grid
+    :func:`smooth_path` runs the compiled copy (:mod:`tsrrlca.traces.planner_kernels`), which
+    gives the same numbers."""
     # The points as rows of x and y; the ends never move, so only the interior is updated
     # (the same arithmetic, point for point, as updating all and keeping the ends).
     p = np.ascontiguousarray(original.T)
@@ -545,5 +583,4 @@ def smooth_path(
         ok = (c >= floor) | (c >= clear)
         np.copyto(inner, candidate, where=ok)
         np.copyto(clear, c, where=ok)
-    p = p.T
-    return resample_path(p, config.spacing)
+    return p.T
