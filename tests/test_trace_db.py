@@ -105,6 +105,35 @@ def frame_rstate(n: int):
     return bridge().rstate(frame(n))
 
 
+def test_registers_read_back_follow_every_change(db_dir: Path) -> None:
+    """The registers of a key are kept as Python values once read; each add, record and
+    removal shows in the next read, and a list handed out is the caller's own."""
+    rstate, raction = bridge().rstate_raction(frame(0))
+    with TraceDB(db_dir) as db:
+        db.record([(frame(0), "a", 0), (frame(1), "b", 0)])
+        first = db.registers(rstate)
+        assert [(r.trace, r.frame) for r in first] == [("a", 0), ("b", 0)]
+        first.clear()
+        assert len(db.registers(rstate)) == 2
+        db.add([Register(rstate, raction, "guided", 0)])
+        assert [r.trace for r in db.registers(rstate)] == ["a", "b", "guided"]
+        db.record([(frame(2), "c", 0)])
+        assert [r.trace for r in db.registers(rstate)] == ["a", "b", "guided", "c"]
+        db.remove_trace("b")
+        assert [r.trace for r in db.registers(rstate.key)] == ["a", "guided", "c"]
+        db.record([(frame(3), "c", 1), (frame(4), "c", 2)])
+        assert db.remove_frames_of("c", 1) == 2
+        assert [(r.trace, r.frame) for r in db.registers(rstate)] == [
+            ("a", 0),
+            ("guided", 0),
+            ("c", 0),
+        ]
+        assert db.remove_frames_from("gui", 0) == 1
+        assert [r.trace for r in db.registers(rstate)] == ["a", "c"]
+    with TraceDB(db_dir) as db:
+        assert [r.trace for r in db.registers(rstate)] == ["a", "c"]
+
+
 def test_reopen(db_dir: Path) -> None:
     with TraceDB(db_dir) as db:
         added = db.record([(frame(n), "nav01", n) for n in range(5)])

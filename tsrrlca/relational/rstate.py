@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
+from functools import lru_cache
 from typing import Any, NamedTuple
 
 from tsrrlca.sim.geometry import Pose
@@ -179,19 +180,37 @@ def check_key_elements(kinds: tuple[str, ...] | list[str]) -> tuple[str, ...]:
     """``kinds`` as a tuple, or ValueError naming the entry that is not a kind or
     ``kind@distance``."""
     kinds = tuple(kinds)
-    for kind in kinds:
-        key_element_spec(kind)
+    if kinds not in _CHECKED_KEYS:
+        for kind in kinds:
+            key_element_spec(kind)
+        if len(_CHECKED_KEYS) < 256:
+            _CHECKED_KEYS.add(kinds)
     return kinds
+
+
+#: Keys :func:`check_key_elements` found valid (every r-state checks its key on construction,
+#: and a process uses a handful of keys).
+_CHECKED_KEYS: set[tuple[str, ...]] = set()
 
 
 def key_limits(kinds: tuple[str, ...]) -> dict[str, int]:
     """The farthest distance class (index in :data:`DISTANCE_ORDER`) at which ``kinds`` keep
     elements of each kind; kinds they leave out are absent."""
+    return dict(_key_limits(tuple(kinds)))
+
+
+@lru_cache(maxsize=256)
+def _key_limits(kinds: tuple[str, ...]) -> dict[str, int]:
+    """:func:`key_limits`, kept per key (callers must not change the dict)."""
     limits: dict[str, int] = {}
     for spec in kinds:
         kind, limit = key_element_spec(spec)
         limits[kind] = max(limits.get(kind, -1), DISTANCE_ORDER.index(limit))
     return limits
+
+
+#: Each distance class's index in :data:`DISTANCE_ORDER`.
+_DISTANCE_RANK = {Distance(d): i for i, d in enumerate(DISTANCE_ORDER)}
 
 
 def key_kinds(kinds: tuple[str, ...]) -> set[str]:
@@ -239,17 +258,14 @@ class RState:
         return self._nominal(ELEMENT_KINDS)
 
     def _nominal(self, kinds: tuple[str, ...]) -> RStateKey:
-        limits = key_limits(kinds)
+        limits = _key_limits(kinds)
+        rank = _DISTANCE_RANK
 
         def part(kind: str, elements: tuple) -> tuple:
-            if kind not in limits:
+            limit = limits.get(kind)
+            if limit is None or not elements:
                 return ()
-            limit = limits[kind]
-            return tuple(
-                sorted(
-                    e.nominal for e in elements if DISTANCE_ORDER.index(e.distance.value) <= limit
-                )
-            )
+            return tuple(sorted(e.nominal for e in elements if rank[e.distance] <= limit))
 
         return RStateKey(
             self.place.value,

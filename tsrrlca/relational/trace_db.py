@@ -39,6 +39,9 @@ JOURNAL_NAME = "trace_db.journal"
 LOCK_NAME = "lock"
 #: The element predicates the DB's r-state keys were made of (JSON list), written on creation.
 KEY_NAME = "key_elements.json"
+#: How many keys' registers :meth:`TraceDB.registers` keeps as Python values (the oldest
+#: read is dropped first).
+REGISTERS_KEPT = 4096
 
 
 @dataclass(frozen=True, slots=True)
@@ -148,6 +151,9 @@ class TraceDB:
         #: (0 if none).
         self.repaired_line: int = int(answer["Line"])
         self._open = True
+        #: The registers of each key read back so far, until a change through this object
+        #: (every change of the DB in this process is made through it).
+        self._registers_of: dict[RStateKey, tuple[Register, ...]] = {}
         self._write_key_elements()
 
     #: Directory locks this process holds: real path -> file descriptor.
@@ -217,6 +223,7 @@ class TraceDB:
         if self._open:
             self._prolog.query_once("trace_db:trace_db_close")
             self._open = False
+            self._registers_of.clear()
             self._unlock_directory()
 
     def __enter__(self) -> TraceDB:
@@ -243,6 +250,7 @@ class TraceDB:
         """
         self._check_open()
         items = [(frame_to_prolog(facts), str(trace), int(frame)) for facts, trace, frame in frames]
+        self._registers_of.clear()
         return [
             _register_from_prolog(r, self.keyed_on) for r in self._prolog.call("py_record", items)
         ]
@@ -250,18 +258,30 @@ class TraceDB:
     def add(self, registers: Iterable[Register]) -> None:
         """Add registers whose r-states and r-actions were computed already."""
         self._check_open()
+        registers = list(registers)
         shapes = [
             (rstate_to_prolog(r.rstate), raction_to_prolog(r.raction), str(r.trace), int(r.frame))
             for r in registers
         ]
-        self._prolog.call("py_add", shapes)
+        try:
+            self._prolog.call("py_add", shapes)
+        finally:
+            for r in registers:
+                self._registers_of.pop(_key(r.rstate, self.keyed_on), None)
 
     def registers(self, of: RState | RStateKey) -> list[Register]:
         """All registers of the same r-state as ``of`` (an r-state, keyed on :attr:`keyed_on`
         whatever its own key, or a key), in the order they were added."""
         self._check_open()
-        shapes = self._prolog.call("py_registers", key_to_prolog(_key(of, self.keyed_on)))
-        return [_register_from_prolog(r, self.keyed_on) for r in shapes]
+        key = _key(of, self.keyed_on)
+        registers = self._registers_of.get(key)
+        if registers is None:
+            shapes = self._prolog.call("py_registers", key_to_prolog(key))
+            registers = tuple(_register_from_prolog(r, self.keyed_on) for r in shapes)
+            if len(self._registers_of) >= REGISTERS_KEPT:
+                self._registers_of.pop(next(iter(self._registers_of)))
+            self._registers_of[key] = registers
+        return list(registers)
 
     def ractions(self, of: RState | RStateKey) -> dict[RActionKey, int]:
         """The r-actions demonstrated in the r-state of ``of``, with how many registers each."""
@@ -277,6 +297,7 @@ class TraceDB:
     def remove_trace(self, trace: str) -> None:
         """Remove every register of one trace (e.g. to record it again)."""
         self._check_open()
+        self._registers_of.clear()
         self._prolog.query_once("trace_db:trace_db_remove_trace(Trace)", {"Trace": str(trace)})
 
     def remove_frames_from(self, prefix: str, first: int) -> int:
@@ -302,6 +323,7 @@ class TraceDB:
 
     def _remove_frames(self, match: str, name: str, first: int) -> int:
         self._check_open()
+        self._registers_of.clear()
         answer = self._prolog.query_once(
             "trace_db:trace_db_remove_frames(Match, Name, First, N)",
             {"Match": match, "Name": str(name), "First": int(first)},
