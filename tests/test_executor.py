@@ -501,3 +501,28 @@ def test_a_policy_that_turns_back_on_the_spot_keeps_turning_when_told(
     assert np.ptp(result.poses[:, 0]) < 1e-6  # on the spot throughout
     with pytest.raises(ValueError, match="hold_turn"):
         ExecutorOptions(hold_turn=-1)
+
+
+def test_a_goal_behind_a_wall_gets_the_steps_of_its_route() -> None:
+    """The step limit of navigation: 3x the steps of the longer of the Manhattan distance and
+    the planned route, plus 40. In the planner tests' two rooms, (4, 0.8) to (8, 0.8) is 4 m
+    Manhattan but the route climbs to the doors at y = 3: at least 2 * hypot(1, 2.2) + 2 =
+    6.83 m. Across one open room the route is the diagonal, shorter than Manhattan."""
+    from test_planner import two_rooms
+
+    from tsrrlca.control.executor import run_step_limit
+    from tsrrlca.traces.planner import Planner
+
+    planner = Planner(two_rooms())
+    options = ExecutorOptions()
+    behind = Task("navigate", Pose(4.0, 0.8, 0.0), goal=(8.0, 0.8))
+    manhattan = math.ceil(3 * 4.0 / 0.25) + 40
+    assert run_step_limit(behind, options) == manhattan
+    shortest = 2 * math.hypot(1.0, 2.2) + 2.0
+    limit = run_step_limit(behind, options, planner=planner)
+    steps = [math.ceil(3 * length / 0.25) + 40 for length in (shortest, 1.15 * shortest)]
+    assert steps[0] <= limit <= steps[1]
+    across = Task("navigate", Pose(1.0, 1.0, 0.0), goal=(4.0, 4.0))
+    assert run_step_limit(across, options, planner=planner) == math.ceil(3 * 6.0 / 0.25) + 40
+    follow = Task("follow", Pose(1.0, 1.0, 0.0), target_path=np.array([[2.0, 1.0], [4.0, 1.0]]))
+    assert run_step_limit(follow, options, planner=planner) == run_step_limit(follow, options)

@@ -62,7 +62,13 @@ import numpy as np
 from tsrrlca.atomic import atomic_write_json
 from tsrrlca.control.guidance import GuidanceRequest, GuidanceStore, Teacher, guidance_trace
 from tsrrlca.control.lwr import LWROptions, RegisterSet, continuous_action
-from tsrrlca.control.metrics import RunMetrics, proximity_penalty, run_metrics, surface_clearance
+from tsrrlca.control.metrics import (
+    RunMetrics,
+    path_length,
+    proximity_penalty,
+    run_metrics,
+    surface_clearance,
+)
 from tsrrlca.control.stuck import StuckDetector, StuckRule
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.learning.actions import (
@@ -71,7 +77,7 @@ from tsrrlca.learning.actions import (
     command_of,
     demonstrated_order,
 )
-from tsrrlca.learning.episodes import Rewards, Task, TaskWorld, step_limit
+from tsrrlca.learning.episodes import FRONT_STEP, Rewards, Task, TaskWorld, step_limit
 from tsrrlca.learning.policy import Policy
 from tsrrlca.perception import PlaceClassifier
 from tsrrlca.pipeline import Observation, observe
@@ -84,7 +90,7 @@ from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import Map
 from tsrrlca.sim.world import SimConfig, World
 from tsrrlca.traces.demonstrator import FOLLOW_BAND, Demonstrator, HumanStyle
-from tsrrlca.traces.planner import Planner
+from tsrrlca.traces.planner import Planner, PlanningError
 from tsrrlca.traces.route import GoalRelation, GoalView, Route
 from tsrrlca.traces.safety import Safety, safe_command
 
@@ -128,8 +134,9 @@ class ExecutorOptions:
         min_shared: landmark descriptions a similar r-state must share (>= 0).
         lwr: kernel, combination, registers, triangulation and limits of the regression.
         step_factor, step_extra: the step limit is ``step_factor`` times the steps of going
-            straight (navigation: Manhattan distance in 0.25 m steps; following: the target's
-            path at its speed) plus ``step_extra``.
+            straight (navigation: the Manhattan distance in 0.25 m steps, or the route planned
+            on the map where that is longer; following: the target's path at its speed) plus
+            ``step_extra`` (:func:`run_step_limit`).
         goal_tolerance: the success distance (m; see the module docstring).
         stuck: ask the teacher also when the run makes no progress (:mod:`tsrrlca.control.stuck`),
             and let it drive for a short stretch; None: only in unknown r-states (the paper).
@@ -468,9 +475,22 @@ def policy_goal_relation(policy: Policy) -> GoalRelation:
     )
 
 
-def run_step_limit(task: Task, options: ExecutorOptions, dt: float = 0.5) -> int:
-    """The step limit of a run of ``task`` (see :class:`ExecutorOptions`)."""
-    return step_limit(task, options.step_factor, dt, options.step_extra)
+def run_step_limit(
+    task: Task, options: ExecutorOptions, dt: float = 0.5, planner: Planner | None = None
+) -> int:
+    """The step limit of a run of ``task`` (see :class:`ExecutorOptions`). Navigation with
+    the map's ``planner``: the longer of the Manhattan distance and the planned route, so that
+    a goal behind walls, whose route winds round them, gets its route's steps."""
+    limit = step_limit(task, options.step_factor, dt, options.step_extra)
+    if planner is None or task.kind != "navigate":
+        return limit
+    assert task.goal is not None
+    try:
+        route = planner.plan(np.asarray(task.start.xy), np.asarray(task.goal, dtype=float))
+    except PlanningError:
+        return limit
+    steps = path_length(route) / FRONT_STEP
+    return max(limit, math.ceil(options.step_factor * steps) + options.step_extra)
 
 
 # ------------------------------------------------------------------------------ the executor
@@ -656,7 +676,11 @@ class PolicyExecutor:
                 f"task {task.kind!r}: the policy was learned for {self.policy.task!r}"
             )
         noise, choices = rng.spawn(2)
-        limit = max_steps if max_steps is not None else run_step_limit(task, self.options)
+        limit = (
+            max_steps
+            if max_steps is not None
+            else run_step_limit(task, self.options, self.sim_config.dt, self.route().planner)
+        )
         env = TaskWorld(
             self.map,
             noise,
@@ -1022,7 +1046,7 @@ def demonstrator_run(
     options = options or ExecutorOptions()
     demonstrator = demonstrator or Demonstrator(map, sim_config=config)
     noise, _ = rng.spawn(2)
-    limit = run_step_limit(task, options, config.dt)
+    limit = run_step_limit(task, options, config.dt, demonstrator.planner())
     world = World(map, rng=noise, config=config)
     style = HumanStyle.nominal()
     if task.kind == "navigate":

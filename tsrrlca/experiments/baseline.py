@@ -39,15 +39,15 @@ def flat_run(
     same generator seed gives the flat baseline and the policies the same noise. ``options``
     gives the goal tolerance, the step limit and the safety layer its commands go through, as
     the policies' do; the goal is perceived under the policy's own goal relation (``planner``:
-    the map's, made here if needed).
+    the map's, made here if not given; it also gives the step limit its route).
     """
     options = options or ExecutorOptions()
     config = sim_config or SimConfig()
     noise, _ = rng.spawn(2)
-    limit = run_step_limit(task, options, config.dt)
-    relation = GoalRelation(getattr(policy, "goal_relation", "far"))
-    if relation is not GoalRelation.FAR and planner is None:
+    if planner is None:
         planner = Demonstrator(map, sim_config=config).planner()
+    limit = run_step_limit(task, options, config.dt, planner)
+    relation = GoalRelation(getattr(policy, "goal_relation", "far"))
     env = TaskWorld(
         map,
         noise,
