@@ -180,6 +180,10 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         "learned-stuck with the continuous action regressed over every register of the r-state "
         "(the paper's reading), not only those with the chosen r-action",
     ),
+    "setup": (
+        rp.SETUPS["tsrrlca"],
+        "the project's set-up as the reproduction runs it (tsrrlca reproduce --setup tsrrlca)",
+    ),
     "similar-close": (
         _v(PAPER, similar=True, key_elements=CLOSE_KEY),
         "the earlier variant: far goal, similar, walls within 1.5 m",
