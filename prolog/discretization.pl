@@ -13,6 +13,10 @@
             go_name/1,                  % ?Go
             turn_name/1                 % ?Turn
           ]).
+% Arithmetic compiled to virtual-machine instructions in this file (the flag is scoped to
+% the file): the same functions on the same numbers, without a call to is/2 and the
+% comparisons each (they are most of a frame's r-state).
+:- set_prolog_flag(optimise, true).
 :- use_module(library(error), [must_be/2]).
 :- use_module(library(settings), [setting/4, setting/2]).
 :- use_module(setting_cache, [cached_setting/2]).

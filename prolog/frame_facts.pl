@@ -12,6 +12,10 @@
             place_name/1,               % ?Place
             landmark_kind/1             % ?Kind
           ]).
+% Arithmetic compiled to virtual-machine instructions in this file (the flag is scoped to
+% the file): the same functions on the same numbers, without a call to is/2 and the
+% comparisons each (they are most of a frame's r-state).
+:- set_prolog_flag(optimise, true).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(lists), [member/2]).
 :- use_module(library(apply), [maplist/2]).

@@ -25,6 +25,10 @@
             key_elements/1,             % -Kinds
             checked_key_elements/2      % +Kinds0, -Kinds
           ]).
+% Arithmetic compiled to virtual-machine instructions in this file (the flag is scoped to
+% the file): the same functions on the same numbers, without a call to is/2 and the
+% comparisons each (they are most of a frame's r-state).
+:- set_prolog_flag(optimise, true).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(lists), [append/3, memberchk/2, member/2, max_member/2]).
 :- use_module(library(apply), [maplist/3, foldl/4]).

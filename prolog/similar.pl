@@ -7,6 +7,10 @@
             py_most_similar/3,          % +PyRState, +MinShared, -PyAnswer
             py_similarity/3             % +PyRState, +PyOther, -PyAnswer
           ]).
+% Arithmetic compiled to virtual-machine instructions in this file (the flag is scoped to
+% the file): the same functions on the same numbers, without a call to is/2 and the
+% comparisons each (they are most of a frame's r-state).
+:- set_prolog_flag(optimise, true).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(apply), [maplist/3, foldl/4]).
 :- use_module(library(lists),

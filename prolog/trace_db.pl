@@ -20,6 +20,10 @@
             trace_db_shapes/2,          % +Context, -Shapes
             trace_db_snapshot/0
           ]).
+% Arithmetic compiled to virtual-machine instructions in this file (the flag is scoped to
+% the file): the same functions on the same numbers, without a call to is/2 and the
+% comparisons each (they are most of a frame's r-state).
+:- set_prolog_flag(optimise, true).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(lists), [member/2, nextto/3, append/3, max_list/2]).
 :- use_module(library(apply), [maplist/2, maplist/3, foldl/4, include/3, exclude/3]).

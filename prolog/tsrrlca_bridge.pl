@@ -15,6 +15,10 @@
             py_default_key_elements/1,  % -Kinds
             error_kind/2                % +Error, -Kind
           ]).
+% Arithmetic compiled to virtual-machine instructions in this file (the flag is scoped to
+% the file): the same functions on the same numbers, without a call to is/2 and the
+% comparisons each (they are most of a frame's r-state).
+:- set_prolog_flag(optimise, true).
 :- use_module(library(error), [must_be/2, domain_error/2]).
 :- use_module(library(apply), [maplist/3, maplist/2]).
 :- use_module(library(settings), [setting/2, set_setting/2]).
