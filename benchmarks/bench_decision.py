@@ -6,17 +6,19 @@ is then decided again as a running robot decides it, and each part is timed sepa
 - r-state: perception of the frame's laser and sonars, then the r-state predicates in Prolog
   (the two steps of :func:`tsrrlca.pipeline.observe`, one janus call), timed apart;
 - DB look-up: the registers of the r-state from the trace DB (one janus call) and their
-  :class:`~tsrrlca.control.lwr.RegisterSet` (the executor keeps it per r-state, so this is paid
-  on the first visit only);
+  :class:`~tsrrlca.control.lwr.RegisterSet`, paid on the first visit of an r-state only: the
+  executor keeps the set per r-state (and the DB its registers as Python values), so a frame
+  in an r-state met before takes it from there;
 - triangulation and LWR: :func:`~tsrrlca.control.lwr.continuous_action` on that set;
-- the whole decision of the continuous policy (the three together, first visit) and of the
-  discrete one (r-state and the policy's look-up).
+- the whole decision of the continuous policy as a running robot meets it (the three
+  together, the DB look-up on first visits), the same on the first visits alone, and the
+  discrete decision (r-state and the policy's look-up).
 
 Each row is the median (or the 95th percentile, or the largest) over the frames, each frame
-decided once: figures per decision, as the robot meets them, on a shared machine. The control
-period is 0.5 s. One simulated scan of Map 1 is timed beside each frame's decision (under the
-same load, once each), and the decision and its parts are also given as ratios to the median
-scan (the goal: a whole decision in at most 2 scans).
+decided once, in the order of the traces: figures per decision, as the robot meets them, on a
+shared machine. The control period is 0.5 s. One simulated scan of Map 1 is timed beside each
+frame's decision (under the same load, once each), and the decision and its parts are also
+given as ratios to the median scan (the goal: a whole decision in at most 2 scans).
 
 ``python benchmarks/bench_decision.py --profile`` prints a profile of the decisions instead
 (cProfile, the functions with the most time of their own, and the share of each layer).
@@ -62,11 +64,12 @@ def run(quick: bool, profiler=None) -> list[dict]:
         traces = read_traces(out / "traces")
         options = LWROptions()
         parts: dict[str, list[float]] = {
-            k: [] for k in ("scan", "perception", "rstate", "db", "lwr", "discrete")
+            k: [] for k in ("scan", "perception", "rstate", "db", "lwr", "discrete", "first")
         }
         world = World(load_map(path), rng=np.random.default_rng(SEED))
         world.reset(world.map.starts[sorted(world.map.starts)[0]])
         registers_seen: list[int] = []
+        sets: dict = {}  # the RegisterSet of each r-state met, as the executor keeps them
         with TraceDB(out / "db", prolog) as db:
             policy = {key: demonstrated_order(db.ractions(key))[0] for key in db.rstate_keys()}
             for trace in traces:
@@ -89,7 +92,11 @@ def run(quick: bool, profiler=None) -> list[dict]:
                         if profiler is not None:
                             profiler.disable()
                         continue
-                    registers = RegisterSet.from_registers(db.registers(rstate.key), options)
+                    registers = sets.get(rstate.key)
+                    first = registers is None
+                    if first:
+                        registers = RegisterSet.from_registers(db.registers(rstate.key), options)
+                        sets[rstate.key] = registers
                     t3 = CLOCK()
                     continuous_action(rstate, action, registers, options)
                     t4 = CLOCK()
@@ -100,15 +107,17 @@ def run(quick: bool, profiler=None) -> list[dict]:
                     parts["discrete"].append(t2 - t0)
                     parts["db"].append(t3 - t2)
                     parts["lwr"].append(t4 - t3)
+                    parts["first"].append(float(first))
                     registers_seen.append(len(registers))
         frames = len(parts["rstate"])
+    first_visit = np.array(parts.pop("first"), dtype=bool)
     ms = {k: np.array(v) * 1e3 for k, v in parts.items()}
     scan_ms = float(np.median(ms["scan"]))
     total = ms["rstate"] + ms["db"] + ms["lwr"]
     where = (
         f"{frames} frames of {traces_count} Map 1 navigation traces (seed {SEED}) against their "
-        f"own DB; registers per r-state median {np.median(registers_seen):.0f}, "
-        f"max {max(registers_seen)}"
+        f"own DB, {int(first_visit.sum())} of them first visits of their r-state; registers "
+        f"per r-state median {np.median(registers_seen):.0f}, max {max(registers_seen)}"
     )
     rows = [
         _row("continuous decision, median", float(np.median(total)), "ms", where),
@@ -116,7 +125,7 @@ def run(quick: bool, profiler=None) -> list[dict]:
             "continuous decision, 95th percentile",
             float(np.percentile(total, 95)),
             "ms",
-            "scan to command: r-state + DB look-up + triangulation and LWR",
+            "scan to command: r-state + DB look-up (first visits) + triangulation and LWR",
         ),
         _row("continuous decision, largest", float(total.max()), "ms", "over the same frames"),
         _row(
@@ -126,16 +135,22 @@ def run(quick: bool, profiler=None) -> list[dict]:
             "of 0.5 s",
         ),
         _row(
+            "continuous decision on a first visit, median",
+            float(np.median(total[first_visit])),
+            "ms",
+            "the frames whose r-state had not been met before: its registers read and prepared",
+        ),
+        _row(
             "r-state (perception + Prolog), median",
             float(np.median(ms["rstate"])),
             "ms",
             "tsrrlca.pipeline.observe: landmarks, place, one janus call",
         ),
         _row(
-            "DB look-up + RegisterSet, median",
-            float(np.median(ms["db"])),
+            "DB look-up + RegisterSet on a first visit, median",
+            float(np.median(ms["db"][first_visit])),
             "ms",
-            "TraceDB.registers of the r-state and its RegisterSet (first visit)",
+            "TraceDB.registers of the r-state and its RegisterSet",
         ),
         _row(
             "triangulation + LWR, median",
@@ -161,15 +176,22 @@ def run(quick: bool, profiler=None) -> list[dict]:
             "x",
             "goal: at most 2",
         ),
+        _row(
+            "continuous decision on a first visit / one scan, medians",
+            float(np.median(total[first_visit])) / scan_ms,
+            "x",
+            "",
+        ),
     ]
-    for name, label in (
-        ("perception", "perception (landmarks + place)"),
-        ("rstate", "r-state (perception + Prolog)"),
-        ("db", "DB look-up + RegisterSet"),
-        ("lwr", "triangulation + LWR"),
+    for name, label, frames_of in (
+        ("perception", "perception (landmarks + place)", None),
+        ("rstate", "r-state (perception + Prolog)", None),
+        ("db", "DB look-up + RegisterSet on a first visit", first_visit),
+        ("lwr", "triangulation + LWR", None),
     ):
+        values = ms[name] if frames_of is None else ms[name][frames_of]
         rows.append(
-            _row(f"{label} / one scan, median", float(np.median(ms[name])) / scan_ms, "x", "")
+            _row(f"{label} / one scan, median", float(np.median(values)) / scan_ms, "x", "")
         )
     rows.append(
         _row(
@@ -196,6 +218,8 @@ def profile(quick: bool = True) -> None:
     stats.sort_stats("tottime").print_stats(25)
     layers: dict[str, float] = {}
     for (path, _, function), (_, _, own, _, _) in stats.stats.items():  # type: ignore[attr-defined]
+        if function == "<built-in method time.thread_time>":
+            continue  # the benchmark's own clock, read between the parts
         layer = next(
             (f"tsrrlca.{name}" for name in LAYERS if f"tsrrlca/{name}/" in path),
             "Prolog (janus calls)" if "janus" in function or "janus" in path else "other",
