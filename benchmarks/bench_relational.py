@@ -6,7 +6,8 @@ Rows:
   (assert the frame's facts, evaluate the predicates in Prolog, return typed values), the
   Prolog call alone, the plain-Python reference, and the ratio bridge / reference;
 - trace DB look-ups of one r-state (10 registers each) in DBs of 1k and 100k registers:
-  all its registers as Python values (stage 2) and the demonstrated r-actions (stage 1);
+  all its registers as Python values (stage 2), read from Prolog and read again (the DB keeps
+  them), and the demonstrated r-actions (stage 1);
 - reopening the large DB (its snapshot and the journal lines after it).
 
 ``bench_trace_db.py`` has the DB at a million registers.
@@ -39,7 +40,7 @@ from tsrrlca.relational.rstate import (
     WallElement,
     WallLength,
 )
-from tsrrlca.relational.trace_db import Register, TraceDB
+from tsrrlca.relational.trace_db import Register, TraceDB, _register_from_prolog
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.vocabulary import Landmark, Place
 
@@ -129,6 +130,14 @@ def lookup_rows(size: int, quick: bool) -> list[dict]:
             probe = iter(itertools.cycle(probes))
             key = iter(itertools.cycle(keys))
             calls, blocks = (20, 5) if quick else (200, 15)
+            first_us = median_us(
+                lambda: [
+                    _register_from_prolog(r, db.keyed_on)
+                    for r in prolog.call("py_registers", next(key))
+                ],
+                calls,
+                blocks,
+            )
             registers_us = median_us(lambda: db.registers(next(probe)), calls, blocks)
             ractions_us = median_us(lambda: prolog.call("py_ractions", next(key)), calls, blocks)
             assert len({s.key for s in rstates}) == len(rstates)  # one key each
@@ -140,9 +149,18 @@ def lookup_rows(size: int, quick: bool) -> list[dict]:
         rows.append(
             {
                 "benchmark": f"trace DB: all registers of one r-state, {size:,} registers",
+                "value": round(first_us, 1),
+                "unit": "us",
+                "note": note + " as Python RState/RAction values, read from Prolog (what "
+                "TraceDB.registers does the first time it is asked for a key)",
+            }
+        )
+        rows.append(
+            {
+                "benchmark": f"trace DB: all registers of one r-state again, {size:,} registers",
                 "value": round(registers_us, 1),
                 "unit": "us",
-                "note": note + " as Python RState/RAction values (TraceDB.registers)",
+                "note": note + "; TraceDB.registers of a key read before (kept until a change)",
             }
         )
         rows.append(
