@@ -32,6 +32,12 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from tsrrlca.perception import numpy_blas
+
+#: Whether :func:`search_fitted` can be called: numpy's BLAS routines are at hand
+#: (:data:`tsrrlca.perception.numpy_blas.FOUND`).
+EXACT_ENDS = numpy_blas.FOUND
+
 
 @lru_cache(maxsize=8)
 def trig_table(
@@ -463,3 +469,69 @@ def search(
             break
     centroids, centred_fit, centred_span = centred_points(points, spans, fits, bounds)
     return spans, lengths, bounds, centroids, centred_fit, centred_span
+
+
+@njit(cache=True, nogil=True)
+def wall_ends(
+    centroids: np.ndarray, centred_fit: np.ndarray, centred_span: np.ndarray, bounds: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The ends of each wall of :func:`search` as ``walls.find_wall_segments`` computes them
+    in numpy (``walls._exact_wall``), with numpy's own BLAS calls for its two products.
+
+    For wall ``w``: the scatter ``c.T @ c`` of its fitted points less their centroid, the angle
+    ``0.5 atan2(2 sxy, sxx - syy)``, the coordinates ``c @ (cos, sin)`` of its own points along
+    that direction, their smallest and largest (taken as Python's ``min`` and ``max`` take them,
+    the first of equal values), swapped when the last point's coordinate is below the first's,
+    and the ends ``centroid + t * direction``.
+
+    Returns:
+        ``(W, 4)`` ends ``x1, y1, x2, y2`` (m) and ``(W,)`` True where they were computed; a
+        wall with fewer than two fitted points or two points of its own, which numpy's ``@``
+        does not hand to the same routines, is left to the caller.
+    """
+    walls = bounds.shape[0]
+    ends = np.zeros((walls, 4))
+    done = np.zeros(walls, dtype=np.bool_)
+    scatter = np.empty(4)
+    direction = np.empty(2)
+    along = np.empty(max(centred_span.shape[0], 1))
+    for w in range(walls):
+        first, last, fit_first, fit_last = bounds[w, 0], bounds[w, 1], bounds[w, 2], bounds[w, 3]
+        if fit_last - fit_first < 2 or last - first < 2:
+            continue
+        numpy_blas.scatter(centred_fit[fit_first:fit_last], scatter)
+        angle = 0.5 * math.atan2(2.0 * scatter[1], scatter[0] - scatter[3])
+        ux, uy = math.cos(angle), math.sin(angle)
+        direction[0], direction[1] = ux, uy
+        numpy_blas.coordinates(centred_span[first:last], direction, along)
+        low = high = along[0]
+        for j in range(1, last - first):
+            t = along[j]
+            if t < low:
+                low = t
+            if t > high:
+                high = t
+        if along[last - first - 1] < along[0]:
+            low, high = high, low
+        cx, cy = centroids[w, 0], centroids[w, 1]
+        ends[w, 0], ends[w, 1] = cx + low * ux, cy + low * uy
+        ends[w, 2], ends[w, 3] = cx + high * ux, cy + high * uy
+        done[w] = True
+    return ends, done
+
+
+@njit(cache=True, nogil=True)
+def search_fitted(
+    points: np.ndarray,
+    echo: np.ndarray,
+    trig32: np.ndarray,
+    trig64: np.ndarray,
+    params: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`search`, then :func:`wall_ends`: ``spans, lengths, bounds, ends, done``. Only
+    when :data:`EXACT_ENDS`."""
+    spans, lengths, bounds, centroids, centred_fit, centred_span = search(
+        points, echo, trig32, trig64, params
+    )
+    ends, done = wall_ends(centroids, centred_fit, centred_span, bounds)
+    return spans, lengths, bounds, ends, done

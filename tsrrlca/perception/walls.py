@@ -307,8 +307,13 @@ def find_wall_segments(
 
     points = readings.points()
     trig32, trig64 = _trig_tables(config)
+    params = _search_params(config, float(readings.max_range))
+    if wall_kernels.EXACT_ENDS:
+        return _fitted_walls(readings, config, wall_kernels.search_fitted(
+            points, readings.echo, trig32, trig64, params
+        ))  # fmt: skip
     spans, lengths, bounds, centroids, centred_fit, centred_span = wall_kernels.search(
-        points, readings.echo, trig32, trig64, _search_params(config, float(readings.max_range))
+        points, readings.echo, trig32, trig64, params
     )
     found: list[WallSegment] = []
     shortest = config.wall_min_length
@@ -320,6 +325,33 @@ def find_wall_segments(
         wall = _exact_wall(
             centred_fit[fit_first:fit_last], centred_span[first:last], cx, cy, spans[first:last]
         )
+        if (wall.length >= shortest) != bool(keep):
+            return search_walls(readings, config)
+        if keep:
+            found.append(wall)
+    return tuple(found)
+
+
+def _fitted_walls(
+    readings: LaserReadings,
+    config: PerceptionConfig,
+    searched: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+) -> tuple[WallSegment, ...]:
+    """The walls of :func:`wall_kernels.search_fitted`'s result, whose ends the kernel computed
+    with numpy's own products (:func:`wall_kernels.wall_ends`); :func:`search_walls` when a
+    piece's length falls on the other side of ``wall_min_length`` than the walk decided, or a
+    piece was left to numpy."""
+    spans, lengths, bounds, ends, done = searched
+    found: list[WallSegment] = []
+    shortest = config.wall_min_length
+    for (first, last, _, _, keep), (x1, y1, x2, y2), length, exact in zip(
+        bounds.tolist(), ends.tolist(), lengths.tolist(), done.tolist(), strict=True
+    ):
+        if not keep and length < shortest - LENGTH_MARGIN:
+            continue
+        if not exact:
+            return search_walls(readings, config)
+        wall = _wall(x1, y1, x2, y2, spans[first:last])
         if (wall.length >= shortest) != bool(keep):
             return search_walls(readings, config)
         if keep:
