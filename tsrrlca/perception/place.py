@@ -190,14 +190,13 @@ def free_distances(
     front = [i for i, r in enumerate(rel) if abs(r) <= math.pi / 2]
     result: list[float | None] = [None] * len(rel)
     if front:
-        c = np.array([math.cos(rel[i]) for i in front])
-        s = np.array([math.sin(rel[i]) for i in front])
-        along = points[:, :1] * c + points[:, 1:] * s  # (E, front)
-        across = points[:, 1:] * c - points[:, :1] * s
-        inside = np.where((along > 0.0) & (np.abs(across) <= STRIP_HALF_WIDTH), along, np.inf)
-        nearest = inside.min(axis=0, initial=np.inf).tolist()
+        from tsrrlca.perception import place_kernels  # here: importing perception loads no numba
+
+        directions = np.array([(math.cos(rel[i]), math.sin(rel[i])) for i in front])
+        points = np.ascontiguousarray(points, dtype=float).reshape(-1, 2)
+        nearest = place_kernels.strip_nearest(points, directions, STRIP_HALF_WIDTH).tolist()
         for i, d in zip(front, nearest, strict=True):
-            result[i] = d if d < np.inf else laser_max
+            result[i] = d if d < math.inf else laser_max
     if sonar is None:
         return result
     echoes = list(zip(sonar.angles.tolist(), sonar.ranges.tolist(), strict=True))

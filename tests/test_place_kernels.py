@@ -1,0 +1,48 @@
+"""The compiled free distance of the place features gives the numbers of the numpy code it
+replaced (the strip of laser points along each direction), to the last bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tsrrlca.perception import place_kernels
+from tsrrlca.perception.place import STRIP_HALF_WIDTH, free_distances
+
+
+def numpy_strip(points: np.ndarray, directions: np.ndarray) -> list[float]:
+    """The numpy code :func:`place_kernels.strip_nearest` replaced."""
+    c, s = directions[:, 0], directions[:, 1]
+    along = points[:, :1] * c + points[:, 1:] * s
+    across = points[:, 1:] * c - points[:, :1] * s
+    inside = np.where((along > 0.0) & (np.abs(across) <= STRIP_HALF_WIDTH), along, np.inf)
+    return inside.min(axis=0, initial=np.inf).tolist()
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    count=st.integers(min_value=0, max_value=400),
+    seed=st.integers(min_value=0, max_value=2**32 - 1),
+    ways=st.integers(min_value=1, max_value=4),
+)
+def test_strip_nearest_is_the_numpy_strip(count, seed, ways):
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(-8.0, 8.0, size=(count, 2))
+    points[: count // 3, 1] = rng.choice([-0.3, 0.3, 0.0], size=count // 3)  # on the edges
+    angles = rng.uniform(-math.pi / 2, math.pi / 2, size=ways)
+    angles[0] = 0.0
+    directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    got = place_kernels.strip_nearest(points, directions, STRIP_HALF_WIDTH).tolist()
+    assert got == numpy_strip(points, directions)
+
+
+def test_free_distance_ahead_is_the_nearest_point_in_the_strip():
+    """Hand-worked: ahead (0 rad), the points 0.2 m and 0.35 m to the side at 3 m and 2 m:
+    only the first is in the 0.3 m strip; to the left (pi/2) nothing: the max range; behind
+    with no sonar: None."""
+    points = np.array([[3.0, 0.2], [2.0, 0.35], [-1.0, 0.0]])
+    ahead, left, behind = free_distances([0.0, math.pi / 2, math.pi], points, 8.0, None)
+    assert (ahead, left, behind) == (3.0, 8.0, None)
