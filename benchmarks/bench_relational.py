@@ -27,11 +27,9 @@ from timing import block_seconds
 
 from tsrrlca.relational import reference
 from tsrrlca.relational.prolog import bridge, frame_to_prolog, key_to_prolog
-from tsrrlca.relational.reference import TABLE_1
 from tsrrlca.relational.rstate import (
     Distance,
     Element,
-    FrameFacts,
     Go,
     Orientation,
     RAction,
@@ -41,8 +39,7 @@ from tsrrlca.relational.rstate import (
     WallLength,
 )
 from tsrrlca.relational.trace_db import Register, TraceDB, _register_from_prolog
-from tsrrlca.sim.geometry import Pose
-from tsrrlca.vocabulary import Landmark, Place
+from tsrrlca.vocabulary import Place
 
 REGISTERS_PER_RSTATE = 10
 
@@ -69,17 +66,6 @@ def interleaved_ratio(
 
     ratios = [cpu_block(first) / cpu_block(second) for _ in range(pairs)]
     return statistics.median(ratios)
-
-
-def table_1_facts() -> FrameFacts:
-    return FrameFacts(
-        tuple(Landmark(*row) for row in TABLE_1),
-        Place.ROOM,
-        Pose(0.0, 0.0, 0.0),
-        (5.0, -3.0),
-        0.0,
-        -92.0,
-    )
 
 
 def numbered_rstate(n: int, rng: np.random.Generator) -> RState:
@@ -186,7 +172,7 @@ def lookup_rows(size: int, quick: bool) -> list[dict]:
 
 
 def run(quick: bool) -> list[dict]:
-    facts = table_1_facts()
+    facts = reference.table_1_frame()
     prolog = bridge()
     shape = frame_to_prolog(facts)
     calls, blocks = (200, 5) if quick else (2000, 15)

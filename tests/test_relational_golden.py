@@ -16,12 +16,11 @@ import pytest
 
 from tsrrlca.relational import reference
 from tsrrlca.relational.prolog import bridge
-from tsrrlca.relational.reference import TABLE_1
+from tsrrlca.relational.reference import TABLE_1, table_1_frame
 from tsrrlca.relational.rstate import (
     ELEMENT_KINDS,
     Distance,
     Element,
-    FrameFacts,
     Go,
     Orientation,
     RAction,
@@ -30,7 +29,6 @@ from tsrrlca.relational.rstate import (
     WallElement,
     WallLength,
 )
-from tsrrlca.sim.geometry import Pose
 from tsrrlca.vocabulary import Landmark, Place
 
 F, LF, RF, B, LB, RB = (
@@ -71,34 +69,30 @@ TABLE_2 = RState(
 )
 TABLE_2_RACTION = RAction(Go.NIL, 0.0, Turn.RIGHT, -92.0)  # the paper: turn(right, 92)
 
-TABLE_2_TEXT = """\
+#: Table 2 as the paper prints it, in the notation of ``RState.notation()``: the corners at
+#: 31.68 and 22.33 degrees labelled ``front`` and ``left-front``, and ``turn(right, 92)``.
+PAPER_TABLE_2_TEXT = """\
 place(in-room),
 doors_detected([[front, close, -12.57, 1.27]]),
 walls_detected([[right-front, close, medium, -35.70, 0.87], [front, far, small, -8.55, 4.62], \
 [front, near, medium, -6.54, 2.91], [left-front, near, small, 23.63, 1.73], \
 [left-front, near, medium, 53.80, 2.13]]),
-corners_detected([[front, far, -14.58, 5.79], [left-front, near, 31.68, 2.30], \
-[front, near, 22.33, 1.68]]),
+corners_detected([[front, far, -14.58, 5.79], [front, near, 31.68, 2.30], \
+[left-front, near, 22.33, 1.68]]),
 obstacles_detected([[back, near, -170.00, 1.87], [right-back, near, -150.00, 1.63], \
 [back, close, 170.00, 1.22], [left-back, close, 150.00, 1.43]]),
 goal_position([right-front, far]),
-goal_reached(false)."""
+goal_reached(false).
+go(nil, 0.00),
+turn(right, 92.00)."""
 
-
-def table_1_frame(**changes) -> FrameFacts:
-    """Table 1 seen by a robot at the origin heading +x, goal at (5, -3): 5.83 m away at
-    -30.96 degrees, so right-front and far; the odometer stands still and turned 92 degrees
-    clockwise."""
-    values = {
-        "landmarks": tuple(Landmark(*row) for row in TABLE_1),
-        "place": Place.ROOM,
-        "robot": Pose(0.0, 0.0, 0.0),
-        "goal": (5.0, -3.0),
-        "speed": 0.0,
-        "turn_deg": -92.0,
-    }
-    values.update(changes)
-    return FrameFacts(**values)
+#: Table 2 corrected, in the notation of ``RState.notation()``: the paper's text with the two
+#: corner labels each the sector the stated ranges give its angle (see the module docstring).
+TABLE_2_TEXT = (
+    PAPER_TABLE_2_TEXT.split("\ngo(")[0]
+    .replace("[front, near, 31.68, 2.30]", "[left-front, near, 31.68, 2.30]")
+    .replace("[left-front, near, 22.33, 1.68]", "[front, near, 22.33, 1.68]")
+)
 
 
 def test_prolog_gives_table_2() -> None:
@@ -116,24 +110,6 @@ def test_goal_is_right_front_and_far_by_hand() -> None:
     bearing, metres = reference.goal_polar(table_1_frame())
     assert bearing == pytest.approx(-math.degrees(math.atan2(3.0, 5.0)))
     assert metres == pytest.approx(math.sqrt(34.0))
-
-
-#: Table 2 as the paper prints it, in the notation of ``RState.notation()``: the corners at
-#: 31.68 and 22.33 degrees labelled ``front`` and ``left-front``, and ``turn(right, 92)``.
-PAPER_TABLE_2_TEXT = """\
-place(in-room),
-doors_detected([[front, close, -12.57, 1.27]]),
-walls_detected([[right-front, close, medium, -35.70, 0.87], [front, far, small, -8.55, 4.62], \
-[front, near, medium, -6.54, 2.91], [left-front, near, small, 23.63, 1.73], \
-[left-front, near, medium, 53.80, 2.13]]),
-corners_detected([[front, far, -14.58, 5.79], [front, near, 31.68, 2.30], \
-[left-front, near, 22.33, 1.68]]),
-obstacles_detected([[back, near, -170.00, 1.87], [right-back, near, -150.00, 1.63], \
-[back, close, 170.00, 1.22], [left-back, close, 150.00, 1.43]]),
-goal_position([right-front, far]),
-goal_reached(false).
-go(nil, 0.00),
-turn(right, 92.00)."""
 
 
 def _elements(line: str) -> list[list[str]]:

@@ -11,6 +11,7 @@ method.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from tsrrlca.relational.rstate import (
     Distance,
@@ -25,7 +26,8 @@ from tsrrlca.relational.rstate import (
     WallElement,
     WallLength,
 )
-from tsrrlca.vocabulary import Landmark, LandmarkKind
+from tsrrlca.sim.geometry import Pose
+from tsrrlca.vocabulary import Landmark, LandmarkKind, Place
 
 DEFAULT_SETTINGS = RelationalSettings()
 
@@ -48,6 +50,22 @@ TABLE_1 = [
     (1.22, 170.00, 0.00, "o"),
     (1.43, 150.00, 0.00, "o"),
 ]
+
+
+def table_1_frame(**changes: Any) -> FrameFacts:
+    """Table 1 seen by a robot at the origin heading +x, goal at (5, -3): 5.83 m away at
+    -30.96 degrees, so right-front and far; the odometer stands still and turned 92 degrees
+    clockwise. ``changes`` replace fields of :class:`FrameFacts`."""
+    values: dict[str, Any] = {
+        "landmarks": tuple(Landmark(*row) for row in TABLE_1),
+        "place": Place.ROOM,
+        "robot": Pose(0.0, 0.0, 0.0),
+        "goal": (5.0, -3.0),
+        "speed": 0.0,
+        "turn_deg": -92.0,
+    }
+    values.update(changes)
+    return FrameFacts(**values)
 
 
 def wrap_degrees(angle_deg: float) -> float:
