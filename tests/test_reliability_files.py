@@ -5,14 +5,11 @@ from __future__ import annotations
 
 import ast
 import pickle
-import signal
-import subprocess
-import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
+from db_holder import held_db
 
 from tsrrlca import PROJECT_ROOT
 from tsrrlca.errors import DatabaseError, TsrrlcaError
@@ -165,25 +162,9 @@ def test_a_torn_last_line_is_cut_and_the_warning_says_what(tmp_path: Path, capfd
 
 def test_deleting_the_lock_file_lets_no_second_writer_in(tmp_path: Path) -> None:
     db_dir = tmp_path / "db"
-    program = textwrap.dedent(
-        """
-        import sys, time
-        from tsrrlca.relational.trace_db import TraceDB
-        db = TraceDB(sys.argv[1])
-        print("open", flush=True)
-        time.sleep(120)
-        """
-    )
-    holder = subprocess.Popen(
-        [sys.executable, "-c", program, str(db_dir)], stdout=subprocess.PIPE, text=True
-    )
-    try:
-        assert holder.stdout.readline().strip() == "open"
+    with held_db(db_dir):
         (db_dir / LOCK_NAME).unlink()
         with pytest.raises(DatabaseError, match=r"in use by another process .*was deleted"):
             TraceDB(db_dir)
-    finally:
-        holder.send_signal(signal.SIGKILL)
-        holder.wait(timeout=30)
     with TraceDB(db_dir) as db:  # the lock went with the process
         assert len(db) == 0

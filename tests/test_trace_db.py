@@ -11,6 +11,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from db_holder import held_db
 
 from tsrrlca.errors import DatabaseError
 from tsrrlca.relational.prolog import bridge
@@ -227,24 +228,11 @@ def test_tampered_register_is_rejected(db_dir: Path) -> None:
 
 
 def test_second_process_gets_a_clear_error(db_dir: Path) -> None:
-    holder = child(
-        """
-        import sys, time
-        from tsrrlca.relational.trace_db import TraceDB
-        db = TraceDB(sys.argv[1])
-        db.record([(frame(0), "holder", 0)])
-        print("open", flush=True)
-        time.sleep(120)
-        """,
-        str(db_dir),
-    )
-    try:
-        assert holder.stdout.readline().strip() == "open", holder.stderr.read()
-        with pytest.raises(DatabaseError, match=f"in use by process {holder.pid}"):
-            TraceDB(db_dir)
-    finally:
-        holder.send_signal(signal.SIGKILL)
-        holder.wait(timeout=30)
+    with (
+        held_db(db_dir, registers=1) as holder,
+        pytest.raises(DatabaseError, match=f"in use by process {holder.pid}"),
+    ):
+        TraceDB(db_dir)
     with TraceDB(db_dir) as db:  # the lock went with the process
         assert len(db) == 1
 
