@@ -7,6 +7,7 @@ from pathlib import Path
 
 import matplotlib.image
 import pytest
+from curve_rows import curve_rows
 
 from tsrrlca.cli import main
 from tsrrlca.errors import TsrrlcaError
@@ -22,35 +23,17 @@ from tsrrlca.learning.curves import (
 )
 
 
-def rows(successes: list[float | None], q0: float = -100.0) -> list[dict]:
-    out = []
-    for i, success in enumerate(successes, start=1):
-        row = dict.fromkeys(CURVE_FIELDS)
-        row.update(
-            iteration=1000 * i,
-            episodes=10 * i,
-            accumulated_q=q0 + 7.25 * i,
-            pairs=50,
-            states=40,
-            success=success,
-            guidance=i,
-            wall_time=0.1 * i,
-        )
-        out.append(row)
-    return out
-
-
 def make_run(root: Path, name: str, method: str, seed: int, successes: list) -> Path:
     run = root / name
     run.mkdir(parents=True)
     manifest = {"config": {"method": method, "task": "navigate", "seed": seed}}
     (run / "manifest.json").write_text(json.dumps(manifest))
-    write_curves(run / "curves.csv", rows(successes))
+    write_curves(run / "curves.csv", curve_rows(successes))
     return run
 
 
 def test_curves_round_trip_with_empty_cells(tmp_path: Path) -> None:
-    original = rows([None, 0.3, None, 0.1 + 0.2])
+    original = curve_rows([None, 0.3, None, 0.1 + 0.2])
     write_curves(tmp_path / "c.csv", original)
     assert read_curves(tmp_path / "c.csv") == original
     header = (tmp_path / "c.csv").read_text().splitlines()[0]
@@ -61,7 +44,7 @@ def test_bad_curve_files_are_named(tmp_path: Path) -> None:
     (tmp_path / "a.csv").write_text("iteration,success\n1,0.5\n")
     with pytest.raises(TsrrlcaError, match=r"a\.csv: expected the columns iteration, episodes"):
         read_curves(tmp_path / "a.csv")
-    write_curves(tmp_path / "b.csv", rows([0.5]))
+    write_curves(tmp_path / "b.csv", curve_rows([0.5]))
     text = (tmp_path / "b.csv").read_text().replace(",0.5,", ",half,")
     (tmp_path / "b.csv").write_text(text)
     with pytest.raises(TsrrlcaError, match=r"b\.csv, line 2, column success: expected a number"):
@@ -71,11 +54,11 @@ def test_bad_curve_files_are_named(tmp_path: Path) -> None:
 
 
 def test_iterations_to_90_is_the_first_checkpoint_at_or_above() -> None:
-    assert iterations_to(rows([0.2, None, 0.9, 0.8, 1.0])) == 3000
-    assert iterations_to(rows([0.2, 0.89999, 0.5])) is None
-    assert iterations_to(rows([0.2, 0.6, 0.7]), threshold=0.6) == 2000
-    assert final_success(rows([0.2, 0.7, None])) == 0.7
-    assert final_success(rows([None])) is None
+    assert iterations_to(curve_rows([0.2, None, 0.9, 0.8, 1.0])) == 3000
+    assert iterations_to(curve_rows([0.2, 0.89999, 0.5])) is None
+    assert iterations_to(curve_rows([0.2, 0.6, 0.7]), threshold=0.6) == 2000
+    assert final_success(curve_rows([0.2, 0.7, None])) == 0.7
+    assert final_success(curve_rows([None])) is None
 
 
 def test_the_summary_averages_seeds_that_all_reached(tmp_path: Path) -> None:

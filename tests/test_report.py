@@ -13,13 +13,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from curve_rows import curve_rows
 
 from tsrrlca.cli import main
 from tsrrlca.control.executor import RunResult, demonstrator_run, load_run_json, save_run
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.experiments.metrics import compute_claims, run_measures
 from tsrrlca.experiments.report import load_results, render_markdown, write_report
-from tsrrlca.learning.curves import CURVE_FIELDS, write_curves
+from tsrrlca.learning.curves import write_curves
 from tsrrlca.learning.episodes import draw_task
 from tsrrlca.sim.mapfile import bundled_map
 from tsrrlca.traces.demonstrator import Demonstrator
@@ -65,19 +66,15 @@ def _learning_run(root: Path, task: str, method: str, seed: int, successes: list
     run.mkdir(parents=True)
     manifest = {"config": {"method": method, "task": task, "seed": seed}}
     (run / "manifest.json").write_text(json.dumps(manifest))
-    rows = []
-    for i, success in enumerate(successes, start=1):
-        row = dict.fromkeys(CURVE_FIELDS)
-        row.update(
-            iteration=1000 * i,
-            episodes=10 * i,
-            accumulated_q=-300.0 + 40.0 * i * (2 if method == "tsrrlca" else 1),
-            pairs=120 if method == "tsrrlca" else 480,
-            states=60,
-            success=success,
-            wall_time=1.0 * i,
-        )
-        rows.append(row)
+    rows = curve_rows(
+        successes,
+        q0=-300.0,
+        q_step=40.0 * (2 if method == "tsrrlca" else 1),
+        pairs=120 if method == "tsrrlca" else 480,
+        states=60,
+        seconds=1.0,
+        guidance=False,
+    )
     write_curves(run / "curves.csv", rows)
     return relative
 
