@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from tsrrlca.atomic import read_json_object
+from tsrrlca.atomic import atomic_write_text, read_json_object
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.machine import machine_info
 from tsrrlca.relational.rstate import KEY_ELEMENTS, check_key_elements
@@ -597,7 +597,7 @@ def experiment_job(
                     **run_measures(load_run_json(path)),
                 }
             )
-    done.write_text(json.dumps(rows))
+    atomic_write_text(done, json.dumps(rows))
     return rows
 
 
@@ -811,9 +811,7 @@ def _add_quadratic_errors(out: Path, experiments: list[dict[str, Any]]) -> None:
 
 
 def _write_json(path: Path, data: Any) -> None:
-    partial = path.with_name(path.name + ".part")
-    partial.write_text(json.dumps(data, indent=1, sort_keys=True) + "\n")
-    os.replace(partial, path)
+    atomic_write_text(path, json.dumps(data, indent=1, sort_keys=True) + "\n")
 
 
 def _revision() -> str:
