@@ -8,19 +8,10 @@ comes back, no match gives None.
 from __future__ import annotations
 
 import pytest
+from hand_rstates import FRONT, point, rstate, wall
 
 from tsrrlca.relational.prolog import bridge
-from tsrrlca.relational.rstate import (
-    Distance,
-    Element,
-    Go,
-    Orientation,
-    RAction,
-    RState,
-    Turn,
-    WallElement,
-    WallLength,
-)
+from tsrrlca.relational.rstate import Distance, Orientation, RState, WallLength
 from tsrrlca.relational.similar import most_similar, similarity
 from tsrrlca.relational.trace_db import Register, TraceDB
 from tsrrlca.vocabulary import Place
@@ -28,45 +19,24 @@ from tsrrlca.vocabulary import Place
 Ori, D = Orientation, Distance
 
 
-def door(orientation: Orientation, distance: Distance, angle: float = 0.0) -> Element:
-    return Element(orientation, distance, angle, 1.0)
-
-
-def wall(orientation: Orientation, distance: Distance, length: WallLength) -> WallElement:
-    return WallElement(orientation, distance, length, 0.0, 1.0)
-
-
-def rstate(
-    place: Place = Place.ROOM,
-    doors: tuple[Element, ...] = (),
-    walls: tuple[WallElement, ...] = (),
-    corners: tuple[Element, ...] = (),
-    obstacles: tuple[Element, ...] = (),
-    goal: tuple[Orientation, Distance] = (Ori.FRONT, D.FAR),
-) -> RState:
-    return RState(place, doors, walls, corners, obstacles, goal, False)
-
-
-FRONT = RAction(Go.FRONT, 0.5, Turn.NIL, 0.0)
-
 #: The robot's r-state: a door ahead, a long wall on the left, a corner, something behind.
 QUERY = rstate(
-    doors=(door(Ori.FRONT, D.CLOSE),),
+    doors=(point(Ori.FRONT, D.CLOSE),),
     walls=(wall(Ori.LEFT, D.CLOSE, WallLength.LARGE),),
-    corners=(door(Ori.LEFT_FRONT, D.NEAR),),
-    obstacles=(door(Ori.BACK, D.CLOSE, 170.0),),
+    corners=(point(Ori.LEFT_FRONT, D.NEAR),),
+    obstacles=(point(Ori.BACK, D.CLOSE, 170.0),),
 )
 #: Shares the wall and the corner (2); another door.
 TWO = rstate(
-    doors=(door(Ori.LEFT, D.NEAR),),
+    doors=(point(Ori.LEFT, D.NEAR),),
     walls=(wall(Ori.LEFT, D.CLOSE, WallLength.LARGE),),
-    corners=(door(Ori.LEFT_FRONT, D.NEAR, 40.0),),
+    corners=(point(Ori.LEFT_FRONT, D.NEAR, 40.0),),
 )
 #: Shares the door, the wall and the obstacle (3).
 THREE = rstate(
-    doors=(door(Ori.FRONT, D.CLOSE, 5.0),),
+    doors=(point(Ori.FRONT, D.CLOSE, 5.0),),
     walls=(wall(Ori.LEFT, D.CLOSE, WallLength.LARGE),),
-    obstacles=(door(Ori.BACK, D.CLOSE, -170.0),),
+    obstacles=(point(Ori.BACK, D.CLOSE, -170.0),),
 )
 #: Shares everything, but in a corridor.
 CORRIDOR = rstate(
@@ -100,7 +70,7 @@ def test_most_shared_descriptions_win(db) -> None:
 
 def test_place_must_match(db) -> None:
     # Only the corridor register shares all four descriptions; its place differs.
-    corridor_query = rstate(place=Place.CORRIDOR, doors=(door(Ori.RIGHT, D.FAR),))
+    corridor_query = rstate(place=Place.CORRIDOR, doors=(point(Ori.RIGHT, D.FAR),))
     found = most_similar(corridor_query, min_shared=0)
     assert found is not None and found.key == CORRIDOR.key
     assert most_similar(rstate(place=Place.INTERSECTION), min_shared=0) is None

@@ -10,26 +10,16 @@ while registers are added, removed and another DB is opened.
 from __future__ import annotations
 
 import numpy as np
+from hand_rstates import FRONT, point, rstate, wall
 
 from tsrrlca.relational.prolog import bridge, key_from_prolog, rstate_to_prolog
-from tsrrlca.relational.rstate import (
-    Distance,
-    Element,
-    Go,
-    Orientation,
-    RAction,
-    RState,
-    Turn,
-    WallElement,
-    WallLength,
-)
+from tsrrlca.relational.rstate import Distance, Element, Orientation, RState
 from tsrrlca.relational.similar import most_similar
 from tsrrlca.relational.trace_db import Register, TraceDB
 from tsrrlca.vocabulary import Place
 
 ORIENTATIONS = list(Orientation)[:3]
 DISTANCES = list(Distance)[:2]
-FRONT = RAction(Go.FRONT, 0.5, Turn.NIL, 0.0)
 SCAN = (
     "similar:py_rstate(PyRState, _RState),"
     "( similar:most_similar_rstate_scan(_RState, Min, _Key, _Shared)"
@@ -40,32 +30,23 @@ SCAN = (
 
 def _points(rng: np.random.Generator, most: int) -> tuple[Element, ...]:
     return tuple(
-        Element(
-            ORIENTATIONS[rng.integers(3)], DISTANCES[rng.integers(2)], rng.uniform(-90, 90), 1.0
-        )
+        point(ORIENTATIONS[rng.integers(3)], DISTANCES[rng.integers(2)], rng.uniform(-90, 90))
         for _ in range(rng.integers(0, most + 1))
     )
 
 
 def random_rstate(rng: np.random.Generator) -> RState:
     walls = tuple(
-        WallElement(
-            ORIENTATIONS[rng.integers(3)],
-            DISTANCES[rng.integers(2)],
-            WallLength.LARGE,
-            rng.uniform(-90, 90),
-            1.0,
-        )
+        wall(ORIENTATIONS[rng.integers(3)], DISTANCES[rng.integers(2)], angle=rng.uniform(-90, 90))
         for _ in range(rng.integers(0, 3))
     )
-    return RState(
+    return rstate(
         (Place.ROOM, Place.CORRIDOR)[rng.integers(2)],
         _points(rng, 2),
         walls,
         _points(rng, 2),
         _points(rng, 1),
         (Orientation.FRONT, DISTANCES[rng.integers(2)]),
-        False,
     )
 
 
