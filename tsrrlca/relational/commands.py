@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from tsrrlca import PROLOG_DIR
-from tsrrlca.arguments import add_seed_argument, parse_goal, positive_int
+from tsrrlca.arguments import add_map_argument, add_seed_argument, parse_goal, positive_int
 from tsrrlca.errors import TsrrlcaError
 from tsrrlca.sim.commands import ROBOT_METAVAR, robot_pose
 
@@ -50,7 +50,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Tables 1 and 2. Write negative values as --robot=-1,2,90."
         ),
     )
-    rstate.add_argument("--map", required=True, help="map file (YAML) or bundled map name")
+    add_map_argument(rstate)
     rstate.add_argument(
         "--robot",
         required=True,
@@ -77,7 +77,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "sensors with noise, perceive, and count distinct r-states (same key)."
         ),
     )
-    count.add_argument("--map", help="map file (YAML) or bundled map name")
+    add_map_argument(count, required=False)
     count.add_argument(
         "--traces",
         type=Path,
