@@ -463,7 +463,7 @@ def draw_runs(
     from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
-    from tsrrlca.sim.draw import draw_map
+    from tsrrlca.sim.draw import draw_map, legend_below
 
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
@@ -513,14 +513,7 @@ def draw_runs(
         Line2D([], [], color="#444444", marker="o", markerfacecolor="none", linestyle="none",
                markersize=5, label="guidance asked"),
     ]  # fmt: skip
-    ax.legend(
-        handles=handles,
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.07),
-        ncol=2,
-        fontsize=7,
-        frameon=False,
-    )
+    legend_below(ax, handles)
     ax.set_title(title or f"{map.name}: {task.kind}", fontsize=9)
     fig.tight_layout()
     fig.savefig(output, dpi=110)

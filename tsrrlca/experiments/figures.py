@@ -31,7 +31,7 @@ from matplotlib.ticker import MaxNLocator
 
 from tsrrlca.experiments.metrics import QUALITY_MEASURES, describe, guidance_sequence
 from tsrrlca.learning.curves import RunCurves, plot_curves
-from tsrrlca.sim.draw import draw_structure
+from tsrrlca.sim.draw import draw_structure, legend_below
 from tsrrlca.sim.maps import Map
 
 #: Colour, line style, width and legend name of each policy's path.
@@ -200,14 +200,7 @@ def trajectory_figure(
         handles.append(
             Line2D([], [], color="#555555", marker="s", ls="", markersize=4, label="run's end")
         )
-        ax.legend(
-            handles=handles,
-            loc="upper center",
-            bbox_to_anchor=(0.5, -0.12),
-            ncol=2,
-            fontsize=7.5,
-            frameon=False,
-        )
+        legend_below(ax, handles, gap=0.12, fontsize=7.5)
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     return save_figure(fig, out)

@@ -99,6 +99,21 @@ def draw_structure(ax: Axes, world: Map, *, light: bool = False) -> None:
             ax.plot(jambs[:, 0], jambs[:, 1], "o", color=DOOR_COLOUR, markersize=2.5, zorder=5)
 
 
+def legend_below(
+    ax: Axes, handles: list[Line2D], *, gap: float = 0.07, fontsize: float = 7.0
+) -> None:
+    """The legend of a map picture: ``handles`` in two columns under the axes, ``gap`` (a
+    share of the axes' height) below them, with no frame."""
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -gap),
+        ncol=2,
+        fontsize=fontsize,
+        frameon=False,
+    )
+
+
 def draw_map(ax: Axes, world: Map, *, names: bool = True) -> None:
     """Draw regions (coloured by place), walls, doors, obstacles, goals and starts on ``ax``."""
     draw_structure(ax, world)
