@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tsrrlca.perception import place_kernels
-from tsrrlca.perception.place import STRIP_HALF_WIDTH, free_distances
+from tsrrlca.perception.place import STRIP_HALF_WIDTH, default_classifier, free_distances
 
 
 def numpy_strip(points: np.ndarray, directions: np.ndarray) -> list[float]:
@@ -46,3 +46,31 @@ def test_free_distance_ahead_is_the_nearest_point_in_the_strip():
     points = np.array([[3.0, 0.2], [2.0, 0.35], [-1.0, 0.0]])
     ahead, left, behind = free_distances([0.0, math.pi / 2, math.pi], points, 8.0, None)
     assert (ahead, left, behind) == (3.0, 8.0, None)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    centres=st.integers(min_value=1, max_value=200),
+    seed=st.integers(min_value=0, max_value=2**32 - 1),
+    ties=st.booleans(),
+)
+def test_nearest_centre_is_numpys_argmin(centres, seed, ties):
+    """7 features (the clusters model's), centres anywhere; with ``ties`` every centre is one
+    of three, so equal distances are common and the first must win."""
+    rng = np.random.default_rng(seed)
+    table = rng.normal(size=(centres, 7)) * rng.uniform(0.1, 3.0)
+    if ties:
+        table = table[rng.integers(0, min(3, centres), size=centres)]
+    mean, scale = rng.normal(size=7), rng.uniform(0.05, 2.0, size=7)
+    for features in rng.normal(size=(20, 7)) * 2.0:
+        expected = int(np.argmin(((table - (features - mean) / scale) ** 2).sum(axis=1)))
+        assert place_kernels.nearest_centre(features, mean, scale, table) == expected
+
+
+def test_the_committed_clusters_classify_as_numpy_does():
+    classifier = default_classifier()
+    rng = np.random.default_rng(3)
+    for features in classifier.mean + rng.normal(size=(300, 7)) * classifier.scale * 1.5:
+        z = (features - classifier.mean) / classifier.scale
+        expected = classifier.places[int(np.argmin(((classifier.centres - z) ** 2).sum(axis=1)))]
+        assert classifier.classify_features(features) == expected

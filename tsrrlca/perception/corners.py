@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
+from tsrrlca.perception.marks import landmark
 from tsrrlca.perception.readings import LaserReadings, laser_readings
 from tsrrlca.perception.walls import WallSegment, find_wall_segments
 from tsrrlca.sim.sensors import Scan
@@ -159,13 +160,8 @@ def corner_points_in_python(
 def corner_landmarks(points: list[np.ndarray]) -> tuple[Landmark, ...]:
     """The ``c`` landmarks of corner points, by angle."""
     marks = (
-        Landmark(
-            distance=float(math.hypot(p[0], p[1])),
-            angle_deg=math.degrees(math.atan2(p[1], p[0])),
-            attribute=0.0,
-            kind=LandmarkKind.CORNER,
-        )
-        for p in points
+        landmark(math.hypot(x, y), math.degrees(math.atan2(y, x)), 0.0, LandmarkKind.CORNER)
+        for x, y in (p.tolist() for p in points)
     )
     return tuple(sorted(marks, key=lambda m: m.angle_deg))
 

@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
+from tsrrlca.perception.marks import landmark
 from tsrrlca.perception.readings import LaserReadings, laser_readings
 from tsrrlca.sim.sensors import Scan
 from tsrrlca.vocabulary import Landmark, LandmarkKind
@@ -169,14 +170,9 @@ def find_discontinuities(
         return ()
     r, a = readings.range_list, readings.angle_list
     right, left = LandmarkKind.RIGHT_DISCONTINUITY, LandmarkKind.LEFT_DISCONTINUITY
+    degrees = math.degrees
     return tuple(
-        Landmark(
-            distance=r[n],
-            angle_deg=math.degrees(a[n]),
-            attribute=r[f] - r[n],
-            kind=right if f > n else left,
-        )
-        for n, f in found
+        landmark(r[n], degrees(a[n]), r[f] - r[n], right if f > n else left) for n, f in found
     )
 
 

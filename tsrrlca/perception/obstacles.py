@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
+from tsrrlca.perception.marks import landmark
 from tsrrlca.perception.readings import SonarReadings, sonar_readings
 from tsrrlca.sim.sensors import Scan
 from tsrrlca.vocabulary import Landmark, LandmarkKind
@@ -16,15 +17,11 @@ from tsrrlca.vocabulary import Landmark, LandmarkKind
 
 def find_obstacles(readings: SonarReadings) -> tuple[Landmark, ...]:
     """The ``o`` landmarks of the sonar readings, by angle."""
+    top = readings.max_range
     marks = (
-        Landmark(
-            distance=float(r),
-            angle_deg=math.degrees(float(a)),
-            attribute=0.0,
-            kind=LandmarkKind.OBSTACLE,
-        )
+        landmark(r, math.degrees(a), 0.0, LandmarkKind.OBSTACLE)
         for a, r in zip(readings.angles.tolist(), readings.ranges.tolist(), strict=True)
-        if r < readings.max_range
+        if r < top
     )
     return tuple(sorted(marks, key=lambda m: m.angle_deg))
 

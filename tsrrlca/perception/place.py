@@ -57,6 +57,10 @@ from tsrrlca.perception.readings import LaserReadings, SonarReadings
 from tsrrlca.perception.walls import WallSegment
 from tsrrlca.vocabulary import Landmark, Place
 
+#: Feature vectors up to this long are classified by the compiled nearest centre
+#: (``place_kernels.nearest_centre``), which sums as numpy does only for so few numbers.
+SEQUENTIAL_SUM_MAX = 7
+
 #: The committed model, trained on Map 1.
 DEFAULT_MODEL_PATH = Path(str(resources.files("tsrrlca.perception") / "place_model.json"))
 
@@ -467,7 +471,14 @@ class PlaceClassifier:
 
     def classify_features(self, features: np.ndarray) -> Place:
         """The place of one ``(F,)`` feature vector."""
-        z = (np.asarray(features, dtype=float) - self.mean) / self.scale
+        features = np.asarray(features, dtype=float)
+        if features.shape == self.mean.shape and len(features) <= SEQUENTIAL_SUM_MAX:
+            from tsrrlca.perception import place_kernels  # here: importing loads no numba
+
+            return self.places[
+                place_kernels.nearest_centre(features, self.mean, self.scale, self.centres)
+            ]
+        z = (features - self.mean) / self.scale
         d = ((self.centres - z) ** 2).sum(axis=1)
         return self.places[int(np.argmin(d))]
 

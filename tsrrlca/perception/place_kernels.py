@@ -1,10 +1,15 @@
-"""The compiled inner loop of the place features (:mod:`tsrrlca.perception.place`), numba.
+"""The compiled inner loops of the place (:mod:`tsrrlca.perception.place`), numba.
 
-:func:`strip_nearest` is the free distance of :func:`tsrrlca.perception.place.free_distances`
-in front of the robot: for each direction, the nearest laser point in a strip either side of it.
-Its numbers are those of the numpy code it replaces (each point's coordinates along and across
-the direction are the same two products and one sum or difference, and the nearest is a
-minimum, which does not depend on the order), so the features are the same to the last bit.
+* :func:`strip_nearest` is the free distance ahead of
+  :func:`tsrrlca.perception.place.free_distances`: for each direction, the nearest laser point
+  in a strip either side of it. Each point's coordinates along and across the direction are the
+  same two products and one sum or difference as in the numpy code it replaces, and the nearest
+  is a minimum, which does not depend on the order.
+* :func:`nearest_centre` is the clusters' nearest centre
+  (:meth:`tsrrlca.perception.place.PlaceClassifier.classify_features`), with numpy's
+  arithmetic in numpy's order.
+
+So the features and the places are the same to the last bit.
 
 Compiled on the first call and cached as :mod:`tsrrlca.perception.wall_kernels` says.
 """
@@ -34,3 +39,29 @@ def strip_nearest(points: np.ndarray, directions: np.ndarray, half_width: float)
                 best = along
         out[d] = best
     return out
+
+
+@njit(cache=True, nogil=True)
+def nearest_centre(
+    features: np.ndarray, mean: np.ndarray, scale: np.ndarray, centres: np.ndarray
+) -> int:
+    """The index of the centre of ``centres`` ``(K, F)`` nearest to the standardised features
+    ``z = (features - mean) / scale``: ``np.argmin(((centres - z) ** 2).sum(axis=1))``, the
+    same numbers for F <= 7, where numpy's ``sum`` adds a row's numbers in order as this loop
+    does (beyond, it adds them in blocks; ``place.SEQUENTIAL_SUM_MAX``). The first of equal
+    distances, or the first NaN should there be one, as ``argmin`` takes them."""
+    count = features.shape[0]
+    z = np.empty(count)
+    for j in range(count):
+        z[j] = (features[j] - mean[j]) / scale[j]
+    best, best_distance = 0, math.inf
+    for k in range(centres.shape[0]):
+        distance = 0.0
+        for j in range(count):
+            d = centres[k, j] - z[j]
+            distance += d * d
+        if distance != distance:
+            return k
+        if distance < best_distance or k == 0:
+            best, best_distance = k, distance
+    return best

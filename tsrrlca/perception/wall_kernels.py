@@ -126,19 +126,21 @@ def _hough(
             xs[count] = np.float32(points[i, 0])
             ys[count] = np.float32(points[i, 1])
             count += 1
-    # Angle by angle (OpenCV goes point by point; the counts are the same): the cells of all
-    # points first, then their votes. A vote beyond max_rho, which OpenCV writes outside its
-    # accumulator, goes to a spare cell past the end.
+    # Point by point, as OpenCV: the cells of one point at every angle first, then its votes
+    # (one per row of the accumulator, so no vote waits for the one before it). A vote beyond
+    # max_rho, which OpenCV writes outside its accumulator, goes to a spare cell past the end.
     spare = accum.shape[0] - 1
-    voted = np.empty(count, dtype=np.uint64)
+    rows = np.empty(numangle, dtype=np.int64)
     for n in range(numangle):
-        c, s = cosines[n], sines[n]
-        row = (n + 1) * width + 1
-        for i in range(count):
-            r = np.int64(np.rint(xs[i] * c + ys[i] * s - irho_min))
-            voted[i] = np.uint64(row + r) if -1 <= r <= numrho else np.uint64(spare)
-        for i in range(count):
-            accum[voted[i]] += 1
+        rows[n] = (n + 1) * width + 1
+    voted = np.empty(numangle, dtype=np.int64)
+    for i in range(count):
+        x, y = xs[i], ys[i]
+        for n in range(numangle):
+            r = np.int64(np.rint(x * cosines[n] + y * sines[n] - irho_min))
+            voted[n] = rows[n] + r if -1 <= r <= numrho else spare
+        for n in range(numangle):
+            accum[voted[n]] += 1
     found = []
     for n in range(numangle):  # OpenCV walks rho first; the order is undone by the sort
         row = (n + 1) * width + 1
@@ -331,17 +333,17 @@ def walk_candidates(
             lengths.append(length)
             kept = kept or keep
         if kept:
-            # claimed once every piece of this candidate is decided, as walls._pieces does
+            # claimed once every piece of this candidate is decided, as walls._pieces does;
+            # each point claimed leaves the bands of the candidates still to be taken
             for w in range(first_wall, len(bounds)):
                 first, last, _, _, keep = bounds[w]
                 if keep:
                     for j in range(first, last):
-                        live[spans[j]] = 0.0
-            for q in range(k, count_lines):  # the candidates still to be taken
-                total = 0
-                for i in range(beams):
-                    total += bands[q, i] & (live[i] > 0.0)
-                counts[q] = total
+                        point = spans[j]
+                        if live[point] > 0.0:
+                            live[point] = 0.0
+                            for q in range(k, count_lines):
+                                counts[q] -= bands[q, point]
     out_bounds = np.zeros((len(bounds), 5), dtype=np.int64)
     for w in range(len(bounds)):
         for j in range(5):

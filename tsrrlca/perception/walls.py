@@ -33,6 +33,7 @@ from functools import lru_cache
 import numpy as np
 
 from tsrrlca.perception.config import DEFAULT_CONFIG, PerceptionConfig
+from tsrrlca.perception.marks import landmark
 from tsrrlca.perception.readings import LaserReadings, laser_readings
 from tsrrlca.sim.sensors import Scan
 from tsrrlca.vocabulary import Landmark, LandmarkKind
@@ -97,11 +98,8 @@ class WallSegment:
     def landmark(self) -> Landmark:
         """The ``w`` landmark: nearest point's distance and bearing, visible length."""
         x, y = self._nearest(0.0, 0.0)
-        return Landmark(
-            distance=math.hypot(x, y),
-            angle_deg=math.degrees(math.atan2(y, x)),
-            attribute=self.length,
-            kind=LandmarkKind.WALL,
+        return landmark(
+            math.hypot(x, y), math.degrees(math.atan2(y, x)), self.length, LandmarkKind.WALL
         )
 
 
