@@ -428,7 +428,7 @@ def place_features(
     has free distances of the laser's max range there.
     """
     lines = wall_lines(segments)
-    points = readings.points()[readings.echo]
+    points = readings.echo_points()
     along, across = axis_extents(building_axis(lines), points, readings.max_range, sonar)
     width, length = min(along, across), max(along, across)
     walled = walled_pair(lines, partner_length=LONG_LINE)

@@ -126,7 +126,7 @@ def channel_features(readings: LaserReadings, segments) -> dict[str, float]:
     """:data:`CHANNEL_FEATURES` of one frame (module docstring); laser only."""
     axis = building_axis(wall_lines(segments))
     echo = readings.echo
-    pts = readings.points()[echo]
+    pts = readings.echo_points()
     ranges = np.asarray(readings.ranges, dtype=float)
     angles = np.asarray(readings.angles, dtype=float)
     best = max(

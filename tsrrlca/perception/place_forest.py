@@ -109,9 +109,8 @@ def geometric_features(
     has_sonar = sonar is not None and len(sonar.ranges) > 0
     son = sonar if has_sonar else None
     lines = wall_lines(segments)
-    pts_all = readings.points()
     echo = readings.echo
-    pts = pts_all[echo]
+    pts = readings.echo_points()
     rmax = readings.max_range
     ranges = np.minimum(readings.ranges, rmax)
     angles = readings.angles

@@ -85,6 +85,16 @@ class LaserReadings:
         computed once)."""
         return self._points
 
+    @cached_property
+    def _echo_points(self) -> np.ndarray:
+        # take, not a boolean index: numpy's boolean index of a (B, 2) array costs 5-7 us
+        return _read_only(self._points.take(np.flatnonzero(self.echo), axis=0))
+
+    def echo_points(self) -> np.ndarray:
+        """``(E, 2)`` the end points of the beams that met something, ``points()[echo]``
+        (read-only, computed once)."""
+        return self._echo_points
+
 
 #: Cosines and sines of the beam angles of the lasers seen lately, by the angles' bytes: a laser
 #: has the same beams in every scan, so its table is computed once.
