@@ -12,6 +12,11 @@ Rows:
   offered, the epsilon-greedy choice, the Q update), each as a share of the sum; the fastest
   of repeated blocks;
 - the grid baseline (RL) end to end: iterations per second without the evaluations.
+
+``python benchmarks/bench_learning.py --profile`` prints a profile of learning instead
+(cProfile of 1,000 iterations of ``learn`` after a first, unprofiled run of 200: the functions
+with the most time of their own and of their callees, and the share of each part of the
+project, the automatic teacher being ``tsrrlca.traces``).
 """
 
 from __future__ import annotations
@@ -166,3 +171,60 @@ def run(quick: bool) -> list[dict]:
 def _row(benchmark: str, value: float, unit: str, note: str) -> dict:
     assert math.isfinite(value), f"{benchmark}: measured {value}"
     return {"benchmark": benchmark, "value": float(value), "unit": unit, "note": note}
+
+
+def profile(iterations: int = 1000) -> None:
+    """cProfile of ``learn`` (TS-RRLCA, navigation, DB of 5 demonstrations, evaluations at
+    the end only), after a first run unprofiled (numba's cache, the imports, the planner's
+    clearance grid): the functions with the most cumulative and own time, and the share of
+    each part of the project."""
+    import cProfile
+    import pstats
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        record_traces(bundled_map(MAP), "navigate", 5, 2010, root / "traces")
+        clone_traces(root / "traces", root / "db")
+        warm = RQConfig(iterations=200, checkpoint_every=200, eval_every=200, eval_tasks=1)
+        learn(warm, root / "warm", root / "db")
+        config = RQConfig(
+            iterations=iterations,
+            checkpoint_every=iterations,
+            eval_every=iterations,
+            eval_tasks=1,
+        )
+        profiler = cProfile.Profile()
+        profiler.enable()
+        learn(config, root / "run", root / "db")
+        profiler.disable()
+    stats = pstats.Stats(profiler)
+    stats.sort_stats("cumulative").print_stats(30)
+    stats.sort_stats("tottime").print_stats(20)
+    layers: dict[str, float] = {}
+    for (path, _, function), (_, _, own, _, _) in stats.stats.items():  # type: ignore[attr-defined]
+        layer = next(
+            (f"tsrrlca.{name}" for name in LAYERS if f"tsrrlca/{name}/" in path),
+            "Prolog (janus calls)" if "janus" in function or "janus" in path else "other",
+        )
+        if "pymunk" in path:
+            layer = "pymunk (physics)"
+        layers[layer] = layers.get(layer, 0.0) + own
+    total = sum(layers.values())
+    print(f"{iterations} iterations: {total / iterations * 1e3:.2f} ms each under the profiler")
+    for layer, own in sorted(layers.items(), key=lambda item: -item[1]):
+        print(f"{layer:28s} {own * 1e3:8.1f} ms  {100.0 * own / total:5.1f}%")
+
+
+#: The project's packages a profile's functions are counted under (others are "other":
+#: numpy, the standard library, numba's dispatch).
+LAYERS = ("perception", "relational", "control", "sim", "learning", "traces", "experiments")
+
+
+if __name__ == "__main__":
+    import sys
+
+    if "--profile" in sys.argv[1:]:
+        profile()
+    else:
+        for item in run(quick=True):
+            print(f"{item['benchmark']}: {item['value']:.3g} {item['unit']} ({item['note']})")
