@@ -111,13 +111,12 @@ def _hough(
     sines: np.ndarray,
     cosines: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`hough_lines`, and the index of each line's angle in the table."""
-    numangle = sines.shape[0]
-    irho = np.float32(1.0) / np.float32(rho_step)
-    irho_min = np.float32(min_rho) * irho
+    """:func:`hough_lines`, and the index of each line's angle in the table.
+
+    The accumulator holds 16-bit counts when there are fewer than 2**15 points (a cell has at
+    most one vote per point): half the memory to clear and to vote into, the same counts."""
     numrho = int(np.rint((max_rho - min_rho + 1.0) / rho_step))
-    width = numrho + 2
-    accum = np.zeros((numangle + 2) * width + 1, dtype=np.int32)
+    cells = (sines.shape[0] + 2) * (numrho + 2) + 1
     xs = np.empty(points.shape[0], dtype=np.float32)
     ys = np.empty(points.shape[0], dtype=np.float32)
     count = 0
@@ -126,6 +125,37 @@ def _hough(
             xs[count] = np.float32(points[i, 0])
             ys[count] = np.float32(points[i, 1])
             count += 1
+    if count < 2**15:
+        accum16 = np.zeros(cells, dtype=np.int16)
+        return _votes(accum16, xs, ys, count, lines_max, threshold, min_rho, numrho, rho_step,
+                      min_theta, theta_step, sines, cosines)  # fmt: skip
+    accum32 = np.zeros(cells, dtype=np.int32)
+    return _votes(accum32, xs, ys, count, lines_max, threshold, min_rho, numrho, rho_step,
+                  min_theta, theta_step, sines, cosines)  # fmt: skip
+
+
+@njit(cache=True, nogil=True)
+def _votes(
+    accum: np.ndarray,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    count: int,
+    lines_max: int,
+    threshold: int,
+    min_rho: float,
+    numrho: int,
+    rho_step: float,
+    min_theta: float,
+    theta_step: float,
+    sines: np.ndarray,
+    cosines: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The votes of the first ``count`` points ``xs, ys`` (float32, m) into the zeroed
+    ``accum`` and the lines of its local maxima, for :func:`_hough`."""
+    numangle = sines.shape[0]
+    irho = np.float32(1.0) / np.float32(rho_step)
+    irho_min = np.float32(min_rho) * irho
+    width = numrho + 2
     # Point by point, as OpenCV: the cells of one point at every angle first, then its votes
     # (one per row of the accumulator, so no vote waits for the one before it). A vote beyond
     # max_rho, which OpenCV writes outside its accumulator, goes to a spare cell past the end.
