@@ -5,6 +5,8 @@ run into walls and off the grid."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -89,3 +91,36 @@ def test_the_ends_stay_and_a_straight_free_route_stays_straight() -> None:
     np.testing.assert_array_equal(got[-1], route[-1])
     np.testing.assert_allclose(got[:, 1], centre[1], atol=1e-12)
     np.testing.assert_allclose(np.diff(got[:, 0]), 0.1, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["map1", "map2", "map3"])
+def test_the_compiled_search_gives_the_python_searchs_costs_and_predecessors(name: str) -> None:
+    """A* to a goal and Dijkstra over the whole grid: every cost and predecessor equal, so
+    the heap met its ties in the same order."""
+    planner = Planner(bundled_map(name))
+    rng = np.random.default_rng(3)
+    free = np.flatnonzero(np.asarray(planner._free))
+    for k, (source, target) in enumerate(rng.choice(free, size=(4, 2))):
+        target = None if k == 0 else int(target)
+        dist, parent = planner._search(int(source), target)
+        got_dist, got_parent = planner.search(int(source), target)
+        assert np.array_equal(got_dist, np.array(dist))
+        assert np.array_equal(got_parent, np.array(parent))
+
+
+def test_a_grid_path_by_hand_on_a_small_grid() -> None:
+    """An empty 2 x 2 m room on 0.5 m cells, no clearance cost: from the bottom-left cell to
+    the top-right one the path is the diagonal, three steps of sqrt(2) * 0.5 m."""
+    from tsrrlca.sim.maps import Map, Region
+    from tsrrlca.traces.planner import OccupancyGrid, PlannerConfig
+    from tsrrlca.vocabulary import Place
+
+    walls = np.array([[0, 0, 2, 0], [2, 0, 2, 2], [2, 2, 0, 2], [0, 2, 0, 0]], dtype=float)
+    square = np.array([[0, 0], [2, 0], [2, 2], [0, 2]], dtype=float)
+    world = Map("square", 2.0, 2.0, walls, regions=(Region("room", Place.ROOM, square),))
+    config = PlannerConfig(resolution=0.5, inflation=0.0, preferred_clearance=0.1)
+    planner = Planner(OccupancyGrid(world, config, clearance=np.full((4, 4), 1.0)))
+    cells = planner.grid_path(np.array([0.25, 0.25]), np.array([1.75, 1.75]))
+    np.testing.assert_allclose(cells, [[0.25, 0.25], [0.75, 0.75], [1.25, 1.25], [1.75, 1.75]])
+    dist, _ = planner.search(planner._flat((0, 0)), planner._flat((3, 3)))
+    assert dist[planner._flat((3, 3))] == pytest.approx(3 * math.sqrt(2.0) * 0.5)

@@ -27,6 +27,7 @@ import heapq
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -315,6 +316,7 @@ class Planner:
             self._moves.append((dr * w + dc, length * res, corner))
         self._fields: dict[tuple[float, float], CostToGo] = {}
         self._graph = None  # the grid as a sparse graph, made on the first cost_to_go
+        self._arrays: tuple[np.ndarray, ...] | None = None  # for search, made on its first call
 
     @property
     def map(self) -> Map:
@@ -331,9 +333,43 @@ class Planner:
     def _unflat(self, index: int) -> tuple[int, int]:
         return index // self._width - 1, index % self._width - 1
 
+    def search(self, source: int, target: int | None) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_search` compiled (:func:`tsrrlca.traces.planner_kernels.grid_search`): the
+        same costs and predecessors, as arrays, in a few milliseconds instead of some 100."""
+        from tsrrlca.traces import planner_kernels  # here: importing the planner loads no numba
+
+        if self._arrays is None:
+            self._arrays = self._search_arrays()
+        free, cost, offsets, lengths, corners = self._arrays
+        hypot = _offset_hypot(len(self._free) // self._width, self._width)
+        return planner_kernels.grid_search(
+            free,
+            cost,
+            offsets,
+            lengths,
+            corners,
+            int(source),
+            -1 if target is None else int(target),
+            self._width,
+            hypot,
+            float(self.config.resolution),
+        )
+
+    def _search_arrays(self) -> tuple[np.ndarray, ...]:
+        """The padded cells and the moves of :meth:`_search` as arrays for the compiled search."""
+        offsets = np.array([off for off, _, _ in self._moves], dtype=np.int64)
+        lengths = np.array([length for _, length, _ in self._moves], dtype=float)
+        corners = np.array(
+            [corner if corner is not None else (0, 0) for _, _, corner in self._moves],
+            dtype=np.int64,
+        )
+        free = np.array(self._free, dtype=np.bool_)
+        return free, np.array(self._cost, dtype=float), offsets, lengths, corners
+
     def _search(self, source: int, target: int | None) -> tuple[list[float], list[int]]:
         """Dijkstra from ``source`` (A* towards ``target`` when given). Returns the cost and the
-        predecessor of every padded cell (predecessor -1 for unreached cells)."""
+        predecessor of every padded cell (predecessor -1 for unreached cells). The reference
+        of :meth:`search`, which the planner uses."""
         free, cost, moves, w = self._free, self._cost, self._moves, self._width
         n = len(free)
         dist = [math.inf] * n
@@ -424,7 +460,7 @@ class Planner:
         goal = np.asarray(goal, dtype=float)
         s = self._flat(self._endpoint_cell(start, "start"))
         t = self._flat(self._endpoint_cell(goal, "goal"))
-        _, parent = self._search(s, t)
+        _, parent = self.search(s, t)
         if s != t and parent[t] < 0:
             raise PlanningError(
                 f"map {self.map.name!r}: no collision-free path from ({start[0]:.2f}, "
@@ -480,6 +516,16 @@ class Planner:
     def _finish(self, start: np.ndarray, cells: np.ndarray, goal: np.ndarray) -> np.ndarray:
         raw = np.vstack([start, cells, goal])
         return smooth_path(raw, self.map, self.config, grid=self.grid)
+
+
+@lru_cache(maxsize=8)
+def _offset_hypot(rows: int, cols: int) -> np.ndarray:
+    """``(rows, cols)`` Python's ``math.hypot(r, c)`` of every cell offset: the A* heuristic's
+    distances as :meth:`Planner._search` computes them (``math.hypot`` may differ from the C
+    library's in the last bit, and a tie in the heap then breaks otherwise)."""
+    return np.array(
+        [[math.hypot(r, c) for c in range(cols)] for r in range(rows)], dtype=float
+    ).reshape(rows, cols)
 
 
 def resample_path(path: np.ndarray, spacing: float) -> np.ndarray:
