@@ -2,10 +2,12 @@
 
 Rows:
 
-- ``tsrrlca.learning.rq_learning.learn`` (TS-RRLCA, navigation) end to end, iterations per
-  second without the held-out evaluations, on a DB cloned from 5 demonstrations (so the
-  teacher is asked in r-states the DB lacks, as in a real run), and the shares of the run that
-  went to the simulator, perception + Prolog, and the rest (teacher, learning, bookkeeping);
+- ``tsrrlca.learning.rq_learning.learn`` (TS-RRLCA, navigation, and following for a third as
+  many iterations) end to end, iterations per second without the held-out evaluations, on a
+  DB cloned from 5 demonstrations (so the teacher is asked in r-states the DB lacks, as in a
+  real run; in following it plans a route to the target each time), and the shares of the run
+  that went to the simulator, perception + Prolog, and the rest (teacher, learning,
+  bookkeeping);
 - one iteration taken apart, the learner's operations done by hand on the same world: physics
   (one control step), the laser and sonar scan, perception, the Prolog predicates (what
   ``tsrrlca.pipeline.observe`` does after perception), and the learning itself (the r-actions
@@ -45,17 +47,22 @@ from tsrrlca.traces.recording import TaskSampler, record_traces
 MAP = "map1"
 
 
-def _learn_rows(db: Path, root: Path, iterations: int) -> list[dict]:
+def _learn_rows(db: Path, root: Path, iterations: int, task: str = "navigate") -> list[dict]:
     config = RQConfig(
-        iterations=iterations, checkpoint_every=iterations, eval_every=iterations, eval_tasks=1
+        task=task,
+        iterations=iterations,
+        checkpoint_every=iterations,
+        eval_every=iterations,
+        eval_tasks=1,
     )
-    learn(config, root / "tsrrlca", db)
-    timings = json.loads((root / "tsrrlca" / "manifest.json").read_text())["timings"]
+    learn(config, root / f"tsrrlca-{task}", db)
+    timings = json.loads((root / f"tsrrlca-{task}" / "manifest.json").read_text())["timings"]
     learning = timings["wall"] - timings["evaluation"]
     note = f"{iterations} iterations, DB of 5 demonstrations, evaluations left out"
+    name = "navigation" if task == "navigate" else "following"
     return [
         _row(
-            "TS-RRLCA rQ-learning iterations per second (navigation)",
+            f"TS-RRLCA rQ-learning iterations per second ({name})",
             iterations / learning,
             "iterations/s",
             note,
@@ -134,6 +141,9 @@ def run(quick: bool) -> list[dict]:
         record_traces(bundled_map(MAP), "navigate", 5, 2010, root / "traces")
         clone_traces(root / "traces", root / "db")
         rows += _learn_rows(root / "db", root, iterations)
+        record_traces(bundled_map(MAP), "follow", 5, 2010, root / "follow-traces")
+        clone_traces(root / "follow-traces", root / "follow-db")
+        rows += _learn_rows(root / "follow-db", root, iterations // 3, "follow")
         parts = _parts(steps, repeats)
         total = sum(parts.values())
         note = f"sum of the parts below, fastest of {repeats} blocks of {steps}"
