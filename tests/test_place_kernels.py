@@ -3,6 +3,7 @@ replaced (the strip of laser points along each direction), to the last bit."""
 
 from __future__ import annotations
 
+import importlib
 import math
 
 import numpy as np
@@ -11,6 +12,10 @@ from hypothesis import strategies as st
 
 from tsrrlca.perception import place_kernels
 from tsrrlca.perception.place import STRIP_HALF_WIDTH, default_classifier, free_distances
+from tsrrlca.perception.readings import SonarReadings
+from tsrrlca.perception.walls import WallSegment
+
+place = importlib.import_module("tsrrlca.perception.place")
 
 
 def numpy_strip(points: np.ndarray, directions: np.ndarray) -> list[float]:
@@ -74,3 +79,46 @@ def test_the_committed_clusters_classify_as_numpy_does():
         z = (features - classifier.mean) / classifier.scale
         expected = classifier.places[int(np.argmin(((classifier.centres - z) ** 2).sum(axis=1)))]
         assert classifier.classify_features(features) == expected
+
+
+def random_walls(rng: np.random.Generator, count: int) -> list:
+    """Walls of a few directions (many parallel, some collinear, some of equal length), at
+    offsets near the lines' thresholds, as the place features meet them."""
+    segments = []
+    for _ in range(count):
+        angle = rng.choice([0.0, 0.5 * math.pi, 0.3, 0.3 + math.radians(9.9)]) + rng.normal(
+            0.0, 0.02
+        )
+        u = np.array([math.cos(angle), math.sin(angle)])
+        normal = np.array([-u[1], u[0]])
+        offset = rng.choice([-1.0, 1.0]) * rng.choice([0.5, 1.2, 1.35, 2.0]) + rng.normal(0, 0.1)
+        start = rng.uniform(-4.0, 2.0)
+        length = rng.choice([0.2, 0.3, 1.0, 2.5, rng.uniform(0.1, 6.0)])
+        a = normal * offset + u * start
+        segments.append(WallSegment(a, a + u * length, np.arange(4)))
+    return segments
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    count=st.integers(min_value=0, max_value=9),
+    seed=st.integers(min_value=0, max_value=2**32 - 1),
+    sonars=st.integers(min_value=-1, max_value=4),
+)
+def test_line_features_are_the_python_line_features(count, seed, sonars):
+    """The compiled lines, axis, walled pairs and corridor width against the Python functions
+    of ``place``, equal to the last bit (``sonars`` -1: no sonar at all)."""
+    rng = np.random.default_rng(seed)
+    segments = random_walls(rng, count)
+    sonar = None
+    if sonars >= 0:
+        angles = np.radians([-170.0, -150.0, 150.0, 170.0][:sonars])
+        sonar = SonarReadings(angles, rng.uniform(0.2, 6.5, size=sonars).clip(max=6.0), 6.0)
+    lines = place.wall_lines(segments)
+    expected = (
+        place.building_axis(lines),
+        place.walled_pair(lines, partner_length=place.LONG_LINE),
+        place.walled_pair(lines),
+        place.corridor_width(lines, sonar),
+    )
+    assert place._line_features(segments, sonar) == expected

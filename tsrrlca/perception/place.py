@@ -427,12 +427,10 @@ def place_features(
     A frame without walls has the widest widths and no corner; a frame that saw nothing in front
     has free distances of the laser's max range there.
     """
-    lines = wall_lines(segments)
+    axis, walled, side, corridor = _line_features(segments, sonar)
     points = readings.echo_points()
-    along, across = axis_extents(building_axis(lines), points, readings.max_range, sonar)
+    along, across = axis_extents(axis, points, readings.max_range, sonar)
     width, length = min(along, across), max(along, across)
-    walled = walled_pair(lines, partner_length=LONG_LINE)
-    side = walled_pair(lines)
     corner = mouth_corner_distance(segments, readings, config)
     jambs = discontinuities or ()
     near_doors = [
@@ -442,12 +440,47 @@ def place_features(
         [
             _log_width(width),
             width / max(length, 0.1),
-            _log_width(corridor_width(lines, sonar)),
+            _log_width(corridor),
             _log_width(None if walled is None else walled[0]),
             0.0 if side is None else min(side[1], MAX_WIDTH),
             math.log(MOUTH_FAR if corner is None else min(max(corner, 0.05), MOUTH_FAR)),
             door_evidence(min(near_doors) if near_doors else None),
         ]
+    )
+
+
+#: The thresholds :func:`place_kernels.line_features` takes, in its order.
+_LINE_CONSTANTS = np.array(
+    [LINE_MIN_WALL, _PARALLEL, LINE_OFFSET, LONG_LINE, PARTNER_LENGTH, LEVEL_MARGIN,
+     math.cos(_SONAR_CONE), 2.0]
+)  # fmt: skip
+_LINE_CONSTANTS.flags.writeable = False
+_NO_SONAR = np.zeros(0)
+
+
+def _line_features(
+    segments: Sequence[WallSegment], sonar: SonarReadings | None
+) -> tuple[float, tuple[float, float] | None, tuple[float, float] | None, float | None]:
+    """``building_axis(lines)``, ``walled_pair(lines, partner_length=LONG_LINE)``,
+    ``walled_pair(lines)`` and ``corridor_width(lines, sonar)`` of ``lines =
+    wall_lines(segments)``, in one compiled call (:func:`place_kernels.line_features`, the
+    same numbers)."""
+    from tsrrlca.perception import place_kernels  # here: importing perception loads no numba
+
+    coords = np.array([s.coords for s in segments], dtype=float).reshape(-1, 6)
+    lengths = np.array([s.length for s in segments], dtype=float)
+    if sonar is None:
+        angles, ranges, top = _NO_SONAR, _NO_SONAR, 0.0
+    else:
+        angles, ranges, top = sonar.angles, sonar.ranges, float(sonar.max_range)
+    found = place_kernels.line_features(
+        coords, lengths, angles, ranges, top, sonar is not None, _LINE_CONSTANTS
+    ).tolist()
+    return (
+        found[0],
+        (found[2], found[3]) if found[1] else None,
+        (found[5], found[6]) if found[4] else None,
+        found[8] if found[7] else None,
     )
 
 
