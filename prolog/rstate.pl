@@ -22,6 +22,7 @@
             rstate_canonical/2,         % +RState0, -RState
             same_rstate/2,              % +RState1, +RState2
             key_element_spec/3,         % ?Spec, ?Kind, ?Limit
+            key_element_spec/4,         % +Spec, -Kind, -Limit, -Orientations
             key_elements/1,             % -Kinds
             checked_key_elements/2      % +Kinds0, -Kinds
           ]).
@@ -501,17 +502,19 @@ rstate_key(RState, Key) :-
 %   @error domain_error(rstate, RState) if RState is not an r-state.
 
 rstate_key(Kinds, RState, Key) :-
-    key_ranks(Kinds, ranks(DoorRank, WallRank, CornerRank, ObstacleRank)),
+    key_ranks(Kinds, ranks(DoorRules, WallRules, CornerRules, ObstacleRules)),
     rstate_parts(RState, Place, Doors, Walls, Corners, Obstacles, Goal, Reached),
-    key_multiset(DoorRank, Doors, 2, DoorKeys),
-    key_multiset(WallRank, Walls, 3, WallKeys),
-    key_multiset(CornerRank, Corners, 2, CornerKeys),
-    key_multiset(ObstacleRank, Obstacles, 2, ObstacleKeys),
+    key_multiset(DoorRules, Doors, 2, DoorKeys),
+    key_multiset(WallRules, Walls, 3, WallKeys),
+    key_multiset(CornerRules, Corners, 2, CornerKeys),
+    key_multiset(ObstacleRules, Obstacles, 2, ObstacleKeys),
     rstate_term(Key, Place, DoorKeys, WallKeys, CornerKeys, ObstacleKeys, Goal, Reached).
 
-%   key_ranks(+Kinds, -Ranks): for each element kind, in the order of rstate/1, the rank
-%   (distance_rank/2) of the farthest distance class Kinds keep, or `none`; worked out
-%   once per list of Kinds (a process meets a few).
+%   key_ranks(+Kinds, -Ranks): for each element kind, in the order of rstate/1, the rules
+%   by which Kinds keep its elements, or `none`: a list of Rank-Orientations, an element
+%   kept when its distance class has at most that rank (distance_rank/2) and its
+%   orientation is one of Orientations (`any`: every orientation); worked out once per
+%   list of Kinds (a process meets a few).
 :- dynamic key_ranks_known/2.                    % Kinds, Ranks
 
 key_ranks(Kinds, Ranks) :-
@@ -527,10 +530,16 @@ key_ranks(Kinds, Ranks) :-
         )
     ).
 
-kind_rank(Kinds, Kind, Rank) :-
-    (   key_limit(Kind, Kinds, Limit)
-    ->  distance_rank(Limit, Rank)
-    ;   Rank = none
+kind_rank(Kinds, Kind, Rules) :-
+    findall(Rank-Orientations,
+            ( member(Spec, Kinds),
+              key_element_spec(Spec, Kind, Limit, Orientations),
+              distance_rank(Limit, Rank)
+            ),
+            Rules0),
+    (   Rules0 == []
+    ->  Rules = none
+    ;   sort(Rules0, Rules)
     ).
 
 %!  key_elements(-Kinds) is det.
@@ -562,28 +571,39 @@ key_spec_atom(Spec0, Spec) :-
 
 key_multiset(none, _, _, []) :-
     !.
-key_multiset(Rank, Elements, Arity, Multiset) :-
-    kept_nominals(Elements, Rank, Arity, Nominals),
+key_multiset(Rules, Elements, Arity, Multiset) :-
+    kept_nominals(Elements, Rules, Arity, Nominals),
     msort(Nominals, Multiset).
 
-%   The nominal prefixes (of Arity values) of the elements at distance rank Rank or closer.
+%   The nominal prefixes (of Arity values) of the elements some rule of Rules keeps.
 kept_nominals([], _, _, []).
-kept_nominals([Element|Elements], Rank, Arity, Nominals) :-
-    Element = [_Orientation, Distance|_],
+kept_nominals([Element|Elements], Rules, Arity, Nominals) :-
+    Element = [Orientation, Distance|_],
     distance_rank(Distance, ElementRank),
-    (   ElementRank =< Rank
+    (   kept_by(Rules, ElementRank, Orientation)
     ->  nominal_prefix(Arity, Element, Nominal),
         Nominals = [Nominal|Nominals1]
     ;   Nominals = Nominals1
     ),
-    kept_nominals(Elements, Rank, Arity, Nominals1).
+    kept_nominals(Elements, Rules, Arity, Nominals1).
+
+kept_by([Rank-Orientations|Rules], ElementRank, Orientation) :-
+    (   ElementRank =< Rank,
+        (   Orientations == any
+        ->  true
+        ;   memberchk(Orientation, Orientations)
+        )
+    ->  true
+    ;   kept_by(Rules, ElementRank, Orientation)
+    ).
 
 %!  key_element_spec(?Spec, ?Kind, ?Limit) is nondet.
 %
 %   Spec is an entry of the setting `key_elements`: the atom Kind (a kind of element:
-%   `doors`, `walls`, `corners` or `obstacles`; Limit is then `far`, every element) or the
+%   `doors`, `walls`, `corners` or `obstacles`; Limit is then `far`, every element), the
 %   atom `'Kind@Limit'` with Limit a distance class (`hit`, `close`, `near`, `far`): the
-%   elements of Kind at Limit or closer.
+%   elements of Kind at Limit or closer, or `'Kind@Limit:Orientations'`, the same only in
+%   the orientations named (key_element_spec/4).
 %
 %   ```
 %   ?- key_element_spec('walls@hit', Kind, Limit).
@@ -593,13 +613,7 @@ kept_nominals([Element|Elements], Rank, Arity, Nominals) :-
 key_element_spec(Spec, Kind, Limit) :-
     atom(Spec),
     !,
-    (   atomic_list_concat([Kind, Limit], @, Spec)
-    ->  element_kind(Kind),
-        distance_name(Limit)
-    ;   element_kind(Spec)
-    ->  Kind = Spec,
-        Limit = far
-    ).
+    key_element_spec(Spec, Kind, Limit, _).
 key_element_spec(Spec, Kind, Limit) :-
     element_kind(Kind),
     distance_name(Limit),
@@ -608,24 +622,41 @@ key_element_spec(Spec, Kind, Limit) :-
     ;   atomic_list_concat([Kind, Limit], @, Spec)
     ).
 
+%!  key_element_spec(+Spec, -Kind, -Limit, -Orientations) is semidet.
+%
+%   Spec as in key_element_spec/3, with Orientations `any`, or the list of the
+%   orientations that Spec's `:` suffix names, separated by `+`: `'walls@close:front'` keeps
+%   the walls in front of the robot within 1.5 m (the one it is driving into before it
+%   touches it), `'walls@close:front+left-front'` those and the ones to its front left.
+%
+%   ```
+%   ?- key_element_spec('walls@close:front', Kind, Limit, Orientations).
+%   Kind = walls, Limit = close, Orientations = [front].
+%   ```
+
+key_element_spec(Spec, Kind, Limit, Orientations) :-
+    atom(Spec),
+    (   atomic_list_concat([Kind, Rest], @, Spec)
+    ->  element_kind(Kind),
+        (   atomic_list_concat([Limit, Named], :, Rest)
+        ->  atomic_list_concat(Orientations0, +, Named),
+            Orientations0 \== [''],
+            maplist(orientation_name, Orientations0),
+            sort(Orientations0, Orientations)
+        ;   Limit = Rest,
+            Orientations = any
+        ),
+        distance_name(Limit)
+    ;   element_kind(Spec)
+    ->  Kind = Spec,
+        Limit = far,
+        Orientations = any
+    ).
+
 element_kind(doors).
 element_kind(walls).
 element_kind(corners).
 element_kind(obstacles).
-
-%   key_limit(+Kind, +Specs, -Limit) is semidet: the farthest distance class at which
-%   Specs keep elements of Kind; fails if they keep none.
-
-key_limit(Kind, Specs, Limit) :-
-    findall(Rank-L,
-            ( member(Spec, Specs),
-              key_element_spec(Spec, Kind, L),
-              distance_rank(L, Rank)
-            ),
-            Limits),
-    Limits \== [],
-    max_member(_-Limit, Limits).
-
 
 distance_rank(hit, 0).
 distance_rank(close, 1).

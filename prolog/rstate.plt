@@ -395,6 +395,20 @@ test(key_passed, K == ( place('in-room'),
     table1_frame,
     rstate(S),
     rstate_key([doors, walls], S, K).
+% A specification with orientations keeps only the elements in them: of Table 2's walls,
+% 'walls@near:front' keeps the two in front within 4 m (not the far one in front, nor the
+% ones to the front left and right), and a second entry adds the close one to the front
+% right.
+test(key_by_orientation, [K1, K2] == [ [[front, near, medium]],
+                                       [[front, near, medium], ['right-front', close, medium]] ]) :-
+    table1_frame,
+    rstate(S),
+    rstate_key([doors, 'walls@near:front'], S, Key1),
+    rstate_key([doors, 'walls@near:front', 'walls@close:right-front+left'], S, Key2),
+    Key1 = (_, _, walls_detected(K1), _, _, _, _),
+    Key2 = (_, _, walls_detected(K2), _, _, _, _).
+test(key_orientation_bad, [error(domain_error(key_element_spec, 'walls@close:ahead'))]) :-
+    checked_key_elements(['walls@close:ahead'], _).
 % ... and rstate_key/2 is rstate_key/3 on the setting.
 test(key_of_the_setting, K2 == K3) :-
     table1_frame,

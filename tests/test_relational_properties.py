@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from tsrrlca.relational import reference
 from tsrrlca.relational.prolog import bridge, frame_to_prolog
-from tsrrlca.relational.rstate import FrameFacts, RelationalSettings
+from tsrrlca.relational.rstate import FrameFacts, Orientation, RelationalSettings
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.vocabulary import Landmark, LandmarkKind, Place
 
@@ -147,6 +147,45 @@ def test_python_key_is_prologs_key(facts: FrameFacts) -> None:
     assert bridge().rstate_key(rstate) == rstate.key
 
 
+ORIENTATION_NAMES = [o.value for o in Orientation]
+#: Key specifications: a kind, kind@distance, or kind@distance:orientation+...
+key_specs = st.builds(
+    lambda kind, limit, named: (
+        kind if limit is None else f"{kind}@{limit}" + (f":{'+'.join(named)}" if named else "")
+    ),
+    st.sampled_from(["doors", "walls", "corners", "obstacles"]),
+    st.sampled_from([None, "hit", "close", "near", "far"]),
+    st.lists(st.sampled_from(ORIENTATION_NAMES), max_size=3, unique=True),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(frames(), st.lists(key_specs, min_size=1, max_size=4))
+def test_python_key_is_prologs_key_on_any_specification(facts: FrameFacts, specs) -> None:
+    """Keys with orientations too: the Python key (``RState.key``) is Prolog's, and an
+    element is in it iff some specification keeps its kind at its distance class or nearer
+    and in its orientation (or any)."""
+    kinds = tuple(specs)
+    rstate = dataclasses.replace(bridge().rstate(facts), key_elements=kinds)
+    key = bridge().rstate_key(rstate, kinds)
+    assert key == rstate.key
+    order = ["hit", "close", "near", "far"]
+    for kind in ("doors", "walls", "corners", "obstacles"):
+        expected = []
+        for element in getattr(rstate, kind):
+            for spec in specs:
+                name, _, rest = spec.partition("@")
+                limit, _, named = (rest or "far").partition(":")
+                if (
+                    name == kind
+                    and order.index(element.distance.value) <= order.index(limit)
+                    and (not named or element.orientation.value in named.split("+"))
+                ):
+                    expected.append(element.nominal)
+                    break
+        assert getattr(key, kind) == tuple(sorted(expected))
+
+
 @CHECKS
 @given(frames(), st.randoms(use_true_random=False))
 def test_key_ignores_landmark_order(facts: FrameFacts, random) -> None:
@@ -210,3 +249,19 @@ def test_rounding_is_within_half_a_hundredth(value: float) -> None:
     rounded = reference.round_value(value)
     assert abs(rounded - value) <= 0.005 + 1e-9 * max(1.0, abs(value))
     assert rounded == round(rounded, 2)
+
+
+def test_a_specification_with_an_unknown_orientation_is_refused() -> None:
+    import pytest
+
+    from tsrrlca.relational.rstate import check_key_elements, key_element_rule
+
+    assert key_element_rule("walls@close:front+left-front") == (
+        "walls",
+        "close",
+        frozenset({"front", "left-front"}),
+    )
+    assert key_element_rule("doors") == ("doors", "far", None)
+    for bad in ("walls@close:ahead", "walls@close:", "walls:front", "walls@hit@close"):
+        with pytest.raises(ValueError, match="kind@distance:orientation"):
+            check_key_elements(["doors", bad])

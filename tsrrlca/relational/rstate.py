@@ -151,11 +151,13 @@ ELEMENT_KINDS = ("doors", "walls", "corners", "obstacles")
 
 #: The elements whose nominal descriptions make the key by default: every door, and the walls
 #: and obstacles at ``hit`` distance (the ones the robot is running into). Each entry is a kind
-#: (every element of it) or ``"kind@distance"`` (the elements at that distance class or
-#: closer). The other walls, corners and obstacles are still described in every r-state
-#: (stage 2 uses their numbers) but do not split it: with all four kinds in full nearly every
-#: pose is an r-state of its own and no r-state recurs in another building
-#: (``docs/relational.md``). Prolog's setting ``key_elements`` has the same default.
+#: (every element of it), ``"kind@distance"`` (the elements at that distance class or
+#: closer) or ``"kind@distance:orientations"`` (those of them in the orientations named,
+#: joined by ``+``: ``"walls@close:front"``, the walls within 1.5 m in front). The other
+#: walls, corners and obstacles are still described in every r-state (stage 2 uses their
+#: numbers) but do not split it: with all four kinds in full nearly every pose is an r-state
+#: of its own and no r-state recurs in another building (``docs/relational.md``). Prolog's
+#: setting ``key_elements`` has the same default.
 KEY_ELEMENTS: tuple[str, ...] = ("doors", "walls@hit", "obstacles@hit")
 
 #: Distance classes from nearest to farthest (the order of ``kind@distance`` limits).
@@ -165,15 +167,35 @@ DISTANCE_ORDER = ("hit", "close", "near", "far")
 def key_element_spec(spec: str) -> tuple[str, str]:
     """``(kind, limit)`` of a ``key_elements`` entry: ``"walls"`` is ``("walls", "far")``,
     ``"walls@hit"`` is ``("walls", "hit")``; ValueError for anything else."""
-    kind, at, limit = str(spec).partition("@")
+    kind, limit, _ = key_element_rule(spec)
+    return kind, limit
+
+
+def key_element_rule(spec: str) -> tuple[str, str, frozenset[str] | None]:
+    """``(kind, limit, orientations)`` of a ``key_elements`` entry, as Prolog's
+    ``key_element_spec/4``: orientations None (every one) unless the entry names them,
+    ``"walls@close:front+left-front"`` is ``("walls", "close", {"front", "left-front"})``;
+    ValueError for anything else."""
+    kind, at, rest = str(spec).partition("@")
+    limit, colon, named = rest.partition(":")
     if not at:
         limit = "far"
-    if kind not in ELEMENT_KINDS or limit not in DISTANCE_ORDER or (at and not limit):
+    orientations = frozenset(named.split("+")) if colon else None
+    if (
+        kind not in ELEMENT_KINDS
+        or limit not in DISTANCE_ORDER
+        or (at and not limit)
+        or "@" in rest
+        or (orientations is not None and not orientations <= _ORIENTATION_NAMES)
+    ):
         raise ValueError(
-            f"key_elements: expected a kind ({', '.join(ELEMENT_KINDS)}) or kind@distance "
-            f"({', '.join(DISTANCE_ORDER)}), got {spec!r}"
+            f"key_elements: expected a kind ({', '.join(ELEMENT_KINDS)}), kind@distance "
+            f"({', '.join(DISTANCE_ORDER)}) or kind@distance:orientation+..., got {spec!r}"
         )
-    return kind, limit
+    return kind, limit, orientations
+
+
+_ORIENTATION_NAMES = frozenset(o.value for o in Orientation)
 
 
 def check_key_elements(kinds: tuple[str, ...] | list[str]) -> tuple[str, ...]:
@@ -195,18 +217,23 @@ _CHECKED_KEYS: set[tuple[str, ...]] = set()
 
 def key_limits(kinds: tuple[str, ...]) -> dict[str, int]:
     """The farthest distance class (index in :data:`DISTANCE_ORDER`) at which ``kinds`` keep
-    elements of each kind; kinds they leave out are absent."""
-    return dict(_key_limits(tuple(kinds)))
+    elements of each kind (in some orientation); kinds they leave out are absent."""
+    return {kind: max(r for r, _ in rules) for kind, rules in _key_rules(tuple(kinds)).items()}
 
 
 @lru_cache(maxsize=256)
-def _key_limits(kinds: tuple[str, ...]) -> dict[str, int]:
-    """:func:`key_limits`, kept per key (callers must not change the dict)."""
-    limits: dict[str, int] = {}
+def _key_rules(
+    kinds: tuple[str, ...],
+) -> dict[str, tuple[tuple[int, frozenset[str] | None], ...]]:
+    """For each kind ``kinds`` keep elements of, the rules that keep one: ``(rank,
+    orientations)``, an element kept when its distance class has at most that index in
+    :data:`DISTANCE_ORDER` and its orientation is in ``orientations`` (None: any); kept per
+    key (callers must not change the dict)."""
+    rules: dict[str, list[tuple[int, frozenset[str] | None]]] = {}
     for spec in kinds:
-        kind, limit = key_element_spec(spec)
-        limits[kind] = max(limits.get(kind, -1), DISTANCE_ORDER.index(limit))
-    return limits
+        kind, limit, orientations = key_element_rule(spec)
+        rules.setdefault(kind, []).append((DISTANCE_ORDER.index(limit), orientations))
+    return {kind: tuple(kept) for kind, kept in rules.items()}
 
 
 #: Each distance class's index in :data:`DISTANCE_ORDER`.
@@ -258,14 +285,27 @@ class RState:
         return self._nominal(ELEMENT_KINDS)
 
     def _nominal(self, kinds: tuple[str, ...]) -> RStateKey:
-        limits = _key_limits(kinds)
+        rules = _key_rules(kinds)
         rank = _DISTANCE_RANK
 
         def part(kind: str, elements: tuple) -> tuple:
-            limit = limits.get(kind)
-            if limit is None or not elements:
+            kept = rules.get(kind)
+            if kept is None or not elements:
                 return ()
-            return tuple(sorted(e.nominal for e in elements if rank[e.distance] <= limit))
+            if len(kept) == 1 and kept[0][1] is None:  # kind or kind@distance
+                limit = kept[0][0]
+                return tuple(sorted(e.nominal for e in elements if rank[e.distance] <= limit))
+            return tuple(
+                sorted(
+                    e.nominal
+                    for e in elements
+                    if any(
+                        rank[e.distance] <= limit
+                        and (orientations is None or e.orientation.value in orientations)
+                        for limit, orientations in kept
+                    )
+                )
+            )
 
         return RStateKey(
             self.place.value,
