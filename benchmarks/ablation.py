@@ -184,6 +184,17 @@ VARIANTS: dict[str, tuple[dict[str, Any], str]] = {
         rp.SETUPS["tsrrlca"],
         "the project's set-up as the reproduction runs it (tsrrlca reproduce --setup tsrrlca)",
     ),
+    "front-walls": (
+        _v(rp.SETUPS["tsrrlca"], key_elements=[*NEAR_DOORS_KEY, "walls@close:front"]),
+        "setup with the walls within 1.5 m in front of the robot in the key",
+    ),
+    "ahead-walls": (
+        _v(
+            rp.SETUPS["tsrrlca"],
+            key_elements=[*NEAR_DOORS_KEY, "walls@close:front+left-front+right-front"],
+        ),
+        "setup with the walls within 1.5 m in front and to the front left and right in the key",
+    ),
     "similar-close": (
         _v(PAPER, similar=True, key_elements=CLOSE_KEY),
         "the earlier variant: far goal, similar, walls within 1.5 m",
