@@ -207,13 +207,15 @@ def _votes(
 
 
 @njit(cache=True, nogil=True)
-def _line_of(points: np.ndarray, chosen: np.ndarray) -> tuple[float, float, float, float, int]:
-    """The moment fit (``walls.fit_moments``) of the points where ``chosen`` is above 0:
-    centroid, unit direction, and how many points."""
+def _band_line(
+    points: np.ndarray, bands: np.ndarray, k: int, live: np.ndarray
+) -> tuple[float, float, float, float, int]:
+    """The moment fit (``walls.fit_moments``) of the unclaimed points (``live`` above 0) in
+    candidate ``k``'s band: centroid, unit direction, and how many points."""
     n = 0
     sx = sy = sxx = sxy = syy = 0.0
     for i in range(points.shape[0]):
-        if chosen[i] > 0.0:
+        if bands[k, i] and live[i] > 0.0:
             x, y = points[i, 0], points[i, 1]
             n += 1
             sx += x
@@ -229,7 +231,44 @@ def _line_of(points: np.ndarray, chosen: np.ndarray) -> tuple[float, float, floa
 
 
 @njit(cache=True, nogil=True)
-def _mark_inliers(
+def _mark_and_fit(
+    points: np.ndarray,
+    live: np.ndarray,
+    cx: float,
+    cy: float,
+    ux: float,
+    uy: float,
+    tol: float,
+    seeds: np.ndarray,
+    seed_indices: np.ndarray,
+) -> tuple[float, float, float, float, int]:
+    """Mark in ``seeds`` the unclaimed points within ``tol`` (m) of the line (their ``live``,
+    else 0.0), write their indices to the first ``n`` places of ``seed_indices``, and return
+    their moment fit as :func:`_band_line` does: centroid, unit direction, ``n``."""
+    c = cy * ux - cx * uy
+    n = 0
+    sx = sy = sxx = sxy = syy = 0.0
+    for i in range(points.shape[0]):
+        x, y = points[i, 0], points[i, 1]
+        offset = x * uy - y * ux + c
+        seeds[i] = live[i] if abs(offset) <= tol else 0.0
+        if seeds[i] > 0.0:
+            seed_indices[n] = i
+            n += 1
+            sx += x
+            sy += y
+            sxx += x * x
+            sxy += x * y
+            syy += y * y
+    if n == 0:
+        return 0.0, 0.0, 1.0, 0.0, 0
+    mx, my = sx / n, sy / n
+    angle = 0.5 * math.atan2(2.0 * (sxy - mx * sy), (sxx - mx * sx) - (syy - my * sy))
+    return mx, my, math.cos(angle), math.sin(angle), n
+
+
+@njit(cache=True, nogil=True)
+def _inlier_indices(
     points: np.ndarray,
     live: np.ndarray,
     cx: float,
@@ -238,12 +277,17 @@ def _mark_inliers(
     uy: float,
     tol: float,
     out: np.ndarray,
-) -> None:
-    """``out`` 1.0 for the unclaimed points within ``tol`` (m) of the line, else 0.0."""
+) -> int:
+    """The ascending indices of the unclaimed points within ``tol`` (m) of the line, written to
+    ``out``; how many."""
     c = cy * ux - cx * uy
+    n = 0
     for i in range(points.shape[0]):
         offset = points[i, 0] * uy - points[i, 1] * ux + c
-        out[i] = live[i] if abs(offset) <= tol else 0.0
+        if abs(offset) <= tol and live[i] > 0.0:
+            out[n] = i
+            n += 1
+    return n
 
 
 @njit(cache=True, nogil=True)
@@ -295,21 +339,23 @@ def walk_candidates(
     count_lines = lines.shape[0]
     beams = points.shape[0]
     xs, ys = points[:, 0].copy(), points[:, 1].copy()
+    unclaimed = np.empty(beams, dtype=np.bool_)
+    for i in range(beams):
+        unclaimed[i] = live[i] > 0.0
+    # each candidate's band, and the unclaimed points in it (whole numbers, in any order)
     bands = np.empty((count_lines, beams), dtype=np.bool_)
-    for k in range(count_lines):
-        c, s, rho = cos_theta[k], sin_theta[k], lines[k, 1]
-        for i in range(beams):
-            bands[k, i] = abs((c * xs[i] + s * ys[i]) - rho) <= band
-    # unclaimed points in each band (live is 0 or 1: whole numbers, in any order)
     counts = np.zeros(count_lines, dtype=np.int64)
     for k in range(count_lines):
+        c, s, rho = cos_theta[k], sin_theta[k], lines[k, 1]
         total = 0
         for i in range(beams):
-            total += bands[k, i] & (live[i] > 0.0)
+            inside = abs((c * xs[i] + s * ys[i]) - rho) <= band
+            bands[k, i] = inside
+            total += inside & unclaimed[i]
         counts[k] = total
     seeds = np.zeros(beams)
-    chosen = np.zeros(beams)
-    inliers = np.zeros(beams)
+    seed_buffer = np.empty(beams, dtype=np.int64)
+    inlier_buffer = np.empty(beams, dtype=np.int64)
     spans = []
     fits = []
     bounds = []
@@ -320,16 +366,12 @@ def walk_candidates(
             k += 1
         if k == count_lines:
             break
-        for i in range(beams):
-            chosen[i] = live[i] if bands[k, i] else 0.0
-        cx, cy, ux, uy, _ = _line_of(points, chosen)
+        cx, cy, ux, uy, _ = _band_line(points, bands, k, live)
         k += 1
-        _mark_inliers(points, live, cx, cy, ux, uy, tol, seeds)
-        cx, cy, ux, uy, n = _line_of(points, seeds)
+        cx, cy, ux, uy, n = _mark_and_fit(points, live, cx, cy, ux, uy, tol, seeds, seed_buffer)
         if n < low:
             continue
-        _mark_inliers(points, live, cx, cy, ux, uy, tol, inliers)
-        idx = np.flatnonzero(inliers > 0.0)
+        idx = inlier_buffer[: _inlier_indices(points, live, cx, cy, ux, uy, tol, inlier_buffer)]
         if idx.shape[0] < low:
             continue
         # the cuts (walls._cut_bounds) on the coordinates along the moments' direction
@@ -344,7 +386,7 @@ def walk_candidates(
         cuts.append(idx.shape[0])
         kept = False
         first_wall = len(bounds)
-        seed_idx = np.flatnonzero(seeds > 0.0)
+        seed_idx = seed_buffer[:n]
         for c in range(len(cuts) - 1):
             a, b = cuts[c], cuts[c + 1]
             uncut = len(cuts) == 2
