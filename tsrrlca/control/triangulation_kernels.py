@@ -21,17 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True, nogil=True, inline="always")
-def _maximum(x: float, y: float) -> float:
-    """``np.maximum`` of two numbers: NaN if either is NaN."""
-    return x if (x >= y or x != x) else y
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _minimum(x: float, y: float) -> float:
-    """``np.minimum`` of two numbers: NaN if either is NaN."""
-    return x if (x <= y or x != x) else y
+from tsrrlca.kernel_math import maximum, minimum
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -53,10 +43,10 @@ def _position(
     """``triangulation._position`` for one robot."""
     aa = a * a
     x_meet = (aa - b * b + squared) / doubled
-    on_a = _minimum(_maximum(x_meet, -a), a)
-    on_b = _minimum(_maximum(x_meet, ee - b), ee + b)
+    on_a = minimum(maximum(x_meet, -a), a)
+    on_b = minimum(maximum(x_meet, ee - b), ee + b)
     x = 0.5 * (on_a + on_b)
-    y = sign * math.sqrt(_maximum(aa - x * x, 0.0))
+    y = sign * math.sqrt(maximum(aa - x * x, 0.0))
     if on_a != on_b:
         y = 0.0
     return x, y

@@ -25,17 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True, nogil=True, inline="always")
-def _maximum(x: float, y: float) -> float:
-    """``np.maximum`` of two numbers: NaN if either is NaN."""
-    return x if (x >= y or x != x) else y
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _minimum(x: float, y: float) -> float:
-    """``np.minimum`` of two numbers: NaN if either is NaN."""
-    return x if (x <= y or x != x) else y
+from tsrrlca.kernel_math import maximum, minimum
 
 
 @njit(cache=True, nogil=True)
@@ -44,8 +34,8 @@ def grid_clearance(
 ) -> float:
     """``OccupancyGrid.clearance_of`` of one point (m), from its ``(4, rows * cols)`` corner
     table: the same operations in the same order. The point must be finite."""
-    fx = _minimum(_maximum(x / resolution - 0.5, 0.0), cols - 1.0)
-    fy = _minimum(_maximum(y / resolution - 0.5, 0.0), rows - 1.0)
+    fx = minimum(maximum(x / resolution - 0.5, 0.0), cols - 1.0)
+    fy = minimum(maximum(y / resolution - 0.5, 0.0), rows - 1.0)
     cx = min(math.floor(fx), cols - 2)
     cy = min(math.floor(fy), rows - 2)
     tx = fx - cx
