@@ -650,9 +650,7 @@ journal_changed(Offset) :-
 
 trace_db_register(Key, RState, RAction, Trace, Frame) :-
     (   ground(Key)
-    ->  rstate_key_hash(Key, Hash),
-        rkey(Hash, KeyId, Key0),
-        Key0 == Key,
+    ->  known_key(Key, KeyId),
         !,
         key_registers(KeyId, Pairs),
         member(_-register(RState, RAction, Trace, Frame), Pairs)
@@ -678,9 +676,7 @@ trace_db_register(Key, RState, RAction, Trace, Frame) :-
 
 trace_db_registers(Key, Registers) :-
     must_be(ground, Key),
-    (   rstate_key_hash(Key, Hash),
-        rkey(Hash, KeyId, Key0),
-        Key0 == Key
+    (   known_key(Key, KeyId)
     ->  key_registers(KeyId, Pairs),
         pairs_values(Pairs, Registers)
     ;   Registers = []
@@ -697,12 +693,18 @@ trace_db_registers(Key, Registers) :-
 
 trace_db_ractions(Key, Counts) :-
     must_be(ground, Key),
-    (   rstate_key_hash(Key, Hash),
-        rkey(Hash, KeyId, Key0),
-        Key0 == Key
+    (   known_key(Key, KeyId)
     ->  key_counts(KeyId, Counts)
     ;   Counts = []
     ).
+
+%   known_key(+Key, -KeyId) is semidet: KeyId is the id of the ground r-state key Key,
+%   found through its hash, when the DB holds an r-state with that key.
+known_key(Key, KeyId) :-
+    rstate_key_hash(Key, Hash),
+    rkey(Hash, KeyId, Key0),
+    Key0 == Key,
+    !.
 
 %!  trace_db_rstate(?Key) is nondet.
 %
