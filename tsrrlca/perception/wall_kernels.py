@@ -207,15 +207,16 @@ def _votes(
 
 
 @njit(cache=True, nogil=True)
-def _band_line(
-    points: np.ndarray, bands: np.ndarray, k: int, live: np.ndarray
+def _moment_fit(
+    points: np.ndarray, chosen: np.ndarray, live: np.ndarray
 ) -> tuple[float, float, float, float, int]:
-    """The moment fit (``walls.fit_moments``) of the unclaimed points (``live`` above 0) in
-    candidate ``k``'s band: centroid, unit direction, and how many points."""
+    """The moment fit (``walls.fit_moments``) of the unclaimed points (``live`` above 0) that
+    ``chosen`` marks (non-zero), in ascending order: centroid, unit direction, and how many
+    points."""
     n = 0
     sx = sy = sxx = sxy = syy = 0.0
     for i in range(points.shape[0]):
-        if bands[k, i] and live[i] > 0.0:
+        if chosen[i] and live[i] > 0.0:
             x, y = points[i, 0], points[i, 1]
             n += 1
             sx += x
@@ -244,27 +245,16 @@ def _mark_and_fit(
 ) -> tuple[float, float, float, float, int]:
     """Mark in ``seeds`` the unclaimed points within ``tol`` (m) of the line (their ``live``,
     else 0.0), write their indices to the first ``n`` places of ``seed_indices``, and return
-    their moment fit as :func:`_band_line` does: centroid, unit direction, ``n``."""
+    their moment fit (:func:`_moment_fit`): centroid, unit direction, ``n``."""
     c = cy * ux - cx * uy
     n = 0
-    sx = sy = sxx = sxy = syy = 0.0
     for i in range(points.shape[0]):
-        x, y = points[i, 0], points[i, 1]
-        offset = x * uy - y * ux + c
+        offset = points[i, 0] * uy - points[i, 1] * ux + c
         seeds[i] = live[i] if abs(offset) <= tol else 0.0
         if seeds[i] > 0.0:
             seed_indices[n] = i
             n += 1
-            sx += x
-            sy += y
-            sxx += x * x
-            sxy += x * y
-            syy += y * y
-    if n == 0:
-        return 0.0, 0.0, 1.0, 0.0, 0
-    mx, my = sx / n, sy / n
-    angle = 0.5 * math.atan2(2.0 * (sxy - mx * sy), (sxx - mx * sx) - (syy - my * sy))
-    return mx, my, math.cos(angle), math.sin(angle), n
+    return _moment_fit(points, seeds, live)
 
 
 @njit(cache=True, nogil=True)
@@ -366,7 +356,7 @@ def walk_candidates(
             k += 1
         if k == count_lines:
             break
-        cx, cy, ux, uy, _ = _band_line(points, bands, k, live)
+        cx, cy, ux, uy, _ = _moment_fit(points, bands[k], live)
         k += 1
         cx, cy, ux, uy, n = _mark_and_fit(points, live, cx, cy, ux, uy, tol, seeds, seed_buffer)
         if n < low:
