@@ -34,7 +34,7 @@ def test_hough_lines_are_opencvs_either_side_of_16_bits(count):
     got = wall_kernels.hough_lines(
         points, np.ones(count), config.hough_candidates, config.wall_min_points, -9.0, 9.0,
         config.hough_rho_step, 0.0, config.hough_theta_step_rad, sines, cosines,
-    )  # fmt: skip
+    )[0]  # fmt: skip
     expected = walls._hough(points, config, 9.0)
     assert got[0, 0] > count // 5  # the strongest line holds one wall's votes
     assert got.tolist() == expected.tolist()

@@ -42,7 +42,7 @@ def compiled_lines(points: np.ndarray, config: PerceptionConfig, max_rho: float)
         config.hough_theta_step_rad,
         sines,
         cosines,
-    )
+    )[0]
 
 
 def wall_numbers(segments) -> list:

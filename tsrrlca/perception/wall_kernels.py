@@ -7,8 +7,9 @@ Two kernels, each one call per Hough round:
   (:func:`trig_table`), the votes ``cvRound(x cos + y sin - rho_min / rho_step)`` in ``float32``
   (round half to even), the local maxima of the accumulator above ``threshold`` (strictly
   greater than the cells before them in rho and theta, at least the cells after), sorted by
-  votes then by cell. It returns the same ``(votes, rho, theta)`` rows as OpenCV; the tests and
-  ``benchmarks/bench_perception.py --check`` compare the two.
+  votes then by cell. It returns the same ``(votes, rho, theta)`` rows as OpenCV, with each
+  row's index in the angle table; the tests and ``benchmarks/bench_perception.py --check``
+  compare the two.
 * :func:`walk_candidates` takes the candidates of one transform greedily as
   :func:`tsrrlca.perception.walls.find_wall_segments` says, and returns, for each wall it keeps,
   its points and the points its line is fitted on. It decides only: which candidates, which
@@ -75,46 +76,15 @@ def hough_lines(
     theta_step: float,
     sines: np.ndarray,
     cosines: np.ndarray,
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray]:
     """``(L, 3)`` ``votes, rho, theta`` of ``cv2.HoughLinesPointSet`` over the points of
-    ``points`` (``(B, 2)`` float64, m) whose ``live`` is above 0, taken as ``float32``.
+    ``points`` (``(B, 2)`` float64, m) whose ``live`` is above 0, taken as ``float32``, and the
+    index of each line's angle in the table.
 
     Points farther than ``max_rho`` from the origin are outside OpenCV's accumulator (it
-    writes past it); here their votes out of the rho range are dropped.
-    """
-    return _hough(
-        points,
-        live,
-        lines_max,
-        threshold,
-        min_rho,
-        max_rho,
-        rho_step,
-        min_theta,
-        theta_step,
-        sines,
-        cosines,
-    )[0]
-
-
-@njit(cache=True, nogil=True)
-def _hough(
-    points: np.ndarray,
-    live: np.ndarray,
-    lines_max: int,
-    threshold: int,
-    min_rho: float,
-    max_rho: float,
-    rho_step: float,
-    min_theta: float,
-    theta_step: float,
-    sines: np.ndarray,
-    cosines: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`hough_lines`, and the index of each line's angle in the table.
-
-    The accumulator holds 16-bit counts when there are fewer than 2**15 points (a cell has at
-    most one vote per point): half the memory to clear and to vote into, the same counts."""
+    writes past it); here their votes out of the rho range are dropped. The accumulator holds
+    16-bit counts when there are fewer than 2**15 points (a cell has at most one vote per
+    point): half the memory to clear and to vote into, the same counts."""
     numrho = int(np.rint((max_rho - min_rho + 1.0) / rho_step))
     cells = (sines.shape[0] + 2) * (numrho + 2) + 1
     xs = np.empty(points.shape[0], dtype=np.float32)
@@ -151,7 +121,7 @@ def _votes(
     cosines: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The votes of the first ``count`` points ``xs, ys`` (float32, m) into the zeroed
-    ``accum`` and the lines of its local maxima, for :func:`_hough`."""
+    ``accum`` and the lines of its local maxima, for :func:`hough_lines`."""
     numangle = sines.shape[0]
     irho = np.float32(1.0) / np.float32(rho_step)
     irho_min = np.float32(min_rho) * irho
@@ -490,7 +460,7 @@ def search(
     for _ in range(rounds):
         if np.count_nonzero(live) < low:
             break
-        lines, angles = _hough(
+        lines, angles = hough_lines(
             points,
             live,
             candidates,
