@@ -119,13 +119,7 @@ check_landmark(Landmark) :-
     ).
 
 check_wall_segment(Wall) :-
-    (   Wall = wall_segment(X1, Y1, X2, Y2),
-        number(X1), number(Y1), number(X2), number(Y2)
-    ->  true
-    ;   Wall = wall_segment(X1, Y1, X2, Y2)
-    ->  maplist(must_be(number), [X1, Y1, X2, Y2])
-    ;   domain_error(wall_segment, Wall)
-    ).
+    check_numbers(wall_segment(_, _, _, _), wall_segment, Wall).
 
 check_distance(Distance) :-
     must_be(number, Distance),
@@ -151,31 +145,31 @@ check_place(Place) :-
     ).
 
 check_robot(Robot) :-
-    (   Robot = robot(X, Y, Theta),
-        number(X), number(Y), number(Theta)
-    ->  true
-    ;   Robot = robot(X, Y, Theta)
-    ->  maplist(must_be(number), [X, Y, Theta])
-    ;   domain_error(robot_pose, Robot)
-    ).
+    check_numbers(robot(_, _, _), robot_pose, Robot).
 
 check_goal(Goal) :-
-    (   Goal = goal(X, Y),
-        number(X), number(Y)
-    ->  true
-    ;   Goal = goal(X, Y)
-    ->  maplist(must_be(number), [X, Y])
-    ;   domain_error(goal, Goal)
-    ).
+    check_numbers(goal(_, _), goal, Goal).
 
 check_odometry(Odometry) :-
-    (   Odometry = odometry(Speed, TurnDeg),
-        number(Speed), number(TurnDeg)
-    ->  true
-    ;   Odometry = odometry(Speed, TurnDeg)
-    ->  maplist(must_be(number), [Speed, TurnDeg])
-    ;   domain_error(odometry, Odometry)
+    check_numbers(odometry(_, _), odometry, Odometry).
+
+%   check_numbers(+Shape, +Name, +Term): Term unifies with Shape, a compound of fresh
+%   arguments, and every argument is a number; else the error of must_be(number, _) on
+%   the first one that is not, or domain_error(Name, Term) when Term is not of Shape.
+check_numbers(Shape, Name, Term) :-
+    (   Term = Shape
+    ->  Shape =.. [_|Arguments],
+        (   numbers(Arguments)
+        ->  true
+        ;   maplist(must_be(number), Arguments)
+        )
+    ;   domain_error(Name, Term)
     ).
+
+numbers([]).
+numbers([X|Xs]) :-
+    number(X),
+    numbers(Xs).
 
 numbered_landmarks([], _, []).
 numbered_landmarks([Landmark|Landmarks], Index,
