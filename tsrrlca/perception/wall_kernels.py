@@ -177,54 +177,23 @@ def _votes(
 
 
 @njit(cache=True, nogil=True)
-def _moment_fit(
-    points: np.ndarray, chosen: np.ndarray, live: np.ndarray
-) -> tuple[float, float, float, float, int]:
-    """The moment fit (``walls.fit_moments``) of the unclaimed points (``live`` above 0) that
-    ``chosen`` marks (non-zero), in ascending order: centroid, unit direction, and how many
-    points."""
-    n = 0
+def _moment_fit(points: np.ndarray, idx: np.ndarray) -> tuple[float, float, float, float]:
+    """The moment fit (``walls.fit_moments``) of the points ``idx``, summed in that order:
+    centroid and unit direction (the x axis through the origin for no points)."""
+    n = idx.shape[0]
     sx = sy = sxx = sxy = syy = 0.0
-    for i in range(points.shape[0]):
-        if chosen[i] and live[i] > 0.0:
-            x, y = points[i, 0], points[i, 1]
-            n += 1
-            sx += x
-            sy += y
-            sxx += x * x
-            sxy += x * y
-            syy += y * y
+    for j in range(n):
+        x, y = points[idx[j], 0], points[idx[j], 1]
+        sx += x
+        sy += y
+        sxx += x * x
+        sxy += x * y
+        syy += y * y
     if n == 0:
-        return 0.0, 0.0, 1.0, 0.0, 0
+        return 0.0, 0.0, 1.0, 0.0
     cx, cy = sx / n, sy / n
     angle = 0.5 * math.atan2(2.0 * (sxy - cx * sy), (sxx - cx * sx) - (syy - cy * sy))
-    return cx, cy, math.cos(angle), math.sin(angle), n
-
-
-@njit(cache=True, nogil=True)
-def _mark_and_fit(
-    points: np.ndarray,
-    live: np.ndarray,
-    cx: float,
-    cy: float,
-    ux: float,
-    uy: float,
-    tol: float,
-    seeds: np.ndarray,
-    seed_indices: np.ndarray,
-) -> tuple[float, float, float, float, int]:
-    """Mark in ``seeds`` the unclaimed points within ``tol`` (m) of the line (their ``live``,
-    else 0.0), write their indices to the first ``n`` places of ``seed_indices``, and return
-    their moment fit (:func:`_moment_fit`): centroid, unit direction, ``n``."""
-    c = cy * ux - cx * uy
-    n = 0
-    for i in range(points.shape[0]):
-        offset = points[i, 0] * uy - points[i, 1] * ux + c
-        seeds[i] = live[i] if abs(offset) <= tol else 0.0
-        if seeds[i] > 0.0:
-            seed_indices[n] = i
-            n += 1
-    return _moment_fit(points, seeds, live)
+    return cx, cy, math.cos(angle), math.sin(angle)
 
 
 @njit(cache=True, nogil=True)
@@ -313,7 +282,6 @@ def walk_candidates(
             bands[k, i] = inside
             total += inside & unclaimed[i]
         counts[k] = total
-    seeds = np.zeros(beams)
     seed_buffer = np.empty(beams, dtype=np.int64)
     inlier_buffer = np.empty(beams, dtype=np.int64)
     spans = []
@@ -326,9 +294,16 @@ def walk_candidates(
             k += 1
         if k == count_lines:
             break
-        cx, cy, ux, uy, _ = _moment_fit(points, bands[k], live)
+        # the moments of the unclaimed points in the band, then of those within tol of that line
+        n = 0
+        for i in range(beams):
+            if bands[k, i] and live[i] > 0.0:
+                seed_buffer[n] = i
+                n += 1
         k += 1
-        cx, cy, ux, uy, n = _mark_and_fit(points, live, cx, cy, ux, uy, tol, seeds, seed_buffer)
+        cx, cy, ux, uy = _moment_fit(points, seed_buffer[:n])
+        n = _inlier_indices(points, live, cx, cy, ux, uy, tol, seed_buffer)
+        cx, cy, ux, uy = _moment_fit(points, seed_buffer[:n])
         if n < low:
             continue
         idx = inlier_buffer[: _inlier_indices(points, live, cx, cy, ux, uy, tol, inlier_buffer)]
