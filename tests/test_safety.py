@@ -12,6 +12,7 @@ import pytest
 from tsrrlca.sim.geometry import Pose
 from tsrrlca.sim.maps import ROBOT_RADIUS
 from tsrrlca.sim.sensors import read_scan
+from tsrrlca.traces.demonstrator import arc_points
 from tsrrlca.traces.safety import (
     MARGIN,
     MAX_TURN,
@@ -161,3 +162,58 @@ def test_the_learners_world_executes_through_the_layer_when_asked(box_map) -> No
 
     assert moved(safety="slow") == pytest.approx(0.0625, abs=0.01)  # 0.125 m/s for 0.5 s
     assert moved(safety="off") > 0.1  # into the wall as far as the physics lets it
+
+
+def _steer_by_every_candidate(scan, speed: float, turn: float, dt: float) -> tuple[float, float]:
+    """The steering layer's rule written out over all its candidates at once (module
+    docstring of tsrrlca.traces.safety): the least costly clear command, the first of a tie."""
+    from tsrrlca.traces import safety
+
+    clearance = ROBOT_RADIUS + safety.MARGIN
+    points = safety.obstacle_points(scan, reach=speed * dt + clearance + 0.5)
+    if speed <= 0.0 or len(points) == 0:
+        return speed, turn
+    now = float(np.hypot(points[:, 0], points[:, 1]).min())
+    steps = int(2 * safety.MAX_TURN / safety.TURN_STEP) + 1
+    offsets = safety.TURN_STEP * np.concatenate([np.arange(1, steps), -np.arange(1, steps)])
+    turns = turn + np.concatenate([[0.0], offsets])
+    turns = turns[np.abs(turns) <= safety.MAX_TURN + 1e-9]
+    shares = np.repeat(safety.SPEED_SHARES, len(turns))
+    turns = np.tile(turns, len(safety.SPEED_SHARES))
+    lowest = np.array(
+        [
+            min(
+                np.hypot(*(p - q))
+                for p in arc_points(Pose(0, 0, 0), speed * a, t, dt)
+                for q in points
+            )
+            for a, t in zip(shares, turns, strict=True)
+        ]
+    )
+    cost = np.abs(turns - turn) / safety.TURN_STEP + safety.SPEED_COST * (1.0 - shares)
+    if (lowest[0] >= clearance) or (now < clearance and lowest[0] > now + 1e-3):
+        return speed, turn
+    for needed in (clearance, min(clearance, ROBOT_RADIUS + safety.SQUEEZE)):
+        clear = (lowest >= needed) | ((now < needed) & (lowest > now + 1e-3))
+        if clear.any():
+            best = int(np.argmin(np.where(clear, cost, np.inf)))
+            return float(speed * shares[best]), float(turns[best])
+    return steer(scan, speed, turn, dt)  # on the spot: the rule the other tests pin
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_steer_takes_the_least_costly_clear_command_of_all_its_candidates(box_map, seed) -> None:
+    """Near the walls of the box, the layer's answer is that of measuring every candidate arc
+    and taking the least costly clear one (it measures them lazily, in order of cost)."""
+    rng = np.random.default_rng(seed)
+    checked = 0
+    while checked < 15:
+        pose = Pose(rng.uniform(0.3, 5.7), rng.uniform(0.3, 3.7), rng.uniform(-math.pi, math.pi))
+        scan = read_scan(pose, box_map.segments)
+        speed, turn = float(rng.uniform(0.05, 0.6)), float(rng.uniform(-1.5, 1.5))
+        if steer(scan, speed, turn, 0.5) == (speed, turn):
+            continue  # clear already: nothing searched
+        assert steer(scan, speed, turn, 0.5) == pytest.approx(
+            _steer_by_every_candidate(scan, speed, turn, 0.5), abs=1e-12
+        )
+        checked += 1

@@ -138,13 +138,19 @@ def steer(
     turns = turns[np.abs(turns) <= MAX_TURN + 1e-9]
     shares = np.repeat(SPEED_SHARES, len(turns))
     turns = np.tile(turns, len(SPEED_SHARES))
-    lowest = _lowest_gaps(points, speed * shares, turns, dt)
     cost = np.abs(turns - turn) / TURN_STEP + SPEED_COST * (1.0 - shares)
+    # The candidates nearest the policy's first (the first of a tie as argmin takes it), each
+    # arc measured only when it is reached: usually one of the first few is clear.
+    order = np.lexsort((np.arange(len(cost)), cost))
+    lowest = np.full(len(cost), np.nan)
     for needed in (clearance, min(clearance, ROBOT_RADIUS + SQUEEZE)):
-        clear = _clear(lowest, now, needed)
-        if clear.any():
-            best = int(np.argmin(np.where(clear, cost, np.inf)))
-            return float(speed * shares[best]), float(turns[best])
+        for best in order:
+            if np.isnan(lowest[best]):
+                lowest[best] = _lowest_gaps(
+                    points, speed * shares[best : best + 1], turns[best : best + 1], dt
+                )[0]
+            if _clear(lowest[best : best + 1], now, needed)[0]:
+                return float(speed * shares[best]), float(turns[best])
     # nothing clear even squeezing: turn on the spot, away from the nearest return
     nearest = points[int(np.argmin(distances))]
     away = -math.copysign(1.0, nearest[1]) if abs(nearest[1]) > 1e-9 else 1.0
