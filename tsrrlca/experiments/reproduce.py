@@ -686,12 +686,7 @@ def reproduce(
         for seed in seeds
         for task, method in LEARNED
     ]
-    t0 = time.perf_counter()
-    learned = run_jobs(
-        learn_jobs, config.workers, ray_address,
-        _counter("learning", len(learn_jobs), report),
-    )  # fmt: skip
-    timings["learning"] = time.perf_counter() - t0
+    learned = _timed_jobs("learning", learn_jobs, config.workers, ray_address, report, timings)
 
     experiment_jobs: list[Job] = [
         (experiment_job, (str(out), map_name, task, seed, size, config.seed, variant))
@@ -699,12 +694,9 @@ def reproduce(
         for map_name in MAPS
         for task in TASKS
     ]
-    t0 = time.perf_counter()
-    groups = run_jobs(
-        experiment_jobs, config.workers, ray_address,
-        _counter("experiments", len(experiment_jobs), report),
-    )  # fmt: skip
-    timings["experiments"] = time.perf_counter() - t0
+    groups = _timed_jobs(
+        "experiments", experiment_jobs, config.workers, ray_address, report, timings
+    )
     experiments = [row for group in groups for row in group]
 
     results = assemble_results(out, config, size, seeds, bc, learned, experiments)
@@ -724,6 +716,22 @@ def reproduce(
 
     written = timed("report", lambda: write_report(out, {**results, **manifest}))
     return Reproduction(results, manifest, written)
+
+
+def _timed_jobs(
+    stage: str,
+    jobs: list[Job],
+    workers: int,
+    ray_address: str | None,
+    report: Callable[[str, int, int], None],
+    timings: dict[str, float],
+) -> list[Any]:
+    """The results of a stage's ``jobs`` (:func:`run_jobs`, progress reported per job), its
+    wall time kept in ``timings[stage]``."""
+    t0 = time.perf_counter()
+    results = run_jobs(jobs, workers, ray_address, _counter(stage, len(jobs), report))
+    timings[stage] = time.perf_counter() - t0
+    return results
 
 
 def _counter(stage: str, total: int, report: Callable[[str, int, int], None]):
