@@ -256,30 +256,28 @@ def _train_place(args: argparse.Namespace) -> int:
     world = _load_map(args.map)
     if args.place_model == "buildings":
         model = train_buildings_classifier(world, seed=args.seed)
-        model.save(args.output)
-        print(
-            f"trained a forest on {model.info['scans']} scans of {world.name}, stretched copies "
-            f"and {2 * model.info['floor_plans']} floor plans (seed {args.seed}): training "
-            f"accuracy {model.info['training_accuracy']:.3f}; wrote {args.output}"
+        what = (
+            f"a forest on {model.info['scans']} scans of {world.name}, stretched copies and "
+            f"{2 * model.info['floor_plans']} floor plans (seed {args.seed}): "
         )
-        return 0
-    if args.place_model == "forest":
-        forest = train_forest_classifier(world, seed=args.seed)
-        forest.save(args.output)
-        print(
-            f"trained a forest on {forest.info['scans']} scans of {world.name} and stretched "
-            f"copies (seed {args.seed}): training accuracy "
-            f"{forest.info['training_accuracy']:.3f}; wrote {args.output}"
+    elif args.place_model == "forest":
+        model = train_forest_classifier(world, seed=args.seed)
+        what = (
+            f"a forest on {model.info['scans']} scans of {world.name} and stretched copies "
+            f"(seed {args.seed}): "
         )
-        return 0
-    classifier = train_place_classifier(
-        world, poses=args.poses, seed=args.seed, clusters=args.clusters
-    )
-    classifier.save(args.output)
+    else:
+        model = train_place_classifier(
+            world, poses=args.poses, seed=args.seed, clusters=args.clusters
+        )
+        what = (
+            f"on {args.poses} scans of {world.name} (seed {args.seed}): "
+            f"{len(model.places)} clusters, "
+        )
+    model.save(args.output)
     print(
-        f"trained on {args.poses} scans of {world.name} (seed {args.seed}): "
-        f"{len(classifier.places)} clusters, training accuracy "
-        f"{classifier.info['training_accuracy']:.3f}; wrote {args.output}"
+        f"trained {what}training accuracy {model.info['training_accuracy']:.3f}; "
+        f"wrote {args.output}"
     )
     return 0
 
